@@ -1,0 +1,23 @@
+# One GoogleTest executable per module: tests/<module>/*_test.cpp -> <module>_tests.
+# Tests find their inputs through AGGLO_SOURCE_DIR and the agglo program through AGGLO_BINARY.
+function(agglo_module_tests module)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(${module}_tests ${sources})
+  target_link_libraries(${module}_tests PRIVATE ${ARGN} GTest::gtest GTest::gtest_main agglo_warnings)
+  target_compile_definitions(${module}_tests PRIVATE
+    AGGLO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    AGGLO_BINARY="$<TARGET_FILE:agglo>")
+  add_dependencies(${module}_tests agglo)
+  gtest_discover_tests(${module}_tests
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+    PROPERTIES LABELS ${module}
+    DISCOVERY_TIMEOUT 60)
+endfunction()
+
+agglo_module_tests(model agglo_model)
+agglo_module_tests(flow agglo_flow)
+agglo_module_tests(dem agglo_dem)
+agglo_module_tests(tools agglo_cli)

@@ -1,0 +1,1 @@
+# Validation cases run behind `agglo validate`, not in the unit-test suite.
