@@ -10,7 +10,9 @@ function(agglo_module_tests module)
   target_compile_definitions(${module}_tests PRIVATE
     AGGLO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     AGGLO_BINARY="$<TARGET_FILE:agglo>")
-  add_dependencies(${module}_tests agglo)
+  if(module STREQUAL "tools")
+    add_dependencies(${module}_tests agglo)  # CLI tests run the program
+  endif()
   gtest_discover_tests(${module}_tests
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
     PROPERTIES LABELS ${module}
