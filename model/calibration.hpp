@@ -1,0 +1,51 @@
+#pragma once
+// The reduced-order model's constants: built in from the paper, or read from a calibration.json
+// written by `agglo calibrate` (DESIGN.md §1, §4).
+//
+// calibration.json (format "agglo-calibration", format_version 1):
+// {
+//   "format": "agglo-calibration", "format_version": 1, "version": "<agglo version>",
+//   "source": "free text", "runs": ["run folders it came from", ...],
+//   "transfer_function": {"slope_coefficient": 2.1, "slope_reference_adhesion": 13,
+//                          "onset_prefactor": 7.4e-4, "onset_exponent": 2},
+//   "doublet_breakage":  {"prefactor": 86, "exponent": 0.12},
+//   "size_breakage":     {"zeta_prefactor": 0.012, "zeta_exponent": -0.81, "intercept": 0},
+//   "sticking_probability": {"anchors": [[1.5, 0.05], [7.3, 0.4], [35, 0.95]]},
+//   "collision_kernel":  {"stokes": [...], "gamma11_over_gamma0": [...], "value_at_zero": 1},
+//   "mean_impact_velocity": {"stokes": [...], "vbar_over_urms": [...], "value_at_zero": ...},
+//   "uncertainty": { same keys, 1-sigma values, optional }
+// }
+// Every block is optional; a missing block keeps the paper's value (and is listed in `defaulted`).
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+#include "model/breakage_laws.hpp"
+#include "model/sticking.hpp"
+#include "model/transfer_function.hpp"
+#include "model/turbulent_collision.hpp"
+
+namespace agglo::model {
+
+struct Calibration {
+  SlopeLaw slope;
+  OnsetVelocityLaw onset;
+  DoubletBreakageLaw doublet_breakage;
+  SizeBreakageLaw size_breakage;
+  StickingProbability sticking = StickingProbability::paper_default();
+  StokesTable kernel_ratio = paper_kernel_ratio_table();
+  StokesTable mean_impact_velocity = paper_mean_impact_velocity_table();
+  std::string source = "built-in: Chen & Li (JFM), eq_psi_fitting, eq_slopad_fitting, v_C1 = 7.4e-4 Ad^2, "
+                       "eq_fbr_vs_adn, eq_fbr_vs_A, Gamma(1,1)/Gamma_0 table of Sec. 3.2";
+  std::vector<std::string> defaulted;  // blocks that were not in the file
+  nlohmann::json uncertainty = nlohmann::json::object();
+
+  static Calibration paper();
+  // Throws std::invalid_argument naming the file and the offending key.
+  static Calibration read(const std::string& path);
+  static Calibration from_json(const nlohmann::json& j, const std::string& origin);
+  nlohmann::json to_json() const;
+};
+
+}  // namespace agglo::model

@@ -1,0 +1,62 @@
+#include "model/turbulent_collision.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+namespace agglo::model {
+
+double zero_inertia_kernel(double radius, const FlowConditions& flow) {
+  const double d = 2.0 * radius;
+  return std::sqrt(8.0 * std::numbers::pi * flow.dissipation / (15.0 * flow.viscosity)) * d * d * d;
+}
+
+double gyration_radius(std::size_t size, double radius, double df, double kf) {
+  if (size == 0) throw std::invalid_argument("agglomerate size must be >= 1");
+  if (!(df > 0.0) || !(kf > 0.0)) {
+    std::ostringstream m;
+    m << "fractal dimension " << df << " and prefactor " << kf << " must both be > 0";
+    throw std::invalid_argument(m.str());
+  }
+  if (size == 1) return radius;
+  return radius * std::pow(static_cast<double>(size) / kf, 1.0 / df);
+}
+
+StokesTable::StokesTable(std::vector<double> stokes, std::vector<double> values, double value_at_zero)
+    : stokes_(std::move(stokes)), values_(std::move(values)), zero_(value_at_zero) {
+  if (stokes_.empty() || stokes_.size() != values_.size())
+    throw std::invalid_argument("Stokes-number table: need the same, non-zero number of St values and entries");
+  for (std::size_t i = 0; i < stokes_.size(); ++i) {
+    if (!(stokes_[i] > 0.0) || (i > 0 && !(stokes_[i] > stokes_[i - 1])))
+      throw std::invalid_argument("Stokes-number table: St values must be > 0 and increasing");
+    if (!(values_[i] > 0.0) || !std::isfinite(values_[i]))
+      throw std::invalid_argument("Stokes-number table: entries must be finite and > 0");
+  }
+}
+
+double StokesTable::operator()(double st) const {
+  if (!(st >= 0.0) || !std::isfinite(st)) {
+    std::ostringstream m;
+    m << "Stokes number " << st << " is not allowed: must be finite and >= 0";
+    throw std::invalid_argument(m.str());
+  }
+  if (st <= stokes_.front()) return zero_ + (values_.front() - zero_) * st / stokes_.front();
+  if (st >= stokes_.back()) return values_.back();
+  std::size_t i = 0;
+  while (st > stokes_[i + 1]) ++i;
+  const double w = std::log(st / stokes_[i]) / std::log(stokes_[i + 1] / stokes_[i]);
+  return values_[i] + w * (values_[i + 1] - values_[i]);
+}
+
+StokesTable paper_kernel_ratio_table() { return StokesTable({1.4, 2.9, 5.8, 12.0}, {7.0, 10.2, 11.1, 11.0}, 1.0); }
+
+StokesTable paper_mean_impact_velocity_table() {
+  const auto kernel = paper_kernel_ratio_table();
+  const double anchor = std::sqrt(6.4 / 7.3);  // vbar_n/u' at St = 5.8 from Ad/Ad_n
+  std::vector<double> v;
+  for (double r : kernel.values()) v.push_back(anchor * r / kernel(5.8));
+  return StokesTable(kernel.stokes(), v, anchor * kernel.value_at_zero() / kernel(5.8));
+}
+
+}  // namespace agglo::model

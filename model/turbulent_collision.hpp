@@ -1,0 +1,54 @@
+#pragma once
+// Turbulent collision statistics that feed the collision kernel (paper eq_gamma, Sec. 3.2):
+//   Gamma(i,j) = 2 pi R_ij^2 <|w_r|> g(R_ij),   R_ij = R_g(i) + R_g(j).
+//
+// * Gamma_0(1,1) = (8 pi epsilon / (15 nu))^(1/2) (2 r_p)^3: zero-inertia kernel
+//   (Saffman & Turner 1956, JFM 1), units L0^3/T0.
+// * Gamma(1,1)/Gamma_0 versus St: the paper's measured values 7.0, 10.2, 11.1, 11.0 at
+//   St = 1.4, 2.9, 5.8, 12 (Sec. 3.2), interpolated linearly in ln St; held at the last value
+//   above St = 12; for St < 1.4 linear in St down to Gamma/Gamma_0 = 1 at St = 0 (the paper:
+//   "increase from 1 to ~10 as St increases from 0 to ~1"; outside the calibrated range, flagged).
+//   With <|w_r|> g taken independent of size (as the paper does), 2 pi <|w_r|> g = Gamma(1,1)/(2 r_p)^2.
+// * Gyration radius R_g(1) = r_p, R_g(i) = r_p (i/k_f)^(1/D_f) for i >= 2 (DESIGN.md §4). Default
+//   D_f = 1.8, k_f = 1.3: R_g(2) = 1.27 r_p, the exact gyration radius of two touching spheres
+//   being sqrt(8/5) r_p = 1.265 r_p.
+// * vbar_n(St) = sqrt(<v_n^2>) at collision, in units of u'. The paper reports it at St = 5.8 only,
+//   through Ad_n/Ad = (u'/vbar_n)^2 = 7.3/6.4 (figure fig_nevent1 and the run list), i.e.
+//   vbar_n = 0.936 u'. The built-in model scales it to the other Stokes numbers with
+//   Gamma(1,1)/Gamma_0, i.e. assumes the contact RDF g is St-independent over 1.4 <= St <= 12, as the
+//   paper's identification <|w_r|> = vbar_n implies. `agglo calibrate` replaces it with measured values.
+#include <string>
+#include <vector>
+
+#include "model/units.hpp"
+
+namespace agglo::model {
+
+// Gamma_0(1,1) = (8 pi eps/(15 nu))^(1/2) (2 r_p)^3.
+double zero_inertia_kernel(double radius, const FlowConditions& flow);
+
+// Gyration radius of an agglomerate of `size` primary particles.
+double gyration_radius(std::size_t size, double radius, double fractal_dimension, double fractal_prefactor);
+
+// A table y(St) interpolated linearly in ln St, constant above the last point, and linear in St
+// from (0, value_at_zero) to the first point below it.
+class StokesTable {
+ public:
+  StokesTable(std::vector<double> stokes, std::vector<double> values, double value_at_zero);
+  double operator()(double stokes) const;
+  bool covers(double stokes) const { return stokes >= stokes_.front() && stokes <= stokes_.back(); }
+  const std::vector<double>& stokes() const { return stokes_; }
+  const std::vector<double>& values() const { return values_; }
+  double value_at_zero() const { return zero_; }
+
+ private:
+  std::vector<double> stokes_, values_;
+  double zero_;
+};
+
+// The paper's Gamma(1,1)/Gamma_0 table (value 1 at St = 0).
+StokesTable paper_kernel_ratio_table();
+// vbar_n / u' built from the kernel table anchored at the paper's St = 5.8 value (see above).
+StokesTable paper_mean_impact_velocity_table();
+
+}  // namespace agglo::model
