@@ -1,0 +1,67 @@
+#include "dem/contact_tangential.hpp"
+
+#include <cmath>
+#include <numbers>
+
+namespace agglo::dem {
+
+Vec3 rotate_spring_into_plane(const Vec3& spring, const Vec3& normal) {
+  const double length = spring.norm();
+  if (length == 0.0) return spring;
+  const Vec3 projected = spring - spring.dot(normal) * normal;
+  const double projected_length = projected.norm();
+  if (projected_length <= 1e-12 * length) return Vec3::Zero();  // spring along n: no tangential meaning left
+  return projected * (length / projected_length);
+}
+
+Vec3 vector_spring_dashpot_slider(Vec3& spring, const Vec3& rate, double dt, double stiffness, double damping,
+                                  double limit, SliderOutcome& outcome) {
+  spring += rate * dt;
+  Vec3 resistance = -(stiffness * spring + damping * rate);
+  const double magnitude = resistance.norm();
+  outcome.slipping = magnitude > limit;
+  if (outcome.slipping) {
+    resistance *= (magnitude > 0.0 ? limit / magnitude : 0.0);
+    spring = stiffness > 0.0 ? Vec3(-(resistance + damping * rate) / stiffness) : Vec3(Vec3::Zero());
+  }
+  return resistance;
+}
+
+double scalar_spring_dashpot_slider(double& spring, double rate, double dt, double stiffness, double damping,
+                                    double limit, SliderOutcome& outcome) {
+  spring += rate * dt;
+  double resistance = -(stiffness * spring + damping * rate);
+  outcome.slipping = std::abs(resistance) > limit;
+  if (outcome.slipping) {
+    resistance = std::copysign(limit, resistance);
+    spring = stiffness > 0.0 ? -(resistance + damping * rate) / stiffness : 0.0;
+  }
+  return resistance;
+}
+
+double sliding_limit(double friction_coefficient, double elastic_normal_force, double pull_off_force) {
+  return friction_coefficient * std::abs(elastic_normal_force + 2.0 * pull_off_force);
+}
+
+double twisting_limit(double contact_radius, double sliding_limit_force) {
+  return 3.0 * std::numbers::pi * contact_radius * sliding_limit_force / 16.0;
+}
+
+double rolling_limit(double pull_off_force, double radius_ratio, double critical_angle, double reduced_radius) {
+  return rolling_stiffness(pull_off_force, radius_ratio) * critical_angle * reduced_radius;
+}
+
+double rolling_stiffness(double pull_off_force, double radius_ratio) {
+  return 4.0 * pull_off_force * radius_ratio * std::sqrt(radius_ratio);
+}
+
+double tangential_stiffness(double effective_shear, double contact_radius) {
+  return 8.0 * effective_shear * contact_radius;
+}
+
+double rolling_damping_coefficient(double alpha, double effective_mass, double rolling_stiffness_value,
+                                   double reduced_radius) {
+  return alpha * std::sqrt(2.0 * effective_mass * rolling_stiffness_value * reduced_radius);
+}
+
+}  // namespace agglo::dem

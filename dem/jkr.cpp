@@ -1,0 +1,131 @@
+#include "dem/jkr.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+namespace agglo::dem {
+
+namespace {
+[[noreturn]] void reject(const char* name, double value, const char* allowed) {
+  std::ostringstream message;
+  message << name << " = " << value << " is not allowed: " << allowed;
+  throw std::invalid_argument(message.str());
+}
+}  // namespace
+
+JkrScales jkr_scales(double reduced_radius, double effective_young, double surface_energy) {
+  if (!(reduced_radius > 0.0) || !std::isfinite(reduced_radius))
+    reject("reduced radius", reduced_radius, "must be a finite number > 0");
+  if (!(effective_young > 0.0) || !std::isfinite(effective_young))
+    reject("effective Young's modulus", effective_young, "must be a finite number > 0");
+  if (!(surface_energy >= 0.0) || !std::isfinite(surface_energy))
+    reject("surface energy", surface_energy, "must be a finite number >= 0");
+  JkrScales s;
+  s.reduced_radius = reduced_radius;
+  s.effective_young = effective_young;
+  s.surface_energy = surface_energy;
+  if (surface_energy > 0.0) {
+    s.pull_off_force = 3.0 * std::numbers::pi * surface_energy * reduced_radius;
+    s.equilibrium_radius =
+        std::cbrt(9.0 * std::numbers::pi * surface_energy * reduced_radius * reduced_radius / effective_young);
+    s.critical_overlap = s.equilibrium_radius * s.equilibrium_radius / (2.0 * kCubeRootSix * reduced_radius);
+  }
+  return s;
+}
+
+double jkr_overlap_ratio(double a) { return kCubeRootSix * (2.0 * a * a - (4.0 / 3.0) * std::sqrt(a)); }
+
+double jkr_overlap_ratio_derivative(double a) {
+  return kCubeRootSix * (4.0 * a - (2.0 / 3.0) / std::sqrt(a));
+}
+
+double jkr_contact_radius_ratio_closed_form(double delta) {
+  if (!(delta >= -1.0)) reject("JKR overlap ratio delta/delta_C", delta, "the JKR branch needs delta/delta_C >= -1");
+  const double d3 = delta * delta * delta;
+  const double s = std::sqrt(1.0 + d3);
+  const double k = std::cbrt(2.0 + d3 + 2.0 * s);
+  const double k2 = delta * delta / k;
+  const double k3 = std::sqrt(delta + k2 + k);
+  const double inner = std::max(0.0, 2.0 * delta - k2 - k + 4.0 / k3);
+  return std::pow(6.0, -2.0 / 3.0) * (k3 + std::sqrt(inner));
+}
+
+double jkr_contact_radius_ratio_newton(double delta) {
+  if (!(delta >= -1.0)) reject("JKR overlap ratio delta/delta_C", delta, "the JKR branch needs delta/delta_C >= -1");
+  // Δ(â) is increasing for â > 6^{-2/3} (where dΔ/dâ = 0 and Δ = −1), convex there: Newton from
+  // the right converges monotonically. Start right of the root.
+  const double a_min = std::pow(6.0, -2.0 / 3.0);
+  double a = std::max(1.0, std::sqrt(std::max(delta, 0.0) / (2.0 * kCubeRootSix)) + 1.0);
+  for (int iteration = 0; iteration < 200; ++iteration) {
+    const double f = jkr_overlap_ratio(a) - delta;
+    const double step = f / jkr_overlap_ratio_derivative(a);
+    a = std::max(a - step, a_min);
+    if (std::abs(step) <= 1e-15 * a) break;
+  }
+  return a;
+}
+
+double jkr_contact_radius_ratio(double delta) {
+  double a = jkr_contact_radius_ratio_closed_form(delta);
+  const double a_min = std::pow(6.0, -2.0 / 3.0);
+  // The closed form loses digits to cancellation for Δ ≫ 1 and near Δ = −1; two Newton steps on
+  // eq:delta_a restore full precision (the derivative vanishes only at â = 6^{-2/3}).
+  for (int polish = 0; polish < 2; ++polish) {
+    const double slope = jkr_overlap_ratio_derivative(a);
+    if (!(slope > 1e-8)) break;
+    a = std::max(a - (jkr_overlap_ratio(a) - delta) / slope, a_min);
+  }
+  return a;
+}
+
+double jkr_force_ratio(double a) { return 4.0 * (a * a * a - a * std::sqrt(a)); }
+
+NormalElasticState jkr_elastic_state(const JkrScales& s, double overlap) {
+  NormalElasticState state;
+  if (!s.adhesive()) {
+    if (overlap <= 0.0) return state;
+    state.contact_radius = std::sqrt(s.reduced_radius * overlap);
+    state.force = (4.0 / 3.0) * s.effective_young * state.contact_radius * state.contact_radius *
+                  state.contact_radius / s.reduced_radius;
+    state.stiffness = (4.0 / 3.0) * s.effective_young * state.contact_radius;
+    return state;
+  }
+  state.radius_ratio = jkr_contact_radius_ratio(overlap / s.critical_overlap);
+  state.contact_radius = state.radius_ratio * s.equilibrium_radius;
+  state.force = s.pull_off_force * jkr_force_ratio(state.radius_ratio);
+  state.stiffness = (4.0 / 3.0) * s.effective_young * state.contact_radius;
+  return state;
+}
+
+double jkr_equilibrium_overlap(const JkrScales& s) { return (2.0 / 3.0) * kCubeRootSix * s.critical_overlap; }
+
+double jkr_equilibrium_stiffness(const JkrScales& s) {
+  if (!s.adhesive()) return 0.0;
+  // dF/dâ = 4F_C(3â² − 1.5â^{1/2}) = 6F_C and dδ/dâ = δ_C 6^{1/3} (4 − 2/3) at â = 1.
+  return 6.0 * s.pull_off_force / (s.critical_overlap * kCubeRootSix * (10.0 / 3.0));
+}
+
+double restitution_damping_alpha(double e) {
+  if (!(e > 0.0 && e <= 1.0)) reject("restitution coefficient e0", e, "must lie in (0, 1]");
+  return 1.2728 + e * (-4.2783 + e * (11.087 + e * (-22.348 + e * (27.467 + e * (-18.022 + e * 4.8218)))));
+}
+
+double normal_damping_coefficient(double alpha, double effective_mass, double normal_stiffness) {
+  return alpha * std::sqrt(2.0 * effective_mass * normal_stiffness);
+}
+
+double hertz_contact_duration(double effective_mass, double reduced_radius, double effective_young,
+                              double impact_speed) {
+  // T = 2 δ*/V ∫₀¹ dx/√(1 − x^{5/2}) with δ* = (15 m* V² / (16 E R^{1/2}))^{2/5};
+  // ∫₀¹ (1 − x^p)^{-1/2} dx = Γ(1 + 1/p) Γ(1/2) / Γ(1/p + 1/2) = 1.4716 for p = 5/2.
+  const double integral = std::tgamma(1.4) * std::sqrt(std::numbers::pi) / std::tgamma(0.9);
+  const double max_overlap = std::pow(15.0 * effective_mass * impact_speed * impact_speed /
+                                          (16.0 * effective_young * std::sqrt(reduced_radius)),
+                                      0.4);
+  return 2.0 * integral * max_overlap / impact_speed;
+}
+
+}  // namespace agglo::dem
