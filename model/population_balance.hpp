@@ -135,6 +135,16 @@ using OutputCallback = std::function<void(const PopulationState&)>;
 // Called after every accepted step; return false to stop (e.g. on SIGINT, then checkpoint).
 using ProgressCallback = std::function<bool(const IntegrationProgress&)>;
 
+// The additive Runge-Kutta tableau of the default scheme (exposed so tests can check its order
+// conditions): explicit a_e (strictly lower), implicit a_i (ESDIRK), shared b, embedded b_hat, c.
+struct AdditiveTableau {
+  std::size_t stages = 0;
+  int order = 0, embedded_order = 0;
+  std::vector<std::vector<double>> explicit_a, implicit_a;
+  std::vector<double> b, b_hat, c;
+};
+const AdditiveTableau& ark436l2sa_tableau();
+
 class PopulationBalanceSolver {
  public:
   explicit PopulationBalanceSolver(PopulationBalanceProblem problem, FftPlanning planning = FftPlanning::measure);
