@@ -1,0 +1,155 @@
+#include "dem/events.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace agglo::dem {
+
+namespace {
+std::uint64_t key_of(std::uint32_t i, std::uint32_t j) { return (static_cast<std::uint64_t>(i) << 32) | j; }
+bool same_double(double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); }
+}  // namespace
+
+void EventOptions::validate() const {
+  if (!(critical_contact_time > 0.0) || !std::isfinite(critical_contact_time)) {
+    std::ostringstream m;
+    m << "critical contact time tau_C = " << critical_contact_time << " is not allowed: must be > 0";
+    throw std::invalid_argument(m.str());
+  }
+  if (!(collision_window >= 0.0) || !std::isfinite(collision_window)) {
+    std::ostringstream m;
+    m << "collision window = " << collision_window << " is not allowed: must be >= 0";
+    throw std::invalid_argument(m.str());
+  }
+}
+
+std::string to_string(CollisionOutcome o) {
+  switch (o) {
+    case CollisionOutcome::pending: return "pending";
+    case CollisionOutcome::sticking: return "sticking";
+    case CollisionOutcome::rebound: return "rebound";
+  }
+  return "?";
+}
+
+std::string to_string(BreakageMechanism m) { return m == BreakageMechanism::collision ? "collision" : "shear"; }
+
+bool CollisionEvent::operator==(const CollisionEvent& o) const {
+  return time == o.time && particle_i == o.particle_i && particle_j == o.particle_j && size_i == o.size_i &&
+         size_j == o.size_j && impact_normal_velocity == o.impact_normal_velocity && outcome == o.outcome &&
+         same_double(contact_duration, o.contact_duration) && contact_point == o.contact_point && same_double(q, o.q);
+}
+
+bool BreakageEvent::operator==(const BreakageEvent& o) const {
+  return time == o.time && particle_i == o.particle_i && particle_j == o.particle_j &&
+         bond_formed_at == o.bond_formed_at && size_before == o.size_before && fragment_i == o.fragment_i &&
+         fragment_j == o.fragment_j && mechanism == o.mechanism && last_hit_time == o.last_hit_time &&
+         contact_point == o.contact_point && same_double(q, o.q);
+}
+
+EventRecorder::EventRecorder(const EventOptions& options) : options_(options) { options.validate(); }
+
+void EventRecorder::record(const RawContactEvent& e, std::vector<std::size_t>* new_collisions,
+                           std::vector<std::size_t>* new_breakages) {
+  const std::uint64_t key = key_of(e.i, e.j);
+  auto open_at = [&](std::uint64_t k) {
+    return std::lower_bound(state_.open.begin(), state_.open.end(), k,
+                            [](const PendingContact& p, std::uint64_t v) { return p.key < v; });
+  };
+  if (e.kind == RawContactEvent::Kind::formed) {
+    if (e.internal) {
+      ++state_.counters.internal_contacts;
+      return;
+    }
+    CollisionEvent c;
+    c.time = e.time;
+    c.particle_i = e.i;
+    c.particle_j = e.j;
+    c.size_i = e.size_i;
+    c.size_j = e.size_j;
+    c.impact_normal_velocity = e.impact_normal_velocity;
+    c.contact_point = e.contact_point;
+    const std::uint64_t index = state_.collisions.size();
+    state_.collisions.push_back(c);
+    ++state_.counters.collisions;
+    state_.undecided.push_back(PendingContact{key, index});
+    auto it = open_at(key);
+    if (it != state_.open.end() && it->key == key) {
+      it->event = index;  // cannot happen for a consistent history; keep the newest
+    } else {
+      state_.open.insert(it, PendingContact{key, index});
+    }
+    if (new_collisions) new_collisions->push_back(index);
+    return;
+  }
+  // A contact broke.
+  ++state_.counters.bond_ruptures;
+  const double duration = e.time - e.formed_at;
+  auto it = open_at(key);
+  if (it != state_.open.end() && it->key == key) {
+    CollisionEvent& c = state_.collisions[it->event];
+    c.contact_duration = duration;
+    if (c.outcome == CollisionOutcome::pending) {
+      c.outcome = duration < options_.critical_contact_time ? CollisionOutcome::rebound : CollisionOutcome::sticking;
+      ++(c.outcome == CollisionOutcome::rebound ? state_.counters.rebounds : state_.counters.sticking);
+      const std::uint64_t index = it->event;
+      std::erase_if(state_.undecided, [&](const PendingContact& p) { return p.event == index; });
+    }
+    state_.open.erase(it);
+  }
+  if (e.splits && duration > options_.critical_contact_time) {
+    BreakageEvent b;
+    b.time = e.time;
+    b.particle_i = e.i;
+    b.particle_j = e.j;
+    b.bond_formed_at = e.formed_at;
+    b.size_before = e.size_before;
+    b.fragment_i = e.fragment_i;
+    b.fragment_j = e.fragment_j;
+    b.last_hit_time = e.last_hit_time;
+    b.contact_point = e.contact_point;
+    const bool hit = e.last_hit_time > e.formed_at && e.last_hit_time >= e.time - options_.collision_window;
+    b.mechanism = hit ? BreakageMechanism::collision : BreakageMechanism::shear;
+    ++state_.counters.breakages;
+    ++(hit ? state_.counters.collision_breakages : state_.counters.shear_breakages);
+    if (new_breakages) new_breakages->push_back(state_.breakages.size());
+    state_.breakages.push_back(b);
+  }
+}
+
+void EventRecorder::decide(double time) {
+  std::erase_if(state_.undecided, [&](const PendingContact& p) {
+    CollisionEvent& c = state_.collisions[p.event];
+    if (time - c.time < options_.critical_contact_time) return false;
+    c.outcome = CollisionOutcome::sticking;
+    ++state_.counters.sticking;
+    return true;
+  });
+}
+
+std::string EventRecorder::check_consistency() const {
+  const EventCounters& n = state_.counters;
+  std::ostringstream m;
+  if (n.collisions != n.sticking + n.rebounds + state_.undecided.size()) {
+    m << "N_C = " << n.collisions << " differs from N_S + N_R + undecided = " << n.sticking << " + " << n.rebounds
+      << " + " << state_.undecided.size() << "; ";
+  }
+  if (n.breakages != n.collision_breakages + n.shear_breakages) m << "N_B differs from N_B_collision + N_B_shear; ";
+  if (n.breakages > n.bond_ruptures) m << "more breakages than broken bonds; ";
+  if (n.collisions != state_.collisions.size()) m << "collision log length differs from N_C; ";
+  if (n.breakages != state_.breakages.size()) m << "breakage log length differs from N_B; ";
+  for (const auto& b : state_.breakages) {
+    if (!(b.time - b.bond_formed_at > options_.critical_contact_time) || b.fragment_i == 0 || b.fragment_j == 0 ||
+        b.fragment_i + b.fragment_j > b.size_before) {
+      m << "breakage at t = " << b.time << " of bond " << b.particle_i << "-" << b.particle_j
+        << " is inconsistent (bond age " << b.time - b.bond_formed_at << ", fragments " << b.fragment_i << " + "
+        << b.fragment_j << " of " << b.size_before << "); ";
+      break;
+    }
+  }
+  return m.str();
+}
+
+}  // namespace agglo::dem

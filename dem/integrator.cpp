@@ -1,0 +1,40 @@
+#include "dem/integrator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace agglo::dem {
+
+void TimeSteps::validate() const {
+  if (!(particle > 0.0) || !std::isfinite(particle)) {
+    std::ostringstream m;
+    m << "particle time step = " << particle << " is not allowed: must be > 0";
+    throw std::invalid_argument(m.str());
+  }
+  if (!(collision > 0.0) || !(collision <= particle)) {
+    std::ostringstream m;
+    m << "collision time step = " << collision << " is not allowed: must be > 0 and <= the particle time step "
+      << particle;
+    throw std::invalid_argument(m.str());
+  }
+  const double ratio = particle / collision;
+  if (std::abs(ratio - std::round(ratio)) > 1e-9 * ratio) {
+    std::ostringstream m;
+    m << "collision time step = " << collision << " is not allowed: the particle time step " << particle
+      << " must be an integer multiple of it (ratio " << ratio << ")";
+    throw std::invalid_argument(m.str());
+  }
+}
+
+int TimeSteps::substeps() const { return static_cast<int>(std::lround(particle / collision)); }
+
+double minimum_gap_along_segments(const Vec3& d0, const Vec3& w, double radius_sum) {
+  const double ww = w.squaredNorm();
+  double s = 0.0;
+  if (ww > 0.0) s = std::clamp(-d0.dot(w) / ww, 0.0, 1.0);
+  return (d0 + s * w).norm() - radius_sum;
+}
+
+}  // namespace agglo::dem

@@ -1,0 +1,55 @@
+#pragma once
+// Time integration of eq:eoma / eq:eomb with the paper's multiple time steps (Sec. 2.4).
+//
+// Scheme: velocity Verlet (kick-drift-kick) in which the linear drag and drag-torque terms of the
+// second half-kick are implicit:
+//     v_h   = v_n + dt/(2m) F_n
+//     x_n+1 = x_n + dt v_h
+//     forces at (x_n+1, v_h): contact F_C, fluid F^F(v) = F_L + beta (u - v)   (beta, u, F_L frozen)
+//     v_n+1 = [v_h + dt/(2m) (F_C + F_L + beta u)] / (1 + beta dt/(2m))
+//     F_n+1 = F_C + F_L + beta (u - v_n+1)
+// (and the same for Omega with I, M_C, beta_r = pi mu d^3 and omega/2). For pure drag this is the
+// trapezoidal rule, second order and A-stable, so the particle time step is not limited by tau_p.
+// Position-dependent (contact) forces see the standard second-order velocity Verlet; the damping
+// and friction of the contact law see the half-step velocity (as in LAMMPS' granular package).
+//
+// Multiple time steps: every particle advances with dt_P unless a pair it belongs to is "near",
+// in which case it and every particle connected to it through near pairs (a cluster) is rewound to
+// the start of the step and advanced with dt_C = dt_P / n_sub (n_sub integer). A pair is near if it
+// is in contact, or if the surface gap along the free dt_P trajectories (straight segments inside
+// one Verlet step) comes below PairInteraction::interaction_gap at any point of the step. Clusters
+// are then integrated with dt_C; if a cluster particle comes within interaction range of a particle
+// outside its cluster at any collision sub-step (the other one moving on its own trajectory), the two
+// are merged and the step of both is redone. The fluid field is frozen over dt_P (the flow updates
+// it every dt_F); it is sampled at the current position at every (sub-)step.
+#include <string>
+
+#include "dem/fluid_force.hpp"
+#include "dem/types.hpp"
+
+namespace agglo::dem {
+
+struct TimeSteps {
+  double particle = 2.5e-4;     // dt_P
+  double collision = 6.25e-6;   // dt_C; dt_P / dt_C must be an integer (within 1e-9)
+  // Throws std::invalid_argument naming "particle time step" or "collision time step".
+  void validate() const;
+  int substeps() const;  // dt_P / dt_C
+};
+
+// First half-kick: v + dt/(2m) F.
+inline Vec3 half_kick(const Vec3& v, const Vec3& force, double mass, double dt) { return v + (0.5 * dt / mass) * force; }
+
+// Second half-kick with implicit drag: returns v_n+1 for the half-step velocity v_h, the explicit
+// force (contact + lift) and the linear fluid drag (coefficient, target velocity).
+inline Vec3 implicit_half_kick(const Vec3& v_half, const Vec3& explicit_force, double drag_coefficient,
+                               const Vec3& drag_target, double mass, double dt) {
+  const double h = 0.5 * dt / mass;
+  return (v_half + h * (explicit_force + drag_coefficient * drag_target)) / (1.0 + h * drag_coefficient);
+}
+
+// Smallest surface gap between two spheres moving on straight segments over one step:
+// relative position d(s) = d0 + s (delta_j - delta_i), s in [0, 1]; gap = |d| - r_i - r_j.
+double minimum_gap_along_segments(const Vec3& d0, const Vec3& relative_displacement, double radius_sum);
+
+}  // namespace agglo::dem

@@ -1,0 +1,838 @@
+#include "dem/system.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+
+namespace agglo::dem {
+
+namespace {
+[[noreturn]] void reject(const std::string& name, double value, const std::string& allowed) {
+  std::ostringstream m;
+  m << name << " = " << value << " is not allowed: " << allowed;
+  throw std::invalid_argument(m.str());
+}
+
+bool uses_volume_fraction(const std::vector<std::string>& laws) {
+  return std::find(laws.begin(), laws.end(), "di-felice-drag") != laws.end();
+}
+
+template <class T>
+bool bitwise_equal(const std::vector<T>& a, const std::vector<T>& b) {
+  return a == b;
+}
+
+// Clusters above this size use the thread pool inside their own loops; smaller clusters run
+// concurrently, one per thread.
+constexpr std::size_t kLargeCluster = 512;
+}  // namespace
+
+void SystemParameters::validate() const {
+  PeriodicBox check(box_length);
+  time_steps.validate();
+  fluid.validate();
+  contact.validate();
+  events.validate();
+  if (!(volume_fraction_sampling_factor > 1.0)) {
+    reject("volume fraction sampling factor", volume_fraction_sampling_factor, "must be > 1");
+  }
+  if (!(neighbor_skin_factor > 0.0)) reject("neighbour skin factor", neighbor_skin_factor, "must be > 0");
+  if (threads < 1) reject("threads", threads, "must be >= 1");
+  if (std::abs(contact.fluid_viscosity - fluid.dynamic_viscosity()) > 1e-12 * fluid.dynamic_viscosity()) {
+    std::ostringstream m;
+    m << "contact fluid viscosity = " << contact.fluid_viscosity
+      << " is not allowed: must equal the fluid's dynamic viscosity " << fluid.dynamic_viscosity();
+    throw std::invalid_argument(m.str());
+  }
+  FluidForceModel model(fluid_forces, fluid);
+}
+
+bool same_history(const ContactHistory& a, const ContactHistory& b) {
+  return a.in_contact == b.in_contact && a.formed_at == b.formed_at &&
+         a.impact_normal_velocity == b.impact_normal_velocity && a.max_overlap == b.max_overlap &&
+         a.overlap == b.overlap && a.gap == b.gap && a.sliding_spring == b.sliding_spring &&
+         a.rolling_spring == b.rolling_spring && a.twisting_spring == b.twisting_spring && a.sliding == b.sliding &&
+         a.rolling == b.rolling && a.twisting == b.twisting;
+}
+
+bool SystemState::operator==(const SystemState& o) const {
+  if (!(time == o.time && step == o.step && particles == o.particles && contact_force == o.contact_force &&
+        contact_torque == o.contact_torque && fluid_force == o.fluid_force && fluid_torque == o.fluid_torque &&
+        fluid_impulse == o.fluid_impulse && impulse_duration == o.impulse_duration &&
+        volume_fraction == o.volume_fraction && last_hit_time == o.last_hit_time && events == o.events &&
+        fluid_forces_stale == o.fluid_forces_stale && contact_forces_valid == o.contact_forces_valid &&
+        contacts.size() == o.contacts.size())) {
+    return false;
+  }
+  for (std::size_t k = 0; k < contacts.size(); ++k) {
+    if (contacts[k].i != o.contacts[k].i || contacts[k].j != o.contacts[k].j ||
+        !same_history(contacts[k].history, o.contacts[k].history)) {
+      return false;
+    }
+  }
+  return true;
+}
+
+double equilibrium_centre_distance(const PairInteraction& pair, double ri, double rj) {
+  const PairScales s = pair.scales(ri, rj);
+  const double overlap = 2.0 / 3.0 * std::cbrt(6.0) * s.critical_overlap;
+  return ri + rj + s.min_gap - overlap;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+System::System(const SystemParameters& parameters)
+    : parameters_((parameters.validate(), parameters)),
+      box_(parameters.box_length),
+      pair_(parameters.contact),
+      fluid_model_(parameters.fluid_forces, parameters.fluid),
+      events_(parameters.events),
+      pool_(std::make_unique<ThreadPool>(parameters.threads)),
+      uses_volume_fraction_(uses_volume_fraction(parameters.fluid_forces)) {}
+
+std::size_t System::add_particle(const Vec3& x, const Vec3& v, const Vec3& omega, double radius, double density) {
+  const std::size_t i = particles_.add(box_.wrap(x), v, omega, radius, density);
+  contact_force_.push_back(Vec3::Zero());
+  contact_torque_.push_back(Vec3::Zero());
+  fluid_force_.push_back(Vec3::Zero());
+  fluid_torque_.push_back(Vec3::Zero());
+  fluid_impulse_.push_back(Vec3::Zero());
+  volume_fraction_.push_back(0.0);
+  last_hit_time_.push_back(-std::numeric_limits<double>::infinity());
+  fluid_forces_stale_ = true;
+  contact_forces_valid_ = false;
+  candidates_valid_ = false;
+  agglomerates_valid_ = false;
+  return i;
+}
+
+void System::add_particles(const Particles& p) {
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    add_particle(p.position[i], p.velocity[i], p.angular_velocity[i], p.radius[i], p.density[i]);
+  }
+}
+
+void System::add_bond(std::size_t i, std::size_t j, double formed_at) {
+  if (i == j || i >= size() || j >= size()) {
+    throw std::invalid_argument("add_bond: particles " + std::to_string(i) + " and " + std::to_string(j) +
+                                " are not two distinct existing particles");
+  }
+  if (i > j) std::swap(i, j);
+  const Vec3 d = box_.separation(particles_.position[i], particles_.position[j]);
+  const double gap = d.norm() - particles_.radius[i] - particles_.radius[j];
+  const PairScales s = pair_.scales(particles_.radius[i], particles_.radius[j]);
+  if (gap > s.min_gap) {
+    std::ostringstream m;
+    m << "add_bond: the surface gap of particles " << i << " and " << j << " is " << gap
+      << ", above the contact gap h_min = " << s.min_gap;
+    throw std::invalid_argument(m.str());
+  }
+  ContactHistory h;
+  h.in_contact = true;
+  h.formed_at = formed_at;
+  h.gap = gap;
+  h.overlap = s.min_gap - gap;
+  h.max_overlap = h.overlap;
+  histories_[key(i, j)] = h;
+  contact_forces_valid_ = false;
+  candidates_valid_ = false;
+  agglomerates_valid_ = false;
+}
+
+void System::set_fluid_field(std::shared_ptr<const FluidField> field, FluidUpdate update) {
+  field_ = std::move(field);
+  if (update == FluidUpdate::changed) fluid_forces_stale_ = true;
+}
+
+FluidSample System::sample_fluid(const Vec3& x) const {
+  if (!field_) return FluidSample{};
+  return field_->sample(box_.wrap(x));
+}
+
+FluidForceInput System::fluid_input(std::size_t i, const Vec3& x, const Vec3& v, const Vec3& omega) const {
+  return FluidForceInput{v, omega, particles_.radius[i], volume_fraction_[i], sample_fluid(x)};
+}
+
+void System::refresh_fluid_forces() {
+  if (!fluid_forces_stale_) return;
+  if (uses_volume_fraction_) {
+    volume_fraction_ = local_volume_fraction(particles_, box_, parameters_.volume_fraction_sampling_factor, pool_.get());
+  }
+  pool_->parallel_for(size(), [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) {
+      const FluidForceTerms t = fluid_model_.evaluate(
+          fluid_input(i, particles_.position[i], particles_.velocity[i], particles_.angular_velocity[i]));
+      fluid_force_[i] = t.total_force(particles_.velocity[i]);
+      fluid_torque_[i] = t.total_torque(particles_.angular_velocity[i]);
+    }
+  });
+  fluid_forces_stale_ = false;
+}
+
+void System::initialise_contact_forces() {
+  // Forces at the current state without advancing any history (dt = 0 on copies).
+  std::fill(contact_force_.begin(), contact_force_.end(), Vec3::Zero());
+  std::fill(contact_torque_.begin(), contact_torque_.end(), Vec3::Zero());
+  std::vector<std::uint64_t> keys;
+  for (const auto& [k, h] : histories_) keys.push_back(k);
+  std::sort(keys.begin(), keys.end());
+  for (std::uint64_t k : keys) {
+    const std::size_t i = k >> 32, j = k & 0xffffffffu;
+    ContactHistory copy = histories_.at(k);
+    BodyKinematics a{particles_.position[i], particles_.velocity[i], particles_.angular_velocity[i],
+                     particles_.radius[i], particles_.mass[i]};
+    BodyKinematics b{particles_.position[j], particles_.velocity[j], particles_.angular_velocity[j],
+                     particles_.radius[j], particles_.mass[j]};
+    PairForces f;
+    pair_.evaluate(a, b, box_.separation(a.position, b.position), copy, time_, 0.0, f);
+    contact_force_[i] += f.force_on_i;
+    contact_force_[j] -= f.force_on_i;
+    contact_torque_[i] += f.torque_on_i;
+    contact_torque_[j] += f.torque_on_j;
+  }
+  contact_forces_valid_ = true;
+}
+
+void System::rebuild_candidates(double skin) {
+  skin_ = skin;
+  const double r_max = particles_.max_radius();
+  // interaction_gap grows with both radii (h_max ∝ R, delta_C ∝ R^(1/3)), so r_max bounds it.
+  const double widest = 2.0 * r_max + pair_.interaction_gap(r_max, r_max) + skin_;
+  if (widest > 0.5 * box_.length()) {
+    std::ostringstream m;
+    m << "the DEM neighbour range " << widest << " (2 r_max + interaction gap + skin) exceeds half the box length "
+      << 0.5 * box_.length() << ": the box is too small for these particles";
+    throw std::invalid_argument(m.str());
+  }
+  CellList cells;
+  cells.build(particles_.position, box_, widest);
+  const auto& r = particles_.radius;
+  const auto pairs = cells.pairs_if(pool_.get(), [&](std::size_t i, std::size_t j, const Vec3&, double d2) {
+    const double reach = r[i] + r[j] + pair_.interaction_gap(r[i], r[j]) + skin_;
+    return d2 < reach * reach;
+  });
+  candidates_.resize(pairs.size());
+  for (std::size_t p = 0; p < pairs.size(); ++p) {
+    candidates_[p] = Candidate{pairs[p].i, pairs[p].j, pair_.interaction_gap(r[pairs[p].i], r[pairs[p].j])};
+  }
+  // Pairs with a history must stay visible whatever the skin (they are within range by construction).
+  reference_position_ = particles_.position;
+  candidates_valid_ = true;
+  ++last_step_.neighbor_rebuilds;
+}
+
+void System::ensure_candidates(const std::vector<Vec3>& displacement) {
+  double largest_step = 0.0;
+  for (const Vec3& d : displacement) largest_step = std::max(largest_step, d.norm());
+  const double wanted_skin = std::max(parameters_.neighbor_skin_factor * particles_.max_radius(), 4.0 * largest_step);
+  if (!candidates_valid_ || skin_ < 2.0 * largest_step) {
+    rebuild_candidates(wanted_skin);
+    return;
+  }
+  double worst = 0.0;
+  for (std::size_t i = 0; i < size(); ++i) {
+    worst = std::max(worst, box_.separation(reference_position_[i], particles_.position[i]).norm() +
+                                displacement[i].norm());
+  }
+  if (worst > 0.5 * skin_) rebuild_candidates(wanted_skin);
+}
+
+// ---------------------------------------------------------------------------------------------
+
+struct System::ClusterResult {
+  std::vector<std::uint32_t> members;  // sorted
+  std::vector<std::size_t> pairs;      // indices into candidates_
+  std::vector<Vec3> x, v, omega, contact_force, contact_torque, fluid_force, fluid_torque, impulse;
+  std::vector<Vec3> trajectory;  // substep k (1..n) of member a at [(k-1) n_members + a], unwrapped
+  std::vector<double> last_hit;
+  std::vector<ContactHistory> history;
+  std::vector<char> has_history;
+  std::vector<RawContactEvent> events;
+};
+
+void System::integrate_cluster(const std::vector<std::uint32_t>& members, const std::vector<std::size_t>& pairs,
+                               ClusterResult& out, ThreadPool* pool) const {
+  const std::size_t n = members.size();
+  const std::size_t np = pairs.size();
+  const int substeps = parameters_.time_steps.substeps();
+  const double dtc = parameters_.time_steps.particle / substeps;
+  auto run = [&](std::size_t count, const std::function<void(std::size_t, std::size_t)>& body) {
+    if (pool) {
+      pool->parallel_for(count, body);
+    } else {
+      body(0, count);
+    }
+  };
+  out.members = members;
+  out.pairs = pairs;
+  out.x.resize(n);
+  out.v.resize(n);
+  out.omega.resize(n);
+  out.contact_force.resize(n);
+  out.contact_torque.resize(n);
+  out.fluid_force.resize(n);
+  out.fluid_torque.resize(n);
+  out.impulse.assign(n, Vec3::Zero());
+  out.last_hit.resize(n);
+  out.trajectory.resize(n * static_cast<std::size_t>(substeps));
+  out.events.clear();
+  for (std::size_t a = 0; a < n; ++a) {
+    const std::uint32_t i = members[a];
+    out.x[a] = particles_.position[i];
+    out.v[a] = particles_.velocity[i];
+    out.omega[a] = particles_.angular_velocity[i];
+    out.contact_force[a] = contact_force_[i];
+    out.contact_torque[a] = contact_torque_[i];
+    out.fluid_force[a] = fluid_force_[i];
+    out.fluid_torque[a] = fluid_torque_[i];
+    out.last_hit[a] = last_hit_time_[i];
+  }
+  auto local = [&](std::uint32_t i) {
+    return static_cast<std::size_t>(std::lower_bound(members.begin(), members.end(), i) - members.begin());
+  };
+  std::vector<std::size_t> pa(np), pb(np);
+  std::vector<double> radius_sum(np), reach_gap(np);
+  out.history.assign(np, ContactHistory{});
+  out.has_history.assign(np, 0);
+  for (std::size_t p = 0; p < np; ++p) {
+    const Candidate& c = candidates_[pairs[p]];
+    pa[p] = local(c.i);
+    pb[p] = local(c.j);
+    radius_sum[p] = particles_.radius[c.i] + particles_.radius[c.j];
+    reach_gap[p] = c.interaction_gap;
+    const auto it = histories_.find(key(c.i, c.j));
+    if (it != histories_.end()) {
+      out.history[p] = it->second;
+      out.has_history[p] = 1;
+    }
+  }
+  // Pairs of each member in pair order, for a deterministic force sum.
+  std::vector<std::size_t> start(n + 1, 0), incident(2 * np);
+  for (std::size_t p = 0; p < np; ++p) {
+    ++start[pa[p] + 1];
+    ++start[pb[p] + 1];
+  }
+  for (std::size_t a = 0; a < n; ++a) start[a + 1] += start[a];
+  {
+    std::vector<std::size_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t p = 0; p < np; ++p) {
+      incident[fill[pa[p]]++] = p;
+      incident[fill[pb[p]]++] = p;
+    }
+  }
+  std::vector<Vec3> v_half(n), omega_half(n);
+  std::vector<PairForces> pair_force(np);
+  std::vector<PairEvent> pair_event(np);
+  std::vector<char> was_in_contact(np);
+  std::vector<double> formed_before(np);
+  std::vector<Vec3> pair_vector(np);
+  for (int k = 1; k <= substeps; ++k) {
+    const double t = k == substeps ? time_ + parameters_.time_steps.particle : time_ + k * dtc;
+    run(n, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t a = begin; a < end; ++a) {
+        const std::uint32_t i = members[a];
+        v_half[a] = half_kick(out.v[a], out.contact_force[a] + out.fluid_force[a], particles_.mass[i], dtc);
+        omega_half[a] = half_kick(out.omega[a], out.contact_torque[a] + out.fluid_torque[a], particles_.inertia[i], dtc);
+        out.x[a] += dtc * v_half[a];
+      }
+    });
+    run(np, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t p = begin; p < end; ++p) {
+        ContactHistory& h = out.history[p];
+        was_in_contact[p] = out.has_history[p] && h.in_contact;
+        formed_before[p] = h.formed_at;
+        pair_event[p] = PairEvent::none;
+        pair_force[p] = PairForces{};
+        const std::size_t a = pa[p], b = pb[p];
+        const Vec3 d = box_.minimum_image(out.x[b] - out.x[a]);
+        pair_vector[p] = d;
+        const double gap = d.norm() - radius_sum[p];
+        if (!out.has_history[p] && gap >= reach_gap[p]) continue;
+        if (!out.has_history[p]) {
+          h = ContactHistory{};
+          out.has_history[p] = 1;
+        }
+        const std::uint32_t i = members[a], j = members[b];
+        const BodyKinematics bi{out.x[a], v_half[a], omega_half[a], particles_.radius[i], particles_.mass[i]};
+        const BodyKinematics bj{out.x[b], v_half[b], omega_half[b], particles_.radius[j], particles_.mass[j]};
+        pair_event[p] = pair_.evaluate(bi, bj, d, h, t, dtc, pair_force[p]);
+        if (!h.in_contact && gap > reach_gap[p]) out.has_history[p] = 0;
+      }
+    });
+    run(n, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t a = begin; a < end; ++a) {
+        Vec3 f = Vec3::Zero(), m = Vec3::Zero();
+        for (std::size_t e = start[a]; e < start[a + 1]; ++e) {
+          const std::size_t p = incident[e];
+          if (pa[p] == a) {
+            f += pair_force[p].force_on_i;
+            m += pair_force[p].torque_on_i;
+          } else {
+            f -= pair_force[p].force_on_i;
+            m += pair_force[p].torque_on_j;
+          }
+        }
+        const std::uint32_t i = members[a];
+        const FluidForceTerms terms = fluid_model_.evaluate(fluid_input(i, out.x[a], v_half[a], omega_half[a]));
+        const double mass = particles_.mass[i], inertia = particles_.inertia[i];
+        out.v[a] = implicit_half_kick(v_half[a], f + terms.force, terms.drag_coefficient, terms.drag_velocity, mass, dtc);
+        out.omega[a] = implicit_half_kick(omega_half[a], m + terms.torque, terms.rotation_coefficient,
+                                          terms.rotation_target, inertia, dtc);
+        const Vec3 fluid_force = terms.total_force(out.v[a]);
+        out.impulse[a] += (0.5 * dtc) * (out.fluid_force[a] + fluid_force);
+        out.fluid_force[a] = fluid_force;
+        out.fluid_torque[a] = terms.total_torque(out.omega[a]);
+        out.contact_force[a] = f;
+        out.contact_torque[a] = m;
+        out.trajectory[static_cast<std::size_t>(k - 1) * n + a] = out.x[a];
+      }
+    });
+    bool any_event = false;
+    for (std::size_t p = 0; p < np && !any_event; ++p) any_event = pair_event[p] != PairEvent::none;
+    if (!any_event) continue;
+    // The bond graph of the cluster before and after this sub-step. Every agglomerate lies inside
+    // one cluster (its bonds are near pairs), so these are the true agglomerates.
+    UnionFind before(n), after(n);
+    for (std::size_t p = 0; p < np; ++p) {
+      if (was_in_contact[p]) before.unite(pa[p], pb[p]);
+      if (out.has_history[p] && out.history[p].in_contact) after.unite(pa[p], pb[p]);
+    }
+    auto contact_point = [&](std::size_t p) {
+      const double ri = particles_.radius[members[pa[p]]];
+      return box_.wrap(Vec3(out.x[pa[p]] + pair_vector[p] * (ri / radius_sum[p])));
+    };
+    std::vector<std::size_t> hit;
+    for (std::size_t p = 0; p < np; ++p) {
+      if (pair_event[p] != PairEvent::collision) continue;
+      RawContactEvent e;
+      e.kind = RawContactEvent::Kind::formed;
+      e.time = t;
+      e.i = members[pa[p]];
+      e.j = members[pb[p]];
+      e.contact_point = contact_point(p);
+      e.impact_normal_velocity = out.history[p].impact_normal_velocity;
+      e.internal = before.find(pa[p]) == before.find(pb[p]);
+      e.size_i = static_cast<std::uint32_t>(before.size_of(pa[p]));
+      e.size_j = static_cast<std::uint32_t>(before.size_of(pb[p]));
+      out.events.push_back(e);
+      if (!e.internal) {
+        hit.push_back(pa[p]);
+        hit.push_back(pb[p]);
+      }
+    }
+    for (std::size_t a : hit) out.last_hit[a] = t;
+    bool any_break = false;
+    for (std::size_t p = 0; p < np && !any_break; ++p) any_break = pair_event[p] == PairEvent::contact_broken;
+    if (!any_break) continue;
+    std::vector<double> latest_hit(n, -std::numeric_limits<double>::infinity());
+    for (std::size_t a = 0; a < n; ++a) {
+      const std::size_t root = before.find(a);
+      latest_hit[root] = std::max(latest_hit[root], out.last_hit[a]);
+    }
+    std::vector<std::pair<std::size_t, std::size_t>> split_counted;
+    for (std::size_t p = 0; p < np; ++p) {
+      if (pair_event[p] != PairEvent::contact_broken) continue;
+      RawContactEvent e;
+      e.kind = RawContactEvent::Kind::broken;
+      e.time = t;
+      e.i = members[pa[p]];
+      e.j = members[pb[p]];
+      e.contact_point = contact_point(p);
+      e.formed_at = formed_before[p];
+      const std::size_t ra = after.find(pa[p]), rb = after.find(pb[p]);
+      if (ra != rb) {
+        const std::pair<std::size_t, std::size_t> split(std::min(ra, rb), std::max(ra, rb));
+        if (std::find(split_counted.begin(), split_counted.end(), split) == split_counted.end()) {
+          e.splits = true;
+          split_counted.push_back(split);
+        }
+      }
+      e.size_before = static_cast<std::uint32_t>(before.size_of(pa[p]));
+      e.fragment_i = static_cast<std::uint32_t>(after.size_of(pa[p]));
+      e.fragment_j = static_cast<std::uint32_t>(after.size_of(pb[p]));
+      e.last_hit_time = latest_hit[before.find(pa[p])];
+      out.events.push_back(e);
+    }
+  }
+}
+
+void System::advance_free(const std::vector<std::uint32_t>& free, const std::vector<Vec3>& displacement) {
+  const double dt = parameters_.time_steps.particle;
+  pool_->parallel_for(free.size(), [&](std::size_t begin, std::size_t end) {
+    std::vector<Vec3> x_new(end - begin), v_half(end - begin), omega_half(end - begin);
+    for (std::size_t q = begin; q < end; ++q) {
+      const std::uint32_t i = free[q];
+      v_half[q - begin] = half_kick(particles_.velocity[i], contact_force_[i] + fluid_force_[i], particles_.mass[i], dt);
+      omega_half[q - begin] = half_kick(particles_.angular_velocity[i], contact_torque_[i] + fluid_torque_[i],
+                                        particles_.inertia[i], dt);
+      x_new[q - begin] = box_.wrap(Vec3(particles_.position[i] + displacement[i]));
+    }
+    std::vector<FluidSample> fluid;
+    if (field_) {
+      field_->sample(x_new, fluid);
+    } else {
+      fluid.assign(x_new.size(), FluidSample{});
+    }
+    for (std::size_t q = begin; q < end; ++q) {
+      const std::uint32_t i = free[q];
+      const std::size_t s = q - begin;
+      const FluidForceTerms terms = fluid_model_.evaluate(
+          FluidForceInput{v_half[s], omega_half[s], particles_.radius[i], volume_fraction_[i], fluid[s]});
+      const Vec3 v = implicit_half_kick(v_half[s], terms.force, terms.drag_coefficient, terms.drag_velocity,
+                                        particles_.mass[i], dt);
+      const Vec3 omega = implicit_half_kick(omega_half[s], terms.torque, terms.rotation_coefficient,
+                                            terms.rotation_target, particles_.inertia[i], dt);
+      const Vec3 fluid_force = terms.total_force(v);
+      fluid_impulse_[i] += (0.5 * dt) * (fluid_force_[i] + fluid_force);
+      particles_.position[i] = x_new[s];
+      particles_.velocity[i] = v;
+      particles_.angular_velocity[i] = omega;
+      fluid_force_[i] = fluid_force;
+      fluid_torque_[i] = terms.total_torque(omega);
+      contact_force_[i] = Vec3::Zero();
+      contact_torque_[i] = Vec3::Zero();
+    }
+  });
+}
+
+void System::advance() {
+  last_step_ = StepStatistics{};
+  const std::size_t n = size();
+  const double dt = parameters_.time_steps.particle;
+  const int substeps = parameters_.time_steps.substeps();
+  refresh_fluid_forces();
+  if (!contact_forces_valid_) initialise_contact_forces();
+
+  std::vector<Vec3> displacement(n);
+  pool_->parallel_for(n, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) {
+      displacement[i] =
+          dt * half_kick(particles_.velocity[i], contact_force_[i] + fluid_force_[i], particles_.mass[i], dt);
+    }
+  });
+  if (n >= 2) ensure_candidates(displacement);
+
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> merges;  // pairs found to interact across clusters
+  std::vector<ClusterResult> results;
+  std::vector<std::int64_t> cluster_of(n, -1);
+  for (;;) {
+    // Near pairs: in contact, or within interaction range somewhere along the free step.
+    std::vector<char> near(candidates_.size(), 0);
+    pool_->parallel_for(candidates_.size(), [&](std::size_t begin, std::size_t end) {
+      for (std::size_t p = begin; p < end; ++p) {
+        const Candidate& c = candidates_[p];
+        const auto it = histories_.find(key(c.i, c.j));
+        if (it != histories_.end() && it->second.in_contact) {
+          near[p] = 1;
+          continue;
+        }
+        const Vec3 d0 = box_.separation(particles_.position[c.i], particles_.position[c.j]);
+        const double gap = minimum_gap_along_segments(d0, displacement[c.j] - displacement[c.i],
+                                                      particles_.radius[c.i] + particles_.radius[c.j]);
+        near[p] = gap < c.interaction_gap;
+      }
+    });
+    UnionFind sets(n);
+    std::vector<char> in_cluster(n, 0);
+    for (std::size_t p = 0; p < candidates_.size(); ++p) {
+      if (!near[p]) continue;
+      sets.unite(candidates_[p].i, candidates_[p].j);
+      in_cluster[candidates_[p].i] = in_cluster[candidates_[p].j] = 1;
+      ++last_step_.near_pairs;
+    }
+    for (const auto& [a, b] : merges) {
+      sets.unite(a, b);
+      in_cluster[a] = in_cluster[b] = 1;
+    }
+    // Clusters numbered by their smallest particle.
+    std::fill(cluster_of.begin(), cluster_of.end(), -1);
+    std::vector<std::vector<std::uint32_t>> members;
+    std::vector<std::int64_t> cluster_of_root(n, -1);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!in_cluster[i]) continue;
+      const std::size_t root = sets.find(i);
+      if (cluster_of_root[root] < 0) {
+        cluster_of_root[root] = static_cast<std::int64_t>(members.size());
+        members.emplace_back();
+      }
+      cluster_of[i] = cluster_of_root[root];
+      members[static_cast<std::size_t>(cluster_of[i])].push_back(static_cast<std::uint32_t>(i));
+    }
+    std::vector<std::vector<std::size_t>> cluster_pairs(members.size());
+    for (std::size_t p = 0; p < candidates_.size(); ++p) {
+      const auto ci = cluster_of[candidates_[p].i];
+      if (ci >= 0 && ci == cluster_of[candidates_[p].j]) cluster_pairs[static_cast<std::size_t>(ci)].push_back(p);
+    }
+    results.assign(members.size(), ClusterResult{});
+    std::vector<std::size_t> small;
+    for (std::size_t c = 0; c < members.size(); ++c) {
+      if (members[c].size() >= kLargeCluster) {
+        integrate_cluster(members[c], cluster_pairs[c], results[c], pool_.get());
+      } else {
+        small.push_back(c);
+      }
+    }
+    pool_->parallel_for(small.size(), [&](std::size_t begin, std::size_t end) {
+      for (std::size_t q = begin; q < end; ++q) {
+        integrate_cluster(members[small[q]], cluster_pairs[small[q]], results[small[q]], nullptr);
+      }
+    });
+    last_step_.clusters = members.size();
+
+    // Did any particle leave the region the candidate list covers?
+    bool outside = false;
+    for (const auto& r : results) {
+      for (std::size_t k = 0; k < r.trajectory.size() && !outside; ++k) {
+        const std::uint32_t i = r.members[k % r.members.size()];
+        outside = box_.separation(reference_position_[i], r.trajectory[k]).norm() > 0.5 * skin_;
+      }
+    }
+    for (std::size_t i = 0; i < n && !outside; ++i) {
+      if (cluster_of[i] < 0) {
+        outside = box_.separation(reference_position_[i], Vec3(particles_.position[i] + displacement[i])).norm() >
+                  0.5 * skin_;
+      }
+    }
+    if (outside) {
+      rebuild_candidates(2.0 * skin_);
+      continue;
+    }
+    // Does a cluster particle come within range of a particle outside its cluster at a sub-step?
+    auto position_at = [&](std::uint32_t i, int k) -> Vec3 {
+      const auto c = cluster_of[i];
+      if (c < 0) return particles_.position[i] + (static_cast<double>(k) / substeps) * displacement[i];
+      const ClusterResult& r = results[static_cast<std::size_t>(c)];
+      const std::size_t a =
+          static_cast<std::size_t>(std::lower_bound(r.members.begin(), r.members.end(), i) - r.members.begin());
+      return r.trajectory[static_cast<std::size_t>(k - 1) * r.members.size() + a];
+    };
+    std::vector<char> conflict(candidates_.size(), 0);
+    pool_->parallel_for(candidates_.size(), [&](std::size_t begin, std::size_t end) {
+      for (std::size_t p = begin; p < end; ++p) {
+        const Candidate& c = candidates_[p];
+        if (cluster_of[c.i] == cluster_of[c.j] || (cluster_of[c.i] < 0 && cluster_of[c.j] < 0)) continue;
+        const double radius_sum = particles_.radius[c.i] + particles_.radius[c.j];
+        for (int k = 1; k <= substeps; ++k) {
+          if (box_.separation(position_at(c.i, k), position_at(c.j, k)).norm() - radius_sum < c.interaction_gap) {
+            conflict[p] = 1;
+            break;
+          }
+        }
+      }
+    });
+    bool any_conflict = false;
+    for (std::size_t p = 0; p < candidates_.size(); ++p) {
+      if (conflict[p]) {
+        merges.emplace_back(candidates_[p].i, candidates_[p].j);
+        any_conflict = true;
+      }
+    }
+    if (!any_conflict) break;
+    ++last_step_.redo_passes;
+  }
+
+  // Commit: free particles, then clusters.
+  std::vector<std::uint32_t> free;
+  free.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (cluster_of[i] < 0) free.push_back(static_cast<std::uint32_t>(i));
+  }
+  advance_free(free, displacement);
+  last_step_.free_particles = free.size();
+  last_step_.candidate_pairs = candidates_.size();
+  std::vector<RawContactEvent> raw;
+  for (const ClusterResult& r : results) {
+    last_step_.cluster_particles += r.members.size();
+    for (std::size_t a = 0; a < r.members.size(); ++a) {
+      const std::uint32_t i = r.members[a];
+      particles_.position[i] = box_.wrap(r.x[a]);
+      particles_.velocity[i] = r.v[a];
+      particles_.angular_velocity[i] = r.omega[a];
+      contact_force_[i] = r.contact_force[a];
+      contact_torque_[i] = r.contact_torque[a];
+      fluid_force_[i] = r.fluid_force[a];
+      fluid_torque_[i] = r.fluid_torque[a];
+      fluid_impulse_[i] += r.impulse[a];
+      last_hit_time_[i] = r.last_hit[a];
+    }
+    for (std::size_t p = 0; p < r.pairs.size(); ++p) {
+      const Candidate& c = candidates_[r.pairs[p]];
+      if (r.has_history[p]) {
+        histories_[key(c.i, c.j)] = r.history[p];
+      } else {
+        histories_.erase(key(c.i, c.j));
+      }
+    }
+    raw.insert(raw.end(), r.events.begin(), r.events.end());
+  }
+  time_ += dt;
+  ++step_;
+  impulse_duration_ += dt;
+  agglomerates_valid_ = false;
+  std::stable_sort(raw.begin(), raw.end(), [](const RawContactEvent& a, const RawContactEvent& b) {
+    if (a.time != b.time) return a.time < b.time;
+    return a.kind < b.kind;  // collisions of a sub-step before its breaks, as integrate_cluster saw them
+  });
+  std::vector<std::size_t> new_collisions, new_breakages;
+  for (const auto& e : raw) events_.record(e, &new_collisions, &new_breakages);
+  for (std::size_t k : new_collisions) fill_q(events_.collisions()[k]);
+  for (std::size_t k : new_breakages) fill_q(events_.breakages()[k]);
+  events_.decide(time_);
+  check_sanity();
+}
+
+void System::advance_to(double end_time) {
+  const double dt = parameters_.time_steps.particle;
+  while (time_ < end_time - 0.5 * dt) advance();
+}
+
+void System::fill_q(CollisionEvent& e) const {
+  if (field_ && field_->provides_gradient()) e.q = q_criterion(field_->sample(e.contact_point).velocity_gradient);
+}
+
+void System::fill_q(BreakageEvent& e) const {
+  if (field_ && field_->provides_gradient()) e.q = q_criterion(field_->sample(e.contact_point).velocity_gradient);
+}
+
+void System::check_sanity() const {
+  for (std::size_t i = 0; i < size(); ++i) {
+    if (!particles_.position[i].allFinite() || !particles_.velocity[i].allFinite() ||
+        !particles_.angular_velocity[i].allFinite()) {
+      std::ostringstream m;
+      m << "DEM state of particle " << i << " is not finite at t = " << time_;
+      throw std::runtime_error(m.str());
+    }
+  }
+  for (const auto& [k, h] : histories_) {
+    const std::size_t i = k >> 32, j = k & 0xffffffffu;
+    const double limit = 0.5 * std::min(particles_.radius[i], particles_.radius[j]);
+    if (h.in_contact && !(h.overlap < limit)) {
+      std::ostringstream m;
+      m << "contact between particles " << i << " and " << j << " blew up at t = " << time_ << ": overlap "
+        << h.overlap << " exceeds half the smaller radius (the collision time step is too large?)";
+      throw std::runtime_error(m.str());
+    }
+  }
+}
+
+std::vector<Vec3> System::mean_fluid_force() const {
+  std::vector<Vec3> f(size(), Vec3::Zero());
+  if (impulse_duration_ > 0.0) {
+    for (std::size_t i = 0; i < size(); ++i) f[i] = fluid_impulse_[i] / impulse_duration_;
+  } else {
+    f = fluid_force_;
+  }
+  return f;
+}
+
+void System::reset_fluid_impulse() {
+  std::fill(fluid_impulse_.begin(), fluid_impulse_.end(), Vec3::Zero());
+  impulse_duration_ = 0.0;
+}
+
+std::size_t System::contact_count() const {
+  std::size_t c = 0;
+  for (const auto& [k, h] : histories_) c += h.in_contact;
+  return c;
+}
+
+std::vector<NeighborPair> System::bonds() const {
+  std::vector<NeighborPair> b;
+  for (const auto& [k, h] : histories_) {
+    if (h.in_contact) b.push_back(NeighborPair{static_cast<std::uint32_t>(k >> 32), static_cast<std::uint32_t>(k & 0xffffffffu)});
+  }
+  std::sort(b.begin(), b.end());
+  return b;
+}
+
+const ContactHistory* System::history(std::size_t i, std::size_t j) const {
+  if (i > j) std::swap(i, j);
+  const auto it = histories_.find(key(i, j));
+  return it == histories_.end() ? nullptr : &it->second;
+}
+
+const Agglomerates& System::agglomerates() const {
+  if (!agglomerates_valid_) {
+    agglomerates_ = find_agglomerates(particles_, box_, bonds());
+    agglomerates_valid_ = true;
+  }
+  return agglomerates_;
+}
+
+double System::linear_momentum_norm() const { return particles_.linear_momentum().norm(); }
+
+SystemState System::state() const {
+  SystemState s;
+  s.time = time_;
+  s.step = step_;
+  s.particles = particles_;
+  s.contact_force = contact_force_;
+  s.contact_torque = contact_torque_;
+  s.fluid_force = fluid_force_;
+  s.fluid_torque = fluid_torque_;
+  s.fluid_impulse = fluid_impulse_;
+  s.impulse_duration = impulse_duration_;
+  s.volume_fraction = volume_fraction_;
+  s.last_hit_time = last_hit_time_;
+  for (const auto& [k, h] : histories_) {
+    s.contacts.push_back(PairHistoryRecord{static_cast<std::uint32_t>(k >> 32), static_cast<std::uint32_t>(k & 0xffffffffu), h});
+  }
+  std::sort(s.contacts.begin(), s.contacts.end(), [](const PairHistoryRecord& a, const PairHistoryRecord& b) {
+    return a.i != b.i ? a.i < b.i : a.j < b.j;
+  });
+  s.events = events_.state();
+  s.fluid_forces_stale = fluid_forces_stale_;
+  s.contact_forces_valid = contact_forces_valid_;
+  return s;
+}
+
+void System::restore(const SystemState& s) {
+  const std::size_t n = s.particles.size();
+  auto check = [&](std::size_t got, const char* what) {
+    if (got != n) {
+      std::ostringstream m;
+      m << "DEM state: " << what << " has " << got << " entries for " << n << " particles";
+      throw std::invalid_argument(m.str());
+    }
+  };
+  check(s.particles.velocity.size(), "velocity");
+  check(s.particles.angular_velocity.size(), "angular velocity");
+  check(s.particles.radius.size(), "radius");
+  check(s.particles.density.size(), "density");
+  check(s.particles.mass.size(), "mass");
+  check(s.particles.inertia.size(), "inertia");
+  check(s.contact_force.size(), "contact force");
+  check(s.contact_torque.size(), "contact torque");
+  check(s.fluid_force.size(), "fluid force");
+  check(s.fluid_torque.size(), "fluid torque");
+  check(s.fluid_impulse.size(), "fluid impulse");
+  check(s.volume_fraction.size(), "volume fraction");
+  check(s.last_hit_time.size(), "last hit time");
+  for (const auto& c : s.contacts) {
+    if (c.i >= c.j || c.j >= n) throw std::invalid_argument("DEM state: a contact refers to particles out of range");
+  }
+  time_ = s.time;
+  step_ = s.step;
+  particles_ = s.particles;
+  contact_force_ = s.contact_force;
+  contact_torque_ = s.contact_torque;
+  fluid_force_ = s.fluid_force;
+  fluid_torque_ = s.fluid_torque;
+  fluid_impulse_ = s.fluid_impulse;
+  impulse_duration_ = s.impulse_duration;
+  volume_fraction_ = s.volume_fraction;
+  last_hit_time_ = s.last_hit_time;
+  histories_.clear();
+  for (const auto& c : s.contacts) histories_[key(c.i, c.j)] = c.history;
+  events_.restore(s.events);
+  fluid_forces_stale_ = s.fluid_forces_stale;
+  contact_forces_valid_ = s.contact_forces_valid;
+  candidates_valid_ = false;
+  agglomerates_valid_ = false;
+}
+
+}  // namespace agglo::dem

@@ -1,0 +1,193 @@
+#pragma once
+// dem::System: the DEM of the DNS-DEM (paper Sec. 2.2 and 2.4). Particles in the periodic box,
+// fluid forces from a FluidField, pair interactions from PairInteraction (dem/contact.hpp),
+// multiple time steps (dem/integrator.hpp), agglomerates (dem/agglomerate.hpp) and events
+// (dem/events.hpp). Everything dimensionless (DESIGN.md §2).
+//
+// Use:
+//   System dem(parameters);
+//   dem.add_particles(seed_monodisperse(...));
+//   dem.set_fluid_field(field);               // after every flow step (every dt_F)
+//   while (...) dem.advance();                 // one particle step dt_P
+//   dem.mean_fluid_force() ...                 // two-way coupling: F^F_n averaged since the last reset
+// Results are bit-identical for any thread count and after state() / restore().
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "dem/agglomerate.hpp"
+#include "dem/contact.hpp"
+#include "dem/events.hpp"
+#include "dem/fluid_field.hpp"
+#include "dem/fluid_force.hpp"
+#include "dem/integrator.hpp"
+#include "dem/neighbor.hpp"
+#include "dem/particles.hpp"
+#include "dem/particles_parallel.hpp"
+
+namespace agglo::dem {
+
+struct SystemParameters {
+  double box_length = 6.283185307179586;                        // L, box [0, L)^3
+  TimeSteps time_steps;                                         // dt_P = 2.5e-4, dt_C = 6.25e-6
+  FluidProperties fluid;                                        // nu = 0.001, rho_f = 1
+  std::vector<std::string> fluid_forces = paper_fluid_force_laws();  // keywords of dem/fluid_force.hpp
+  double volume_fraction_sampling_factor = 4.0;                 // sampling radius / r_p for phi (eq:di)
+  ContactParameters contact;                                    // dem/contact.hpp
+  EventOptions events;                                          // tau_C, collision window
+  double neighbor_skin_factor = 1.0;                            // Verlet skin of the candidate list / r_max
+  int threads = 1;                                              // force loops; results do not depend on it
+  void validate() const;  // std::invalid_argument naming the bad field
+};
+
+// Whether the field handed to set_fluid_field differs from the one the current forces were computed with.
+enum class FluidUpdate { changed, unchanged };
+
+struct PairHistoryRecord {
+  std::uint32_t i = 0, j = 0;  // i < j
+  ContactHistory history;
+};
+bool same_history(const ContactHistory& a, const ContactHistory& b);  // field-by-field, exact
+
+// The complete dynamic state (everything advance() reads), as plain data for checkpoints.
+struct SystemState {
+  double time = 0.0;
+  std::uint64_t step = 0;
+  Particles particles;
+  std::vector<Vec3> contact_force, contact_torque;  // F^C, M^C at the current time
+  std::vector<Vec3> fluid_force, fluid_torque;      // F^F, M^F at the current time
+  std::vector<Vec3> fluid_impulse;                  // integral of F^F dt since the last reset
+  double impulse_duration = 0.0;
+  std::vector<double> volume_fraction;              // phi used by eq:di (updated with the fluid field)
+  std::vector<double> last_hit_time;                // latest collision of each particle
+  std::vector<PairHistoryRecord> contacts;          // sorted by (i, j)
+  EventLogState events;
+  bool fluid_forces_stale = true;
+  bool contact_forces_valid = false;
+  bool operator==(const SystemState& other) const;  // exact (bitwise values)
+};
+
+struct StepStatistics {
+  std::size_t free_particles = 0;
+  std::size_t cluster_particles = 0;  // advanced with dt_C
+  std::size_t clusters = 0;
+  std::size_t redo_passes = 0;        // cluster integrations repeated because clusters had to merge
+  std::size_t neighbor_rebuilds = 0;  // candidate-list rebuilds in this step
+  std::size_t candidate_pairs = 0;
+  std::size_t near_pairs = 0;
+};
+
+class System {
+ public:
+  explicit System(const SystemParameters& parameters);
+
+  // ---- set-up ----
+  std::size_t add_particle(const Vec3& x, const Vec3& v, const Vec3& omega, double radius, double density);
+  void add_particles(const Particles& particles);
+  // Declares i and j bonded (in contact) since `formed_at`, e.g. a doublet placed at
+  // equilibrium_centre_distance. Throws std::invalid_argument if the surface gap exceeds h_min.
+  void add_bond(std::size_t i, std::size_t j, double formed_at);
+  // The fluid seen by the particles. Call after every flow step with FluidUpdate::changed; after a
+  // restore, re-attach the same field with FluidUpdate::unchanged. nullptr = fluid at rest.
+  // The field must be safe to sample concurrently (const calls).
+  void set_fluid_field(std::shared_ptr<const FluidField> field, FluidUpdate update = FluidUpdate::changed);
+
+  // ---- time stepping ----
+  void advance();                   // one particle step dt_P
+  void advance_to(double end_time);  // whole steps while time() < end_time - dt_P/2
+
+  // ---- access ----
+  const SystemParameters& parameters() const { return parameters_; }
+  const PairInteraction& pair_interaction() const { return pair_; }
+  const PeriodicBox& box() const { return box_; }
+  double time() const { return time_; }
+  std::uint64_t step() const { return step_; }
+  const Particles& particles() const { return particles_; }
+  std::size_t size() const { return particles_.size(); }
+  const std::vector<Vec3>& fluid_force() const { return fluid_force_; }    // F^F_n now
+  const std::vector<Vec3>& fluid_torque() const { return fluid_torque_; }  // M^F_n now
+  const std::vector<Vec3>& contact_force() const { return contact_force_; }
+  const std::vector<double>& volume_fraction() const { return volume_fraction_; }
+  // The fluid force on each particle averaged over the time since reset_fluid_impulse(): exactly the
+  // impulse the integrator applied (sum of dt/2 (F^F_start + F^F_end) over all (sub-)steps) divided
+  // by that time. The coupling spreads -mean_fluid_force() onto the grid once per flow step.
+  std::vector<Vec3> mean_fluid_force() const;
+  const std::vector<Vec3>& fluid_impulse() const { return fluid_impulse_; }
+  double impulse_duration() const { return impulse_duration_; }
+  void reset_fluid_impulse();
+  std::size_t contact_count() const;  // pairs in contact (bonds)
+  std::vector<NeighborPair> bonds() const;  // sorted
+  const ContactHistory* history(std::size_t i, std::size_t j) const;  // nullptr if none
+  const Agglomerates& agglomerates() const;  // up to date with the bonds
+  const EventRecorder& events() const { return events_; }
+  EventRecorder& events() { return events_; }
+  const StepStatistics& last_step() const { return last_step_; }
+  double linear_momentum_norm() const;
+  // Throws std::runtime_error naming the particles and the time if a state is not finite or a
+  // contact has blown up (overlap above half the smaller radius).
+  void check_sanity() const;
+
+  // ---- checkpoint ----
+  SystemState state() const;
+  void restore(const SystemState& state);  // throws std::invalid_argument if sizes do not match
+
+ private:
+  struct Candidate {
+    std::uint32_t i, j;
+    double interaction_gap;  // PairInteraction::interaction_gap(r_i, r_j)
+  };
+  struct ClusterResult;
+  static std::uint64_t key(std::size_t i, std::size_t j) { return (static_cast<std::uint64_t>(i) << 32) | j; }
+
+  void refresh_fluid_forces();
+  void initialise_contact_forces();
+  void ensure_candidates(const std::vector<Vec3>& displacement);
+  void rebuild_candidates(double skin);
+  void integrate_cluster(const std::vector<std::uint32_t>& members, const std::vector<std::size_t>& pairs,
+                         ClusterResult& out, ThreadPool* pool) const;
+  void advance_free(const std::vector<std::uint32_t>& free, const std::vector<Vec3>& displacement);
+  FluidForceInput fluid_input(std::size_t i, const Vec3& x, const Vec3& v, const Vec3& omega) const;
+  FluidSample sample_fluid(const Vec3& x) const;
+  void fill_q(CollisionEvent& e) const;
+  void fill_q(BreakageEvent& e) const;
+
+  SystemParameters parameters_;
+  PeriodicBox box_;
+  PairInteraction pair_;
+  FluidForceModel fluid_model_;
+  EventRecorder events_;
+  std::unique_ptr<ThreadPool> pool_;
+  std::shared_ptr<const FluidField> field_;
+
+  double time_ = 0.0;
+  std::uint64_t step_ = 0;
+  Particles particles_;
+  std::vector<Vec3> contact_force_, contact_torque_, fluid_force_, fluid_torque_;
+  std::vector<Vec3> fluid_impulse_;
+  double impulse_duration_ = 0.0;
+  std::vector<double> volume_fraction_;
+  std::vector<double> last_hit_time_;
+  std::unordered_map<std::uint64_t, ContactHistory> histories_;
+  bool fluid_forces_stale_ = true;
+  bool contact_forces_valid_ = false;
+  bool uses_volume_fraction_ = false;
+
+  // Candidate pairs (Verlet list); a cache that never changes results, so it is not checkpointed.
+  std::vector<Candidate> candidates_;
+  std::vector<Vec3> reference_position_;
+  double skin_ = 0.0;
+  bool candidates_valid_ = false;
+
+  mutable Agglomerates agglomerates_;
+  mutable bool agglomerates_valid_ = false;
+  StepStatistics last_step_;
+};
+
+// Centre distance of two bonded spheres at rest: zero JKR force (a-hat = 1, delta = (2/3) 6^(1/3)
+// delta_C, DESIGN.md §3) measured from the minimum gap h_min (dem/contact.hpp conventions).
+double equilibrium_centre_distance(const PairInteraction& pair, double ri, double rj);
+
+}  // namespace agglo::dem
