@@ -1,0 +1,338 @@
+#include "flow/field_io.hpp"
+
+#include <hdf5.h>
+#include <unistd.h>
+
+#include <cstdint>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace agglo::flow {
+
+namespace {
+constexpr const char* kFormat = "agglo-flow-state";
+constexpr int kVersion = 1;
+
+struct Handle {
+  hid_t id = -1;
+  herr_t (*close)(hid_t) = nullptr;
+  Handle(hid_t i, herr_t (*c)(hid_t)) : id(i), close(c) {}
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  ~Handle() {
+    if (id >= 0 && close != nullptr) close(id);
+  }
+  operator hid_t() const { return id; }
+};
+
+void check(herr_t status, const std::string& what) {
+  if (status < 0) throw std::runtime_error("HDF5: " + what + " failed");
+}
+hid_t checked(hid_t id, const std::string& what) {
+  if (id < 0) throw std::runtime_error("HDF5: " + what + " failed");
+  return id;
+}
+
+class QuietErrors {  // HDF5 prints its own error stack by default; we report ours instead
+ public:
+  QuietErrors() {
+    H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  }
+  ~QuietErrors() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
+
+ private:
+  H5E_auto2_t func_ = nullptr;
+  void* data_ = nullptr;
+};
+
+void attr_double(hid_t obj, const char* name, double v) {
+  Handle space(checked(H5Screate(H5S_SCALAR), "H5Screate"), H5Sclose);
+  Handle a(checked(H5Acreate2(obj, name, H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT), name), H5Aclose);
+  check(H5Awrite(a, H5T_NATIVE_DOUBLE, &v), name);
+}
+void attr_int64(hid_t obj, const char* name, std::int64_t v) {
+  Handle space(checked(H5Screate(H5S_SCALAR), "H5Screate"), H5Sclose);
+  Handle a(checked(H5Acreate2(obj, name, H5T_STD_I64LE, space, H5P_DEFAULT, H5P_DEFAULT), name), H5Aclose);
+  check(H5Awrite(a, H5T_NATIVE_INT64, &v), name);
+}
+void attr_uint64(hid_t obj, const char* name, std::uint64_t v) {
+  Handle space(checked(H5Screate(H5S_SCALAR), "H5Screate"), H5Sclose);
+  Handle a(checked(H5Acreate2(obj, name, H5T_STD_U64LE, space, H5P_DEFAULT, H5P_DEFAULT), name), H5Aclose);
+  check(H5Awrite(a, H5T_NATIVE_UINT64, &v), name);
+}
+void attr_string(hid_t obj, const char* name, const std::string& v) {
+  Handle type(checked(H5Tcopy(H5T_C_S1), "H5Tcopy"), H5Tclose);
+  check(H5Tset_size(type, v.empty() ? 1 : v.size()), "H5Tset_size");
+  check(H5Tset_strpad(type, H5T_STR_NULLPAD), "H5Tset_strpad");
+  Handle space(checked(H5Screate(H5S_SCALAR), "H5Screate"), H5Sclose);
+  Handle a(checked(H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT), name), H5Aclose);
+  const std::string data = v.empty() ? std::string(1, '\0') : v;
+  check(H5Awrite(a, type, data.data()), name);
+}
+
+double read_double(hid_t obj, const char* name) {
+  Handle a(checked(H5Aopen(obj, name, H5P_DEFAULT), std::string("attribute ") + name), H5Aclose);
+  double v = 0.0;
+  check(H5Aread(a, H5T_NATIVE_DOUBLE, &v), name);
+  return v;
+}
+std::int64_t read_int64(hid_t obj, const char* name) {
+  Handle a(checked(H5Aopen(obj, name, H5P_DEFAULT), std::string("attribute ") + name), H5Aclose);
+  std::int64_t v = 0;
+  check(H5Aread(a, H5T_NATIVE_INT64, &v), name);
+  return v;
+}
+std::uint64_t read_uint64(hid_t obj, const char* name) {
+  Handle a(checked(H5Aopen(obj, name, H5P_DEFAULT), std::string("attribute ") + name), H5Aclose);
+  std::uint64_t v = 0;
+  check(H5Aread(a, H5T_NATIVE_UINT64, &v), name);
+  return v;
+}
+std::string read_string(hid_t obj, const char* name) {
+  Handle a(checked(H5Aopen(obj, name, H5P_DEFAULT), std::string("attribute ") + name), H5Aclose);
+  Handle type(checked(H5Aget_type(a), "H5Aget_type"), H5Tclose);
+  const std::size_t size = H5Tget_size(type);
+  std::string v(size, '\0');
+  check(H5Aread(a, type, v.data()), name);
+  const auto end = v.find('\0');
+  if (end != std::string::npos) v.resize(end);
+  return v;
+}
+
+void write_dataset(hid_t group, const char* name, const double* data, const std::vector<hsize_t>& dims) {
+  Handle space(checked(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), "H5Screate_simple"),
+               H5Sclose);
+  Handle d(checked(H5Dcreate2(group, name, H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), name),
+           H5Dclose);
+  check(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), name);
+}
+
+void read_dataset(hid_t group, const char* name, double* data, std::size_t expected) {
+  Handle d(checked(H5Dopen2(group, name, H5P_DEFAULT), std::string("dataset ") + name), H5Dclose);
+  Handle space(checked(H5Dget_space(d), "H5Dget_space"), H5Sclose);
+  const hssize_t count = H5Sget_simple_extent_npoints(space);
+  if (count < 0 || static_cast<std::size_t>(count) != expected)
+    throw std::runtime_error(std::string("dataset ") + name + " has the wrong size");
+  check(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), name);
+}
+
+std::filesystem::path temporary_for(const std::filesystem::path& p) {
+  std::filesystem::path t = p;
+  t += ".tmp." + std::to_string(::getpid());
+  return t;
+}
+
+void commit(const std::filesystem::path& temporary, const std::filesystem::path& final_path) {
+  std::error_code ec;
+  std::filesystem::rename(temporary, final_path, ec);
+  if (ec) {
+    std::filesystem::remove(temporary, ec);
+    throw std::runtime_error("cannot rename " + temporary.string() + " to " + final_path.string());
+  }
+}
+
+const char* kComponents[3] = {"x", "y", "z"};
+}  // namespace
+
+void write_flow_state(const std::filesystem::path& path, const FlowState& s) {
+  const auto temporary = temporary_for(path);
+  try {
+    QuietErrors quiet;
+    Handle file(checked(H5Fcreate(temporary.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
+                        "creating " + temporary.string()),
+                H5Fclose);
+    Handle g(checked(H5Gcreate2(file, "flow", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "group /flow"), H5Gclose);
+    attr_string(g, "format", kFormat);
+    attr_int64(g, "version", kVersion);
+    attr_int64(g, "n", s.n);
+    attr_string(g, "dealiasing", to_string(s.dealiasing));
+    attr_double(g, "viscosity", s.parameters.viscosity);
+    attr_double(g, "dt", s.parameters.dt);
+    attr_int64(g, "step", s.step);
+    attr_int64(g, "step_origin", s.step_origin);
+    attr_double(g, "time_origin", s.time_origin);
+    attr_double(g, "time", s.time_origin + static_cast<double>(s.step - s.step_origin) * s.parameters.dt);
+    attr_int64(g, "has_history", s.has_history ? 1 : 0);
+    attr_string(g, "forcing_scheme", to_string(s.forcing.scheme));
+    attr_double(g, "forcing_band_wavenumber", s.forcing.band_wavenumber);
+    attr_double(g, "forcing_power", s.forcing.power);
+    attr_double(g, "forcing_target_energy", s.forcing.target_energy);
+    attr_double(g, "forcing_relaxation_time", s.forcing.relaxation_time);
+    attr_double(g, "forcing_work", s.forcing_work);
+    attr_double(g, "body_force_work", s.body_force_work);
+    attr_double(g, "previous_forcing_power", s.previous_forcing_power);
+    attr_double(g, "previous_body_force_power", s.previous_body_force_power);
+    attr_uint64(g, "seed", s.seed);
+    attr_string(g, "initial_condition", s.initial_condition);
+    attr_string(g, "fftw_wisdom", s.fftw_wisdom);
+    const std::vector<hsize_t> dims{static_cast<hsize_t>(s.n), static_cast<hsize_t>(s.n),
+                                    static_cast<hsize_t>(s.n / 2 + 1), 2};
+    for (int c = 0; c < 3; ++c) {
+      const std::string name = std::string("velocity_hat_") + kComponents[c];
+      write_dataset(g, name.c_str(), reinterpret_cast<const double*>(s.velocity_hat[c].data()), dims);
+      if (s.has_history) {
+        const std::string h = std::string("history_") + kComponents[c];
+        write_dataset(g, h.c_str(), reinterpret_cast<const double*>(s.history[c].data()), dims);
+      }
+    }
+    check(H5Fflush(file, H5F_SCOPE_GLOBAL), "H5Fflush");
+  } catch (...) {
+    std::error_code ec;
+    std::filesystem::remove(temporary, ec);
+    throw;
+  }
+  commit(temporary, path);
+}
+
+bool is_flow_state_file(const std::filesystem::path& path) {
+  if (!std::filesystem::is_regular_file(path)) return false;
+  QuietErrors quiet;
+  if (H5Fis_hdf5(path.c_str()) <= 0) return false;
+  hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (file < 0) return false;
+  bool ok = false;
+  if (H5Lexists(file, "flow", H5P_DEFAULT) > 0) {
+    hid_t g = H5Gopen2(file, "flow", H5P_DEFAULT);
+    if (g >= 0) {
+      if (H5Aexists(g, "format") > 0) {
+        try {
+          ok = read_string(g, "format") == kFormat;
+        } catch (const std::exception&) {
+          ok = false;
+        }
+      }
+      H5Gclose(g);
+    }
+  }
+  H5Fclose(file);
+  return ok;
+}
+
+FlowState read_flow_state(const std::filesystem::path& path) {
+  if (!std::filesystem::is_regular_file(path)) throw std::runtime_error("no such flow-state file: " + path.string());
+  if (!is_flow_state_file(path))
+    throw std::runtime_error(path.string() + " is not an agglo flow-state file (HDF5 group /flow, format " +
+                             kFormat + ")");
+  QuietErrors quiet;
+  Handle file(checked(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "opening " + path.string()), H5Fclose);
+  Handle g(checked(H5Gopen2(file, "flow", H5P_DEFAULT), "group /flow"), H5Gclose);
+  FlowState s;
+  const auto version = read_int64(g, "version");
+  if (version != kVersion)
+    throw std::runtime_error(path.string() + ": flow-state version " + std::to_string(version) + " is not supported");
+  s.n = static_cast<int>(read_int64(g, "n"));
+  if (s.n < 8 || s.n % 2 != 0 || s.n > 4096) throw std::runtime_error(path.string() + ": bad grid size");
+  s.dealiasing = parse_dealiasing(read_string(g, "dealiasing"));
+  s.parameters.viscosity = read_double(g, "viscosity");
+  s.parameters.dt = read_double(g, "dt");
+  s.step = read_int64(g, "step");
+  s.step_origin = read_int64(g, "step_origin");
+  s.time_origin = read_double(g, "time_origin");
+  s.has_history = read_int64(g, "has_history") != 0;
+  s.forcing.scheme = parse_forcing_scheme(read_string(g, "forcing_scheme"));
+  s.forcing.band_wavenumber = read_double(g, "forcing_band_wavenumber");
+  s.forcing.power = read_double(g, "forcing_power");
+  s.forcing.target_energy = read_double(g, "forcing_target_energy");
+  s.forcing.relaxation_time = read_double(g, "forcing_relaxation_time");
+  s.forcing_work = read_double(g, "forcing_work");
+  s.body_force_work = read_double(g, "body_force_work");
+  s.previous_forcing_power = read_double(g, "previous_forcing_power");
+  s.previous_body_force_power = read_double(g, "previous_body_force_power");
+  s.seed = read_uint64(g, "seed");
+  s.initial_condition = read_string(g, "initial_condition");
+  s.fftw_wisdom = read_string(g, "fftw_wisdom");
+  const std::size_t size = static_cast<std::size_t>(s.n) * s.n * (s.n / 2 + 1);
+  for (int c = 0; c < 3; ++c) {
+    s.velocity_hat[c].assign(size, Complex(0.0, 0.0));
+    const std::string name = std::string("velocity_hat_") + kComponents[c];
+    read_dataset(g, name.c_str(), reinterpret_cast<double*>(s.velocity_hat[c].data()), 2 * size);
+    if (s.has_history) {
+      s.history[c].assign(size, Complex(0.0, 0.0));
+      const std::string h = std::string("history_") + kComponents[c];
+      read_dataset(g, h.c_str(), reinterpret_cast<double*>(s.history[c].data()), 2 * size);
+    }
+  }
+  return s;
+}
+
+void write_snapshot(const std::filesystem::path& base, NavierStokesSolver& solver, const RealArray* q) {
+  solver.update_physical_fields();
+  const int n = solver.n();
+  const SpectralGrid& grid = solver.grid();
+  std::filesystem::path h5 = base;
+  h5 += ".h5";
+  std::filesystem::path xdmf = base;
+  xdmf += ".xdmf";
+  struct Item {
+    const char* name;
+    const RealArray* field;
+  };
+  std::vector<Item> items{{"u", &solver.velocity(0)},        {"v", &solver.velocity(1)},
+                          {"w", &solver.velocity(2)},        {"omega_x", &solver.vorticity(0)},
+                          {"omega_y", &solver.vorticity(1)}, {"omega_z", &solver.vorticity(2)}};
+  if (q != nullptr) items.push_back({"Q", q});
+  const auto temporary = temporary_for(h5);
+  try {
+    QuietErrors quiet;
+    Handle file(checked(H5Fcreate(temporary.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
+                        "creating " + temporary.string()),
+                H5Fclose);
+    attr_double(file, "time", solver.time());
+    attr_int64(file, "n", n);
+    attr_double(file, "dx", grid.dx());
+    std::vector<double> transposed(grid.real_size());
+    const std::vector<hsize_t> dims{static_cast<hsize_t>(n), static_cast<hsize_t>(n), static_cast<hsize_t>(n)};
+    for (const auto& item : items) {
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j)
+          for (int k = 0; k < n; ++k)
+            transposed[(static_cast<std::size_t>(k) * n + j) * n + i] = (*item.field)[grid.real_index(i, j, k)];
+      write_dataset(file, item.name, transposed.data(), dims);
+    }
+  } catch (...) {
+    std::error_code ec;
+    std::filesystem::remove(temporary, ec);
+    throw;
+  }
+  commit(temporary, h5);
+
+  std::ostringstream x;
+  const std::string file_name = h5.filename().string();
+  const std::string d = std::to_string(n) + " " + std::to_string(n) + " " + std::to_string(n);
+  x.precision(17);
+  x << "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"2.0\">\n <Domain>\n"
+    << "  <Grid Name=\"flow\" GridType=\"Uniform\">\n   <Time Value=\"" << solver.time() << "\"/>\n"
+    << "   <Topology TopologyType=\"3DCoRectMesh\" Dimensions=\"" << d << "\"/>\n"
+    << "   <Geometry GeometryType=\"ORIGIN_DXDYDZ\">\n"
+    << "    <DataItem Dimensions=\"3\" NumberType=\"Float\" Precision=\"8\" Format=\"XML\">0 0 0</DataItem>\n"
+    << "    <DataItem Dimensions=\"3\" NumberType=\"Float\" Precision=\"8\" Format=\"XML\">" << grid.dx() << " "
+    << grid.dx() << " " << grid.dx() << "</DataItem>\n   </Geometry>\n";
+  auto data_item = [&](const char* name) {
+    std::ostringstream s;
+    s << "<DataItem Dimensions=\"" << d << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << file_name
+      << ":/" << name << "</DataItem>";
+    return s.str();
+  };
+  x << "   <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">\n"
+    << "    <DataItem ItemType=\"Function\" Function=\"JOIN($0, $1, $2)\" Dimensions=\"" << d << " 3\">\n"
+    << "     " << data_item("u") << "\n     " << data_item("v") << "\n     " << data_item("w") << "\n"
+    << "    </DataItem>\n   </Attribute>\n";
+  for (const auto& item : items)
+    x << "   <Attribute Name=\"" << item.name << "\" AttributeType=\"Scalar\" Center=\"Node\">\n    "
+      << data_item(item.name) << "\n   </Attribute>\n";
+  x << "  </Grid>\n </Domain>\n</Xdmf>\n";
+  const auto xt = temporary_for(xdmf);
+  {
+    std::ofstream out(xt);
+    out << x.str();
+    out.flush();
+    if (!out) throw std::runtime_error("cannot write " + xt.string());
+  }
+  commit(xt, xdmf);
+}
+
+}  // namespace agglo::flow

@@ -1,0 +1,46 @@
+#pragma once
+// Periodic tensor-product Lagrange interpolation of grid fields at arbitrary points, for sampling
+// u, ω and ∇u at particle positions.
+//   points = 4: cubic Lagrange through the 4 nodes around x in each direction (64-node stencil),
+//               error O(Δx⁴);
+//   points = 6: quintic Lagrange, 216-node stencil, error O(Δx⁶).
+// Node (i, j, k) sits at (i, j, k)·Δx; positions may lie anywhere (periodic images are folded in).
+// The weights of one point are computed once and applied to any number of fields, so sampling 15
+// components at a particle costs one weight evaluation.
+#include <Eigen/Core>
+
+#include <array>
+#include <cstddef>
+#include <vector>
+
+namespace agglo::flow {
+
+// Lagrange weights of the `points` nodes i0, i0+1, …, i0+points−1 around s (in units of Δx, with
+// i0 = floor(s) − points/2 + 1 ≤ s): w_m = Π_{l≠m} (s − (i0+l)) / (m − l). Pure function.
+void lagrange_weights(double s_minus_i0, int points, double* weights);
+
+class PeriodicInterpolator {
+ public:
+  // throws std::invalid_argument unless n >= points and points is 4 or 6
+  PeriodicInterpolator(int n, double length, int points = 4);
+
+  struct Stencil {
+    std::array<std::array<int, 6>, 3> index{};      // node indices (already wrapped) per direction
+    std::array<std::array<double, 6>, 3> weight{};  // Lagrange weights per direction
+  };
+  Stencil stencil(const Eigen::Vector3d& x) const;
+  // Σ_stencil w·f for a field in the layout (i·N + j)·N + k.
+  double apply(const Stencil& s, const double* field) const;
+  // The same for several fields at once (one pass over the stencil).
+  void apply(const Stencil& s, const double* const* fields, int count, double* out) const;
+
+  int points() const { return points_; }
+  int n() const { return n_; }
+
+ private:
+  int n_;
+  double length_;
+  int points_;
+};
+
+}  // namespace agglo::flow

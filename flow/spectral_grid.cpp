@@ -1,0 +1,126 @@
+#include "flow/spectral_grid.hpp"
+
+#include <fftw3.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <mutex>
+#include <sstream>
+#include <stdexcept>
+#include <unistd.h>
+
+namespace agglo::flow {
+
+namespace {
+// The FFTW planner is not thread safe and fftw_init_threads must run once per process.
+std::mutex& planner_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+void ensure_fftw_threads() {
+  static const bool initialised = [] {
+    if (fftw_init_threads() == 0) throw std::runtime_error("fftw_init_threads failed");
+    return true;
+  }();
+  (void)initialised;
+}
+
+unsigned planner_flag(FftwPlanner p) {
+  switch (p) {
+    case FftwPlanner::estimate: return FFTW_ESTIMATE;
+    case FftwPlanner::measure: return FFTW_MEASURE;
+    case FftwPlanner::patient: return FFTW_PATIENT;
+  }
+  return FFTW_ESTIMATE;
+}
+}  // namespace
+
+Dealiasing parse_dealiasing(const std::string& name) {
+  if (name == "cubic") return Dealiasing::cubic;
+  if (name == "spherical") return Dealiasing::spherical;
+  throw std::invalid_argument("dealiasing = " + name + " is not allowed: cubic or spherical");
+}
+
+std::string to_string(Dealiasing d) { return d == Dealiasing::cubic ? "cubic" : "spherical"; }
+
+FftwPlanner parse_fftw_planner(const std::string& name) {
+  if (name == "estimate") return FftwPlanner::estimate;
+  if (name == "measure") return FftwPlanner::measure;
+  if (name == "patient") return FftwPlanner::patient;
+  throw std::invalid_argument("FFTW planner = " + name + " is not allowed: estimate, measure or patient");
+}
+
+std::string to_string(FftwPlanner p) {
+  switch (p) {
+    case FftwPlanner::estimate: return "estimate";
+    case FftwPlanner::measure: return "measure";
+    case FftwPlanner::patient: return "patient";
+  }
+  return "estimate";
+}
+
+SpectralGrid::SpectralGrid(const GridOptions& options)
+    : n_(options.n), threads_(options.threads), dealiasing_(options.dealiasing), planner_(options.planner) {
+  if (n_ < 8 || n_ % 2 != 0 || n_ > 4096) {
+    std::ostringstream m;
+    m << "grid size N = " << n_ << " is not allowed: an even number of points per direction, 8 to 4096";
+    throw std::invalid_argument(m.str());
+  }
+  if (threads_ < 1 || threads_ > 1024) {
+    std::ostringstream m;
+    m << "threads = " << threads_ << " is not allowed: 1 to 1024";
+    throw std::invalid_argument(m.str());
+  }
+  real_size_ = static_cast<std::size_t>(n_) * n_ * n_;
+  spectral_size_ = static_cast<std::size_t>(n_) * n_ * half();
+
+  RealArray real = make_real();
+  SpectralArray spectral = make_spectral();
+  std::lock_guard<std::mutex> lock(planner_mutex());
+  ensure_fftw_threads();
+  if (!options.wisdom.empty()) fftw_import_wisdom_from_string(options.wisdom.c_str());
+  if (!options.wisdom_file.empty() && std::filesystem::is_regular_file(options.wisdom_file))
+    fftw_import_wisdom_from_filename(options.wisdom_file.c_str());
+  fftw_plan_with_nthreads(threads_);
+  const unsigned flags = planner_flag(planner_);
+  auto* c = reinterpret_cast<fftw_complex*>(spectral.data());
+  forward_plan_ = fftw_plan_dft_r2c_3d(n_, n_, n_, real.data(), c, flags);
+  inverse_plan_ = fftw_plan_dft_c2r_3d(n_, n_, n_, c, real.data(), flags);
+  if (forward_plan_ == nullptr || inverse_plan_ == nullptr)
+    throw std::runtime_error("FFTW could not make the plans for N = " + std::to_string(n_));
+  if (!options.wisdom_file.empty()) {
+    // Complete or absent: write beside the target, then rename over it.
+    const std::string temporary = options.wisdom_file + ".tmp." + std::to_string(::getpid());
+    if (fftw_export_wisdom_to_filename(temporary.c_str()) != 0) {
+      std::error_code ec;
+      std::filesystem::rename(temporary, options.wisdom_file, ec);
+      if (ec) std::filesystem::remove(temporary, ec);
+    }
+  }
+}
+
+SpectralGrid::~SpectralGrid() {
+  std::lock_guard<std::mutex> lock(planner_mutex());
+  if (forward_plan_ != nullptr) fftw_destroy_plan(forward_plan_);
+  if (inverse_plan_ != nullptr) fftw_destroy_plan(inverse_plan_);
+}
+
+void SpectralGrid::inverse(SpectralArray& spectral, RealArray& physical) const {
+  fftw_execute_dft_c2r(inverse_plan_, reinterpret_cast<fftw_complex*>(spectral.data()), physical.data());
+}
+
+void SpectralGrid::forward(RealArray& physical, SpectralArray& spectral) const {
+  fftw_execute_dft_r2c(forward_plan_, physical.data(), reinterpret_cast<fftw_complex*>(spectral.data()));
+}
+
+std::string SpectralGrid::wisdom_text() {
+  std::lock_guard<std::mutex> lock(planner_mutex());
+  char* text = fftw_export_wisdom_to_string();
+  if (text == nullptr) return {};
+  std::string result(text);
+  std::free(text);
+  return result;
+}
+
+}  // namespace agglo::flow
