@@ -270,24 +270,31 @@ CollisionResult run_collision(const CollisionSetup& setup) {
     for (std::size_t k = 1; k < targets; ++k) projectile_touching = projectile_touching || system.history(0, k).in_contact;
     in_contact = projectile_touching;
     const double t = system.time();
-
+    if (!result.contact_formed) {
+      if (t > give_up_without_contact) break;
+      continue;
+    }
+    // The projectile is done once it has stuck (contact for sticking_time) or has left the range of
+    // every target sphere; the doublet is done once its bond broke or survived sticking_time after
+    // the impact. Slow departures through the lubrication film are cut off after 2 sticking times.
+    bool projectile_done = false;
     if (in_contact && t - first_contact_time >= setup.sticking_time) {
       result.projectile_stuck = true;
-      result.max_overlap = system.history(0, struck).max_overlap;
-      break;
-    }
-    if (!result.contact_formed && t > give_up_without_contact) break;
-    if (result.contact_formed && !in_contact) {
-      // Departed: stop once every projectile pair is out of range and receding, or after a
-      // generous limit for slow departures through the lubrication layer.
+      projectile_done = true;
+    } else if (!in_contact) {
       bool free = true;
       for (std::size_t k = 1; k < targets; ++k) {
         const double g = surface_gap(system.bodies()[0], system.bodies()[k]);
         free = free && g > reach && normal_gap_rate(system.bodies()[0], system.bodies()[k]) >= 0.0;
       }
-      if (free || t - contact_end_time > 2.0 * setup.sticking_time) break;
+      projectile_done = free || t - contact_end_time > 2.0 * setup.sticking_time;
     }
+    const bool doublet_done =
+        !doublet || result.doublet_broken || t - first_contact_time >= setup.sticking_time;
+    if (projectile_done && doublet_done) break;
+    if (t - first_contact_time > 4.0 * setup.sticking_time) break;  // safety net; cannot normally trigger
   }
+  if (result.contact_formed && result.max_overlap == 0.0) result.max_overlap = system.history(0, struck).max_overlap;
 
   result.simulated_time = system.time();
   result.momentum_after = system.linear_momentum();
