@@ -10,6 +10,9 @@ namespace agglo::dem {
 namespace {
 std::uint64_t key_of(std::uint32_t i, std::uint32_t j) { return (static_cast<std::uint64_t>(i) << 32) | j; }
 bool same_double(double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); }
+// Times are sums of time steps: a contact formed at t and tested at t + tau_C must count as having
+// lasted tau_C despite rounding.
+bool lasted(double duration, double tau) { return duration >= tau * (1.0 - 1e-9); }
 }  // namespace
 
 void EventOptions::validate() const {
@@ -25,11 +28,11 @@ void EventOptions::validate() const {
   }
 }
 
-std::string to_string(CollisionOutcome o) {
+std::string to_string(ContactOutcome o) {
   switch (o) {
-    case CollisionOutcome::pending: return "pending";
-    case CollisionOutcome::sticking: return "sticking";
-    case CollisionOutcome::rebound: return "rebound";
+    case ContactOutcome::pending: return "pending";
+    case ContactOutcome::sticking: return "sticking";
+    case ContactOutcome::rebound: return "rebound";
   }
   return "?";
 }
@@ -91,15 +94,15 @@ void EventRecorder::record(const RawContactEvent& e, std::vector<std::size_t>* n
   if (it != state_.open.end() && it->key == key) {
     CollisionEvent& c = state_.collisions[it->event];
     c.contact_duration = duration;
-    if (c.outcome == CollisionOutcome::pending) {
-      c.outcome = duration < options_.critical_contact_time ? CollisionOutcome::rebound : CollisionOutcome::sticking;
-      ++(c.outcome == CollisionOutcome::rebound ? state_.counters.rebounds : state_.counters.sticking);
+    if (c.outcome == ContactOutcome::pending) {
+      c.outcome = lasted(duration, options_.critical_contact_time) ? ContactOutcome::sticking : ContactOutcome::rebound;
+      ++(c.outcome == ContactOutcome::rebound ? state_.counters.rebounds : state_.counters.sticking);
       const std::uint64_t index = it->event;
       std::erase_if(state_.undecided, [&](const PendingContact& p) { return p.event == index; });
     }
     state_.open.erase(it);
   }
-  if (e.splits && duration > options_.critical_contact_time) {
+  if (e.splits && lasted(duration, options_.critical_contact_time)) {
     BreakageEvent b;
     b.time = e.time;
     b.particle_i = e.i;
@@ -122,8 +125,8 @@ void EventRecorder::record(const RawContactEvent& e, std::vector<std::size_t>* n
 void EventRecorder::decide(double time) {
   std::erase_if(state_.undecided, [&](const PendingContact& p) {
     CollisionEvent& c = state_.collisions[p.event];
-    if (time - c.time < options_.critical_contact_time) return false;
-    c.outcome = CollisionOutcome::sticking;
+    if (!lasted(time - c.time, options_.critical_contact_time)) return false;
+    c.outcome = ContactOutcome::sticking;
     ++state_.counters.sticking;
     return true;
   });
@@ -141,7 +144,7 @@ std::string EventRecorder::check_consistency() const {
   if (n.collisions != state_.collisions.size()) m << "collision log length differs from N_C; ";
   if (n.breakages != state_.breakages.size()) m << "breakage log length differs from N_B; ";
   for (const auto& b : state_.breakages) {
-    if (!(b.time - b.bond_formed_at > options_.critical_contact_time) || b.fragment_i == 0 || b.fragment_j == 0 ||
+    if (!lasted(b.time - b.bond_formed_at, options_.critical_contact_time) || b.fragment_i == 0 || b.fragment_j == 0 ||
         b.fragment_i + b.fragment_j > b.size_before) {
       m << "breakage at t = " << b.time << " of bond " << b.particle_i << "-" << b.particle_j
         << " is inconsistent (bond age " << b.time - b.bond_formed_at << ", fragments " << b.fragment_i << " + "

@@ -7,9 +7,9 @@
 //    of the same agglomerate (a loop closing) is counted apart as an internal contact, not as a
 //    collision, and is not a hit.
 //  * Rebound: the contact of a collision breaks after a contact duration tau < tau_C.
-//    Sticking: the contact of a collision lasts tau_C (decided at t_formed + tau_C, or at the break
+//    Sticking: the contact of a collision lasts tau_C (ages compared with a relative tolerance of 1e-9) (decided at t_formed + tau_C, or at the break
 //    if the contact breaks later than that). So N_C = N_S + N_R + (collisions still undecided).
-//  * Breakage: a bond whose age is > tau_C breaks and the two particles are no longer connected
+//  * Breakage: a bond whose age is >= tau_C breaks and the two particles are no longer connected
 //    (checked on the bond graph right after the break). Several bonds breaking in the same
 //    collision step that split off the same fragment count once.
 //    Collision-induced if a particle of the broken agglomerate was hit (took part in a collision)
@@ -33,9 +33,10 @@ struct EventOptions {
   void validate() const;                 // std::invalid_argument naming the field
 };
 
-enum class CollisionOutcome { pending, sticking, rebound };
+// (Not CollisionOutcome: dem/collision_experiment.hpp owns that name for the two-body experiment.)
+enum class ContactOutcome { pending, sticking, rebound };
 enum class BreakageMechanism { collision, shear };
-std::string to_string(CollisionOutcome);
+std::string to_string(ContactOutcome);
 std::string to_string(BreakageMechanism);
 
 struct CollisionEvent {
@@ -43,7 +44,7 @@ struct CollisionEvent {
   std::uint32_t particle_i = 0, particle_j = 0;
   std::uint32_t size_i = 1, size_j = 1;  // agglomerate sizes A before the collision
   double impact_normal_velocity = 0.0;   // v_n > 0
-  CollisionOutcome outcome = CollisionOutcome::pending;
+  ContactOutcome outcome = ContactOutcome::pending;
   double contact_duration = std::numeric_limits<double>::quiet_NaN();  // NaN while the contact lasts
   Vec3 contact_point = Vec3::Zero();
   double q = std::numeric_limits<double>::quiet_NaN();

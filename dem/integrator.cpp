@@ -30,6 +30,25 @@ void TimeSteps::validate() const {
 
 int TimeSteps::substeps() const { return static_cast<int>(std::lround(particle / collision)); }
 
+FluidForceTerms second_half_kick(const FluidForceModel& model, FluidForceInput& input, const Vec3& contact_force,
+                                 const Vec3& contact_torque, double mass, double inertia, double dt, Vec3& v,
+                                 Vec3& omega) {
+  const Vec3 v_half = input.velocity;
+  const Vec3 omega_half = input.angular_velocity;
+  FluidForceTerms terms = model.evaluate(input);
+  for (int pass = 0; pass < 2; ++pass) {
+    v = implicit_half_kick(v_half, contact_force + terms.force, terms.drag_coefficient, terms.drag_velocity, mass, dt);
+    omega = implicit_half_kick(omega_half, contact_torque + terms.torque, terms.rotation_coefficient,
+                               terms.rotation_target, inertia, dt);
+    if (pass == 0) {
+      input.velocity = v;
+      input.angular_velocity = omega;
+      terms = model.evaluate(input);
+    }
+  }
+  return terms;
+}
+
 double minimum_gap_along_segments(const Vec3& d0, const Vec3& w, double radius_sum) {
   const double ww = w.squaredNorm();
   double s = 0.0;

@@ -8,6 +8,8 @@
 //     forces at (x_n+1, v_h): contact F_C, fluid F^F(v) = F_L + beta (u - v)   (beta, u, F_L frozen)
 //     v_n+1 = [v_h + dt/(2m) (F_C + F_L + beta u)] / (1 + beta dt/(2m))
 //     F_n+1 = F_C + F_L + beta (u - v_n+1)
+// with beta, u, F_L re-evaluated once at the end-of-step velocity (second_half_kick) so that
+// velocity-dependent lift and drag corrections stay second order.
 // (and the same for Omega with I, M_C, beta_r = pi mu d^3 and omega/2). For pure drag this is the
 // trapezoidal rule, second order and A-stable, so the particle time step is not limited by tau_p.
 // Position-dependent (contact) forces see the standard second-order velocity Verlet; the damping
@@ -47,6 +49,17 @@ inline Vec3 implicit_half_kick(const Vec3& v_half, const Vec3& explicit_force, d
   const double h = 0.5 * dt / mass;
   return (v_half + h * (explicit_force + drag_coefficient * drag_target)) / (1.0 + h * drag_coefficient);
 }
+
+// The second half-kick of the scheme for one particle. The fluid terms depend on the velocity
+// (Re_p in eq:di, the slip in the lift forces), so they are evaluated at the half-step velocity,
+// the implicit kick is taken, the terms are evaluated again at that end-of-step estimate and the
+// kick is repeated from v_h: the velocity-dependent explicit forces are then centred to O(dt^2)
+// and the scheme stays second order. `input` holds the half-step velocities and the fluid sample
+// at the new position; v and omega receive the end-of-step values; the returned terms belong to
+// them (their total_force(v) is F^F at the end of the step).
+FluidForceTerms second_half_kick(const FluidForceModel& model, FluidForceInput& input, const Vec3& contact_force,
+                                 const Vec3& contact_torque, double mass, double inertia, double dt, Vec3& v,
+                                 Vec3& omega);
 
 // Smallest surface gap between two spheres moving on straight segments over one step:
 // relative position d(s) = d0 + s (delta_j - delta_i), s in [0, 1]; gap = |d| - r_i - r_j.

@@ -377,11 +377,9 @@ void System::integrate_cluster(const std::vector<std::uint32_t>& members, const 
           }
         }
         const std::uint32_t i = members[a];
-        const FluidForceTerms terms = fluid_model_.evaluate(fluid_input(i, out.x[a], v_half[a], omega_half[a]));
-        const double mass = particles_.mass[i], inertia = particles_.inertia[i];
-        out.v[a] = implicit_half_kick(v_half[a], f + terms.force, terms.drag_coefficient, terms.drag_velocity, mass, dtc);
-        out.omega[a] = implicit_half_kick(omega_half[a], m + terms.torque, terms.rotation_coefficient,
-                                          terms.rotation_target, inertia, dtc);
+        FluidForceInput input = fluid_input(i, out.x[a], v_half[a], omega_half[a]);
+        const FluidForceTerms terms = second_half_kick(fluid_model_, input, f, m, particles_.mass[i],
+                                                       particles_.inertia[i], dtc, out.v[a], out.omega[a]);
         const Vec3 fluid_force = terms.total_force(out.v[a]);
         out.impulse[a] += (0.5 * dtc) * (out.fluid_force[a] + fluid_force);
         out.fluid_force[a] = fluid_force;
@@ -480,12 +478,10 @@ void System::advance_free(const std::vector<std::uint32_t>& free, const std::vec
     for (std::size_t q = begin; q < end; ++q) {
       const std::uint32_t i = free[q];
       const std::size_t s = q - begin;
-      const FluidForceTerms terms = fluid_model_.evaluate(
-          FluidForceInput{v_half[s], omega_half[s], particles_.radius[i], volume_fraction_[i], fluid[s]});
-      const Vec3 v = implicit_half_kick(v_half[s], terms.force, terms.drag_coefficient, terms.drag_velocity,
-                                        particles_.mass[i], dt);
-      const Vec3 omega = implicit_half_kick(omega_half[s], terms.torque, terms.rotation_coefficient,
-                                            terms.rotation_target, particles_.inertia[i], dt);
+      FluidForceInput input{v_half[s], omega_half[s], particles_.radius[i], volume_fraction_[i], fluid[s]};
+      Vec3 v, omega;
+      const FluidForceTerms terms = second_half_kick(fluid_model_, input, Vec3::Zero(), Vec3::Zero(),
+                                                     particles_.mass[i], particles_.inertia[i], dt, v, omega);
       const Vec3 fluid_force = terms.total_force(v);
       fluid_impulse_[i] += (0.5 * dt) * (fluid_force_[i] + fluid_force);
       particles_.position[i] = x_new[s];
@@ -514,7 +510,7 @@ void System::advance() {
           dt * half_kick(particles_.velocity[i], contact_force_[i] + fluid_force_[i], particles_.mass[i], dt);
     }
   });
-  if (n >= 2) ensure_candidates(displacement);
+  ensure_candidates(displacement);
 
   std::vector<std::pair<std::uint32_t, std::uint32_t>> merges;  // pairs found to interact across clusters
   std::vector<ClusterResult> results;

@@ -1,0 +1,121 @@
+// The integration scheme and the multiple-time-step logic (paper Sec. 2.4).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "dem/integrator.hpp"
+#include "dem/system.hpp"
+
+namespace agglo::dem {
+namespace {
+
+TEST(TimeSteps, CollisionStepMustDivideTheParticleStep) {
+  TimeSteps t;
+  EXPECT_NO_THROW(t.validate());
+  EXPECT_EQ(t.substeps(), 40);
+  t.collision = 7e-6;
+  EXPECT_THROW(t.validate(), std::invalid_argument);
+  t.collision = 5e-4;
+  EXPECT_THROW(t.validate(), std::invalid_argument);
+}
+
+TEST(Integrator, SecondHalfKickMakesDragTrapezoidal) {
+  // dv/dt = beta (u - v) / m: v_h = v + a/2 (u - v), v1 = implicit kick; amplification (1 - a/2)/(1 + a/2).
+  const double m = 2.0, beta = 3.0, dt = 0.1, a = beta * dt / m;
+  const Vec3 u(1, 0, 0), v0(0, 0, 0);
+  const Vec3 vh = half_kick(v0, beta * (u - v0), m, dt);
+  const Vec3 v1 = implicit_half_kick(vh, Vec3::Zero(), beta, u, m, dt);
+  EXPECT_NEAR((v1 - u).x(), (v0 - u).x() * (1 - a / 2) / (1 + a / 2), 1e-15);
+}
+
+TEST(Integrator, MinimumGapAlongStraightSegments) {
+  // Passing at closest distance 0.3 halfway through the step.
+  EXPECT_NEAR(minimum_gap_along_segments(Vec3(-1, 0.3, 0), Vec3(2, 0, 0), 0.1), 0.2, 1e-15);
+  // Receding: the minimum is at the start.
+  EXPECT_NEAR(minimum_gap_along_segments(Vec3(1, 0, 0), Vec3(1, 0, 0), 0.5), 0.5, 1e-15);
+  // Approaching but not reaching: at the end.
+  EXPECT_NEAR(minimum_gap_along_segments(Vec3(3, 0, 0), Vec3(-1, 0, 0), 0.5), 1.5, 1e-15);
+}
+
+// Two spheres collide inside a shear flow (so the free flight, the lubrication approach, the
+// contact and the departure all feel the fluid).
+struct Outcome {
+  Vec3 v0, v1;
+  std::uint64_t collisions, rebounds, sticking;
+};
+
+Outcome collide_in_flow(double dt_particle, double approach_speed, double surface_energy) {
+  SystemParameters p;
+  p.box_length = 1.0;
+  p.time_steps.particle = dt_particle;
+  p.time_steps.collision = 6.25e-6;
+  p.contact.surface_energy = surface_energy;
+  System dem(p);
+  const double r = 0.01;
+  dem.add_particle(Vec3(0.45, 0.5, 0.5), Vec3(approach_speed / 2, 0.01, 0), Vec3::Zero(), r, 50);
+  dem.add_particle(Vec3(0.55, 0.5 + 0.4 * r, 0.5), Vec3(-approach_speed / 2, 0, 0), Vec3::Zero(), r, 50);
+  dem.set_fluid_field(std::make_shared<SimpleShearFlow>(0.5, 0, 1, 0.5));
+  dem.advance_to(0.15);
+  const auto& c = dem.events().counters();
+  return {dem.particles().velocity[0], dem.particles().velocity[1], c.collisions, c.rebounds, c.sticking};
+}
+
+TEST(MultipleTimeSteps, CollisionOutcomeDoesNotDependOnTheParticleStep) {
+  // Reference: every step with dt_C. Then dt_P = 20, 40 (the paper's 2.5e-4) and 80 dt_C. The
+  // collision is integrated with dt_C in every case, so the outcome is identical; what remains is
+  // the free flight before and after, which converges at second order in dt_P.
+  for (const double gamma : {0.1, 1.0}) {  // rebound, sticking
+    const Outcome reference = collide_in_flow(6.25e-6, 1.0, gamma);
+    ASSERT_EQ(reference.collisions, 1u);
+    EXPECT_EQ(reference.rebounds, gamma < 0.5 ? 1u : 0u);
+    std::vector<double> error;
+    for (const double dt : {1.25e-4, 2.5e-4, 5e-4}) {
+      const Outcome o = collide_in_flow(dt, 1.0, gamma);
+      EXPECT_EQ(o.collisions, reference.collisions) << "dt_P = " << dt;
+      EXPECT_EQ(o.rebounds, reference.rebounds) << "dt_P = " << dt;
+      EXPECT_EQ(o.sticking, reference.sticking) << "dt_P = " << dt;
+      error.push_back((o.v0 - reference.v0).norm() + (o.v1 - reference.v1).norm());
+      EXPECT_LT(error.back(), 1e-5 * (reference.v0.norm() + reference.v1.norm())) << "dt_P = " << dt;
+    }
+    EXPECT_NEAR(error[1] / error[0], 4.0, 0.4) << "gamma = " << gamma;
+    EXPECT_NEAR(error[2] / error[1], 4.0, 0.4) << "gamma = " << gamma;
+  }
+}
+
+TEST(MultipleTimeSteps, OnlyParticlesNearOthersUseTheCollisionStep) {
+  SystemParameters p;
+  p.box_length = 1.0;
+  p.fluid_forces = {};
+  System dem(p);
+  const double r = 0.01;
+  dem.add_particle(Vec3(0.2, 0.5, 0.5), Vec3(0.5, 0, 0), Vec3::Zero(), r, 50);
+  dem.add_particle(Vec3(0.2 + 2 * r + 1e-4, 0.5, 0.5), Vec3(-0.5, 0, 0), Vec3::Zero(), r, 50);
+  dem.add_particle(Vec3(0.7, 0.7, 0.7), Vec3(0.1, 0, 0), Vec3::Zero(), r, 50);
+  dem.advance();
+  EXPECT_EQ(dem.last_step().cluster_particles, 2u);
+  EXPECT_EQ(dem.last_step().free_particles, 1u);
+  EXPECT_EQ(dem.last_step().clusters, 1u);
+}
+
+TEST(MultipleTimeSteps, FastParticleCrossingAnotherIsCaught) {
+  // One particle step moves the first sphere 0.05 = 2.5 diameters straight through the second:
+  // neither end of the step overlaps, the swept segment does, so the pair is integrated with dt_C.
+  SystemParameters p;
+  p.box_length = 1.0;
+  p.fluid_forces = {};
+  p.contact.surface_energy = 0.0;
+  p.time_steps.particle = 5e-3;
+  System dem(p);
+  const double r = 0.01;
+  dem.add_particle(Vec3(0.475, 0.5, 0.5), Vec3(10.0, 0, 0), Vec3::Zero(), r, 50);
+  dem.add_particle(Vec3(0.5, 0.5, 0.5), Vec3::Zero(), Vec3::Zero(), r, 50);
+  dem.advance();
+  EXPECT_EQ(dem.events().counters().collisions, 1u);
+  EXPECT_EQ(dem.last_step().cluster_particles, 2u);
+  EXPECT_LT(dem.particles().velocity[0].x(), 5.0);  // it hit and passed momentum on
+  EXPECT_GT(dem.particles().velocity[1].x(), 5.0);
+}
+
+}  // namespace
+}  // namespace agglo::dem

@@ -1,0 +1,232 @@
+// dem::System: scripted collision scenarios through the real contact law and the multi-time-step
+// integrator, conservation, thread independence and the exact checkpoint round trip.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "dem/system.hpp"
+
+namespace agglo::dem {
+namespace {
+
+constexpr double kRadius = 0.01;
+constexpr double kDensity = 50.0;
+
+SystemParameters no_fluid(double surface_energy) {
+  SystemParameters p;
+  p.box_length = 1.0;
+  p.fluid_forces = {};
+  p.contact.surface_energy = surface_energy;
+  return p;
+}
+
+// Two spheres approaching head-on at relative speed v, 0.004 apart.
+System head_on(double surface_energy, double v) {
+  System dem(no_fluid(surface_energy));
+  dem.add_particle(Vec3(0.5 - kRadius - 0.002, 0.5, 0.5), Vec3(v / 2, 0, 0), Vec3::Zero(), kRadius, kDensity);
+  dem.add_particle(Vec3(0.5 + kRadius + 0.002, 0.5, 0.5), Vec3(-v / 2, 0, 0), Vec3::Zero(), kRadius, kDensity);
+  return dem;
+}
+
+// A bonded doublet along x at rest (bond formed long ago), optionally with a third sphere.
+System doublet(const SystemParameters& p) {
+  System dem(p);
+  const double d = equilibrium_centre_distance(dem.pair_interaction(), kRadius, kRadius);
+  dem.add_particle(Vec3(0.5, 0.5, 0.5), Vec3::Zero(), Vec3::Zero(), kRadius, kDensity);
+  dem.add_particle(Vec3(0.5 + d, 0.5, 0.5), Vec3::Zero(), Vec3::Zero(), kRadius, kDensity);
+  dem.add_bond(0, 1, -1.0);
+  return dem;
+}
+
+TEST(SystemEvents, FastAdhesiveCollisionRebounds) {
+  System dem = head_on(0.1, 1.0);
+  dem.advance_to(0.03);
+  const auto& c = dem.events().counters();
+  EXPECT_EQ(c.collisions, 1u);
+  EXPECT_EQ(c.rebounds, 1u);
+  EXPECT_EQ(c.sticking, 0u);
+  EXPECT_EQ(dem.contact_count(), 0u);
+  const CollisionEvent& e = dem.events().collisions().at(0);
+  EXPECT_EQ(e.size_i, 1u);
+  EXPECT_EQ(e.size_j, 1u);
+  EXPECT_LT(e.contact_duration, dem.parameters().events.critical_contact_time);
+  // Lubrication slowed the approach a little before contact.
+  EXPECT_LT(e.impact_normal_velocity, 1.0);
+  EXPECT_GT(e.impact_normal_velocity, 0.9);
+  EXPECT_GT(dem.particles().velocity[1].x(), 0.0);  // moving apart
+  EXPECT_EQ(dem.events().check_consistency(), "");
+}
+
+TEST(SystemEvents, SlowAdhesiveCollisionSticksAndFormsADoublet) {
+  System dem = head_on(0.1, 0.2);
+  dem.advance_to(0.05);
+  const auto& c = dem.events().counters();
+  EXPECT_EQ(c.collisions, 1u);
+  EXPECT_EQ(c.sticking, 1u);
+  EXPECT_EQ(c.rebounds, 0u);
+  EXPECT_EQ(dem.contact_count(), 1u);
+  EXPECT_EQ(dem.agglomerates().count(), 1u);
+  EXPECT_EQ(dem.agglomerates().size[0], 2u);
+  EXPECT_EQ(dem.events().collisions()[0].outcome, ContactOutcome::sticking);
+  EXPECT_EQ(dem.events().check_consistency(), "");
+}
+
+TEST(SystemEvents, ThirdParticleBreaksADoubletByCollision) {
+  System dem = doublet(no_fluid(0.1));
+  const double x1 = dem.particles().position[1].x();
+  dem.add_particle(Vec3(x1 + 2 * kRadius + 0.003, 0.5, 0.5), Vec3(-2.0, 0, 0), Vec3::Zero(), kRadius, kDensity);
+  dem.advance_to(0.05);
+  const auto& c = dem.events().counters();
+  EXPECT_EQ(c.collisions, 1u);
+  EXPECT_EQ(c.breakages, 1u);
+  EXPECT_EQ(c.collision_breakages, 1u);
+  EXPECT_EQ(c.shear_breakages, 0u);
+  const CollisionEvent& hit = dem.events().collisions().at(0);
+  EXPECT_EQ(hit.size_i, 2u);  // the doublet
+  EXPECT_EQ(hit.size_j, 1u);  // the singlet
+  const BreakageEvent& b = dem.events().breakages().at(0);
+  EXPECT_EQ(b.particle_i, 0u);
+  EXPECT_EQ(b.particle_j, 1u);
+  EXPECT_EQ(b.size_before, 2u);
+  EXPECT_EQ(b.fragment_i, 1u);
+  EXPECT_EQ(b.fragment_j, 1u);
+  EXPECT_GE(b.last_hit_time, hit.time);
+  EXPECT_EQ(dem.agglomerates().count(), 3u);
+  EXPECT_EQ(dem.events().check_consistency(), "");
+}
+
+TEST(SystemEvents, DoubletTornApartWithoutAHitIsShearInduced) {
+  System dem = doublet(no_fluid(0.1));
+  SystemState s = dem.state();
+  s.particles.velocity[0] = Vec3(-0.5, 0, 0);
+  s.particles.velocity[1] = Vec3(0.5, 0, 0);
+  dem.restore(s);
+  dem.advance_to(0.01);
+  const auto& c = dem.events().counters();
+  EXPECT_EQ(c.collisions, 0u);
+  EXPECT_EQ(c.breakages, 1u);
+  EXPECT_EQ(c.shear_breakages, 1u);
+  EXPECT_EQ(dem.events().check_consistency(), "");
+}
+
+TEST(SystemEvents, DoubletAtRestInStillFluidStaysBonded) {
+  SystemParameters p;  // the paper's fluid forces, fluid at rest
+  p.box_length = 1.0;
+  System dem = doublet(p);
+  const Vec3 x0 = dem.particles().position[0];
+  dem.advance_to(0.5);  // 100 tau_C
+  EXPECT_EQ(dem.contact_count(), 1u);
+  EXPECT_EQ(dem.agglomerates().count(), 1u);
+  EXPECT_EQ(dem.events().counters().bond_ruptures, 0u);
+  EXPECT_EQ(dem.events().counters().collisions, 0u);
+  EXPECT_LT((dem.particles().position[0] - x0).norm(), 1e-9);
+  EXPECT_LT(dem.particles().velocity[0].norm(), 1e-9);
+  // At the JKR equilibrium: the overlap stays at (2/3) 6^(1/3) delta_C.
+  const PairScales s = dem.pair_interaction().scales(kRadius, kRadius);
+  EXPECT_NEAR(dem.history(0, 1)->overlap, 2.0 / 3.0 * std::cbrt(6.0) * s.critical_overlap, 1e-6 * s.critical_overlap);
+}
+
+System random_gas(int threads, double surface_energy, bool with_fluid, std::size_t n = 400, double length = 0.3) {
+  SystemParameters p;
+  p.box_length = length;
+  p.threads = threads;
+  p.contact.surface_energy = surface_energy;
+  if (!with_fluid) p.fluid_forces = {};
+  System dem(p);
+  Particles seeds = seed_monodisperse(n, kRadius, kDensity, dem.box(), 2024, 0.0005);
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> g(0.0, 0.3);
+  for (std::size_t i = 0; i < seeds.size(); ++i) seeds.velocity[i] = Vec3(g(rng), g(rng), g(rng));
+  dem.add_particles(seeds);
+  if (with_fluid) dem.set_fluid_field(std::make_shared<TaylorGreenFlow>(0.3, 1.0 * 2 * 3.141592653589793 / length));
+  return dem;
+}
+
+TEST(SystemConservation, MomentumOfContactingParticlesWithoutFluid) {
+  System dem = random_gas(1, 0.3, false, 400, 0.25);
+  const Vec3 p0 = dem.particles().linear_momentum();
+  double scale = 0.0;
+  for (std::size_t i = 0; i < dem.size(); ++i) scale += dem.particles().mass[i] * dem.particles().velocity[i].norm();
+  std::size_t max_contacts = 0;
+  for (int k = 0; k < 120; ++k) {
+    dem.advance();
+    max_contacts = std::max(max_contacts, dem.contact_count());
+  }
+  EXPECT_GT(dem.events().counters().collisions, 10u);
+  EXPECT_GT(max_contacts, 2u);
+  EXPECT_NEAR((dem.particles().linear_momentum() - p0).norm(), 0.0, 1e-13 * scale);
+  EXPECT_EQ(dem.events().check_consistency(), "");
+}
+
+TEST(SystemReproducibility, ResultsDoNotDependOnTheThreadCount) {
+  System one = random_gas(1, 0.3, true);
+  System two = random_gas(2, 0.3, true);
+  for (int k = 0; k < 60; ++k) {
+    one.advance();
+    two.advance();
+  }
+  EXPECT_GT(one.events().counters().collisions, 0u);
+  EXPECT_TRUE(one.state() == two.state());
+}
+
+TEST(SystemCheckpoint, StateRoundTripContinuesBitIdentically) {
+  System original = random_gas(1, 0.3, true);
+  for (int k = 0; k < 40; ++k) original.advance();
+  const SystemState saved = original.state();
+  ASSERT_GT(saved.contacts.size(), 0u);
+
+  System restored(original.parameters());
+  restored.restore(saved);
+  EXPECT_TRUE(restored.state() == saved);
+  restored.set_fluid_field(std::make_shared<TaylorGreenFlow>(0.3, 2 * 3.141592653589793 / 0.3), FluidUpdate::unchanged);
+  for (int k = 0; k < 40; ++k) {
+    original.advance();
+    restored.advance();
+  }
+  EXPECT_TRUE(original.state() == restored.state());
+  EXPECT_EQ(original.events().counters(), restored.events().counters());
+
+  SystemState bad = saved;
+  bad.fluid_force.pop_back();
+  EXPECT_THROW(restored.restore(bad), std::invalid_argument);
+}
+
+TEST(SystemCoupling, MeanFluidForceIsTheImpulseActuallyApplied) {
+  // With fluid forces only (no contacts), m (v_end - v_start) = integral of F^F dt exactly.
+  SystemParameters p;
+  p.box_length = 1.0;
+  System dem(p);
+  dem.add_particle(Vec3(0.2, 0.3, 0.4), Vec3(0.1, 0, 0), Vec3(0, 0, 3), kRadius, kDensity);
+  dem.add_particle(Vec3(0.7, 0.6, 0.5), Vec3(0, -0.2, 0), Vec3::Zero(), kRadius, kDensity);
+  dem.set_fluid_field(std::make_shared<TaylorGreenFlow>(0.5, 2 * 3.141592653589793));
+  const std::vector<Vec3> v0 = dem.particles().velocity;
+  for (int k = 0; k < 20; ++k) dem.advance();  // one fluid step of 20 dt_P
+  const auto mean = dem.mean_fluid_force();
+  for (std::size_t i = 0; i < 2; ++i) {
+    const Vec3 dp = dem.particles().mass[i] * (dem.particles().velocity[i] - v0[i]);
+    EXPECT_NEAR((mean[i] * dem.impulse_duration() - dp).norm(), 0.0, 1e-12 * dp.norm());
+  }
+  dem.reset_fluid_impulse();
+  EXPECT_EQ(dem.impulse_duration(), 0.0);
+}
+
+TEST(SystemSetUp, RejectsBadInput) {
+  System dem(no_fluid(0.1));
+  dem.add_particle(Vec3(0.1, 0.1, 0.1), Vec3::Zero(), Vec3::Zero(), kRadius, kDensity);
+  dem.add_particle(Vec3(0.5, 0.1, 0.1), Vec3::Zero(), Vec3::Zero(), kRadius, kDensity);
+  EXPECT_THROW(dem.add_bond(0, 1, 0.0), std::invalid_argument);  // far apart
+  EXPECT_THROW(dem.add_bond(0, 0, 0.0), std::invalid_argument);
+  EXPECT_THROW(dem.add_particle(Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), -1.0, kDensity), std::invalid_argument);
+  SystemParameters p = no_fluid(0.1);
+  p.time_steps.collision = 7e-6;  // does not divide 2.5e-4
+  EXPECT_THROW(System{p}, std::invalid_argument);
+  p = no_fluid(0.1);
+  p.fluid_forces = {"unknown-law"};
+  EXPECT_THROW(System{p}, std::invalid_argument);
+  p = no_fluid(0.1);
+  p.threads = 0;
+  EXPECT_THROW(System{p}, std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace agglo::dem
