@@ -24,8 +24,11 @@ namespace agglo::dem {
 
 // Default Young's modulus (dimensionless; 1e6 ≙ 100 MPa). The paper gives none. It is the stiffest
 // round value for which dt_C = 6.25e-6 resolves a contact with ≥ 50 steps over the paper's range
-// (r_p ≥ 0.005, ρ_p ≥ 10, impact speeds up to v_n ≈ 0.5; r_p = 0.01, ρ_p ≥ 20 up to v_n ≈ 1):
-// see PairInteraction::recommended_collision_time_step.
+// (r_p = 0.005–0.0125, ρ_p = 10–320, Ad ≤ 13; impact speeds up to v_n = 0.5 for the lightest
+// particles r_p = 0.005, ρ_p ≤ 20, up to v_n = 1 otherwise; the paper's v_n stay below ≈ 2u' = 0.56).
+// The binding constraint is the Hertz duration 2.868 (m*²/(R E_ij² v))^{1/5} of the lightest pair
+// (51 steps at r_p = 0.005, ρ_p = 10, v_n = 0.5); the bonded JKR oscillation is slower.
+// See PairInteraction::recommended_collision_time_step and tests/dem/contact_test.cpp.
 inline constexpr double kDefaultYoungModulus = 1.0e6;
 inline constexpr double kDefaultPoissonRatio = 0.3;
 
@@ -34,7 +37,7 @@ struct ContactParameters {
   double young_modulus = kDefaultYoungModulus;  // E of each particle
   double poisson_ratio = kDefaultPoissonRatio;  // σ, in [0, 0.5)
   double surface_energy = 1.0;                  // γ (half the work of separation per area); 0 → Hertz
-  double restitution = 0.3;                     // e0, normal restitution of a non-adhesive collision, (0, 1]
+  double restitution = 0.3;                     // e0 of a non-adhesive collision, (0, 1] (paper gives none)
   double friction_coefficient = 0.3;            // μ_S in eqcrit_a
   double critical_rolling_angle = 0.01;         // θ_crit in eqcrit_c
   bool lubrication = true;                      // eq:lubrication on/off

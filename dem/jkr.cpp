@@ -9,6 +9,8 @@
 namespace agglo::dem {
 
 namespace {
+constexpr double kSixToMinusTwoThirds = 0.30285343213869;  // 6^{-2/3}: â at Δ = −1
+
 [[noreturn]] void reject(const char* name, double value, const char* allowed) {
   std::ostringstream message;
   message << name << " = " << value << " is not allowed: " << allowed;
@@ -50,14 +52,14 @@ double jkr_contact_radius_ratio_closed_form(double delta) {
   const double k2 = delta * delta / k;
   const double k3 = std::sqrt(delta + k2 + k);
   const double inner = std::max(0.0, 2.0 * delta - k2 - k + 4.0 / k3);
-  return std::pow(6.0, -2.0 / 3.0) * (k3 + std::sqrt(inner));
+  return kSixToMinusTwoThirds * (k3 + std::sqrt(inner));
 }
 
 double jkr_contact_radius_ratio_newton(double delta) {
   if (!(delta >= -1.0)) reject("JKR overlap ratio delta/delta_C", delta, "the JKR branch needs delta/delta_C >= -1");
   // Δ(â) is increasing for â > 6^{-2/3} (where dΔ/dâ = 0 and Δ = −1), convex there: Newton from
   // the right converges monotonically. Start right of the root.
-  const double a_min = std::pow(6.0, -2.0 / 3.0);
+  const double a_min = kSixToMinusTwoThirds;
   double a = std::max(1.0, std::sqrt(std::max(delta, 0.0) / (2.0 * kCubeRootSix)) + 1.0);
   for (int iteration = 0; iteration < 200; ++iteration) {
     const double f = jkr_overlap_ratio(a) - delta;
@@ -70,7 +72,7 @@ double jkr_contact_radius_ratio_newton(double delta) {
 
 double jkr_contact_radius_ratio(double delta) {
   double a = jkr_contact_radius_ratio_closed_form(delta);
-  const double a_min = std::pow(6.0, -2.0 / 3.0);
+  const double a_min = kSixToMinusTwoThirds;
   // The closed form loses digits to cancellation for Δ ≫ 1 and near Δ = −1; two Newton steps on
   // eq:delta_a restore full precision (the derivative vanishes only at â = 6^{-2/3}).
   for (int polish = 0; polish < 2; ++polish) {
