@@ -138,6 +138,7 @@ struct PopulationBalanceSolver::Impl {
   // Work vectors.
   std::vector<std::vector<double>> weighted;  // phi_a n
   std::vector<double> gain, lambda, rate, breakage_flux, fragment_gain;
+  std::vector<double> psi_by_size;  // Psi(k), from the scalar or the per-size vector
 
   Impl(PopulationBalanceProblem p, FftPlanning plan) : problem(std::move(p)), planning(plan) {
     const SeparableKernel& kernel = problem.kernel;
@@ -147,6 +148,18 @@ struct PopulationBalanceSolver::Impl {
     if (!(ps >= 0.0 && ps <= 1.0)) reject("sticking_probability p_S", ps, "must lie in [0, 1]");
     const double psi = problem.collision_breakage_fraction;
     if (!(psi >= 0.0 && psi <= 1.0)) reject("collision_breakage_fraction Psi", psi, "must lie in [0, 1]");
+    psi_by_size.assign(max_size + 1, psi);
+    if (!problem.collision_breakage_fraction_by_size.empty()) {
+      if (problem.collision_breakage_fraction_by_size.size() != max_size + 1)
+        reject("collision_breakage_fraction_by_size size", static_cast<double>(problem.collision_breakage_fraction_by_size.size()),
+               "must be max_size+1 = " + std::to_string(max_size + 1) + " (index = size) or empty");
+      psi_by_size = problem.collision_breakage_fraction_by_size;
+      for (std::size_t k = 2; k <= max_size; ++k)
+        if (!(psi_by_size[k] >= 0.0 && psi_by_size[k] <= 1.0))
+          reject("collision_breakage_fraction_by_size[" + std::to_string(k) + "]", psi_by_size[k], "must lie in [0, 1]");
+    }
+    psi_by_size[0] = 0.0;
+    if (max_size >= 1) psi_by_size[1] = 0.0;
     fixed_rate.assign(max_size + 1, 0.0);
     if (!problem.fixed_breakage_rate.empty()) {
       if (problem.fixed_breakage_rate.size() != max_size + 1) {
@@ -164,7 +177,8 @@ struct PopulationBalanceSolver::Impl {
         fixed_rate[k] = f;
       }
     }
-    has_breakage = psi > 0.0 || std::any_of(fixed_rate.begin(), fixed_rate.end(), [](double f) { return f > 0.0; });
+    has_breakage = std::any_of(psi_by_size.begin(), psi_by_size.end(), [](double x) { return x > 0.0; }) ||
+                   std::any_of(fixed_rate.begin(), fixed_rate.end(), [](double f) { return f > 0.0; });
     if (has_breakage && !problem.fragments) {
       throw std::invalid_argument("PopulationBalanceProblem.fragments is null but breakage is on: give a fragment distribution");
     }
@@ -319,10 +333,9 @@ struct PopulationBalanceSolver::Impl {
 
   // f_br(k) from the current lambda.
   void breakage_rates(std::span<double> f) const {
-    const double psi = problem.collision_breakage_fraction;
     f[0] = 0.0;
     if (max_size >= 1) f[1] = 0.0;
-    for (std::size_t k = 2; k <= max_size; ++k) f[k] = fixed_rate[k] + psi * lambda[k];
+    for (std::size_t k = 2; k <= max_size; ++k) f[k] = fixed_rate[k] + psi_by_size[k] * lambda[k];
   }
 
   // Full right-hand side; leaves lambda and rate (f_br) of n in the work vectors.
@@ -375,8 +388,7 @@ std::vector<double> PopulationBalanceSolver::breakage_rate(std::span<const doubl
   }
   std::vector<double> lambda(impl_->max_size + 1), f(impl_->max_size + 1);
   impl_->problem.kernel.collision_frequency(n, lambda);
-  const double psi = impl_->problem.collision_breakage_fraction;
-  for (std::size_t k = 2; k <= impl_->max_size; ++k) f[k] = impl_->fixed_rate[k] + psi * lambda[k];
+  for (std::size_t k = 2; k <= impl_->max_size; ++k) f[k] = impl_->fixed_rate[k] + impl_->psi_by_size[k] * lambda[k];
   return f;
 }
 
@@ -393,12 +405,12 @@ PopulationRates PopulationBalanceSolver::rates(std::span<const double> n, Aggreg
   r.breakage_loss.assign(size, 0.0);
   r.breakage_gain.assign(size, 0.0);
   r.collision_breakage_rate.assign(size, 0.0);
-  const double ps = s.problem.sticking_probability, psi = s.problem.collision_breakage_fraction;
+  const double ps = s.problem.sticking_probability;
   for (std::size_t k = 1; k <= s.max_size; ++k) {
     r.aggregation_loss[k] = ps * s.lambda[k] * n[k];
     r.breakage_loss[k] = s.rate[k] * n[k];
     if (s.has_breakage) r.breakage_gain[k] = s.fragment_gain[k];
-    if (k >= 2) r.collision_breakage_rate[k] = psi * s.lambda[k];
+    if (k >= 2) r.collision_breakage_rate[k] = s.psi_by_size[k] * s.lambda[k];
     r.collision_rate += 0.5 * s.lambda[k] * n[k];
   }
   return r;

@@ -55,6 +55,10 @@ struct PopulationBalanceProblem {
   double sticking_probability = 1.0;        // p_S in [0, 1]
   std::vector<double> fixed_breakage_rate;  // empty, or N+1 entries >= 0, index = size; [0], [1] must be 0
   double collision_breakage_fraction = 0.0;  // Psi in [0, 1]
+  // Optional per-size Psi(k) (N+1 entries, index = size, [0] and [1] ignored) replacing the
+  // scalar: f_br(k) = f_fixed(k) + Psi(k) lambda_k. Used to express empirical laws such as
+  // eq_fbr_vs_adn (doublets only) as a fraction of collisions.
+  std::vector<double> collision_breakage_fraction_by_size;
   std::shared_ptr<const FragmentDistribution> fragments;  // required when any breakage rate is non-zero
 };
 

@@ -36,7 +36,9 @@ class StokesTable {
  public:
   StokesTable(std::vector<double> stokes, std::vector<double> values, double value_at_zero);
   double operator()(double stokes) const;
-  bool covers(double stokes) const { return stokes >= stokes_.front() && stokes <= stokes_.back(); }
+  bool covers(double stokes) const {  // with a round-off margin at the ends
+    return stokes >= stokes_.front() * (1 - 1e-9) && stokes <= stokes_.back() * (1 + 1e-9);
+  }
   const std::vector<double>& stokes() const { return stokes_; }
   const std::vector<double>& values() const { return values_; }
   double value_at_zero() const { return zero_; }

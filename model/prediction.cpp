@@ -1,0 +1,165 @@
+#include "model/prediction.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+#include "model/breakage_fraction.hpp"
+#include "model/fragment.hpp"
+#include "model/impact_velocity.hpp"
+#include "model/kernel.hpp"
+#include "model/turbulent_collision.hpp"
+
+namespace agglo::model {
+
+namespace {
+std::string number(double x) {
+  std::ostringstream s;
+  s << x;
+  return s.str();
+}
+
+void require_probability(const char* what, double p) {
+  if (!(p >= 0.0 && p <= 1.0)) throw std::invalid_argument(std::string(what) + " = " + number(p) + " is not allowed: must lie in [0, 1]");
+}
+}  // namespace
+
+double empirical_doublet_breakage_fraction(const DoubletBreakageLaw& law, double adn, double radius, double tau_k,
+                                           double gamma12) {
+  return law.normalised(adn) * radius * radius * radius / (tau_k * gamma12);
+}
+
+PredictionSetup build_prediction(const PredictionInputs& in) {
+  in.flow.validate();
+  in.particles.validate();
+  if (in.max_size < 2) throw std::invalid_argument("max_size = " + std::to_string(in.max_size) + " is not allowed: must be >= 2");
+  if (!(in.fractal_dimension > 0.0 && in.fractal_dimension <= 3.0))
+    throw std::invalid_argument("fractal dimension = " + number(in.fractal_dimension) + " is not allowed: must lie in (0, 3]");
+  if (!(in.fractal_prefactor > 0.0))
+    throw std::invalid_argument("fractal prefactor = " + number(in.fractal_prefactor) + " is not allowed: must be > 0");
+
+  PredictionSetup s;
+  const auto& cal = in.calibration;
+  const auto& p = in.particles;
+  const std::size_t n_max = in.max_size;
+
+  s.kolmogorov_time = kolmogorov_time(in.flow);
+  s.shear_rate = mean_shear_rate(in.flow);
+  s.stokes = stokes_number(p, in.flow);
+  s.adhesion = adhesion_number(p, in.flow);
+
+  if (!cal.kernel_ratio.covers(s.stokes))
+    s.warnings.push_back("St = " + number(s.stokes) + " is outside the calibrated range [" + number(cal.kernel_ratio.stokes().front()) +
+                         ", " + number(cal.kernel_ratio.stokes().back()) + "] of Gamma(1,1)/Gamma_0 and vbar_n: extrapolated");
+  s.kernel_ratio = in.kernel_ratio.value_or(cal.kernel_ratio(s.stokes));
+  if (!(s.kernel_ratio > 0.0)) throw std::invalid_argument("kernel ratio Gamma(1,1)/Gamma_0 = " + number(s.kernel_ratio) + " must be > 0");
+  s.mean_impact_velocity = in.mean_impact_velocity.value_or(cal.mean_impact_velocity(s.stokes) * in.flow.u_rms);
+
+  // The impact-velocity PDF: a measured histogram fixes vbar_n too.
+  std::unique_ptr<ImpactVelocityDistribution> pc;
+  if (!in.impact_velocity_file.empty()) {
+    auto table = std::make_unique<TabulatedImpactVelocity>(TabulatedImpactVelocity::read_csv(in.impact_velocity_file, "singlet-doublet"));
+    if (!in.mean_impact_velocity) s.mean_impact_velocity = table->rms();
+    pc = std::move(table);
+    s.impact_velocity_model = "tabulated:" + in.impact_velocity_file;
+  } else {
+    pc = make_impact_velocity_distribution(in.impact_velocity_model, s.mean_impact_velocity);
+    s.impact_velocity_model = in.impact_velocity_model;
+  }
+  s.impact_adhesion = impact_adhesion_number(p, s.mean_impact_velocity);
+
+  // Collision kernel Gamma(i,j) = 2 pi <|w_r|> g (R_i + R_j)^2, or a verification kernel.
+  s.zero_inertia_kernel = zero_inertia_kernel(p.radius, in.flow);
+  std::vector<double> radii(n_max + 1, 0.0);
+  for (std::size_t i = 1; i <= n_max; ++i) radii[i] = gyration_radius(i, p.radius, in.fractal_dimension, in.fractal_prefactor);
+  KernelParameters kp;
+  kp.max_size = n_max;
+  if (in.kernel == "turbulent") {
+    kp.scale = s.kernel_ratio * s.zero_inertia_kernel / (4.0 * p.radius * p.radius);
+    kp.radii = radii;
+  } else {
+    if (!(in.kernel_scale > 0.0)) throw std::invalid_argument("kernel scale = " + number(in.kernel_scale) + " is not allowed: must be > 0");
+    kp.scale = in.kernel_scale;
+  }
+  s.problem.kernel = make_kernel(in.kernel, kp);
+  s.singlet_kernel = s.problem.kernel(1, 1);
+  s.singlet_doublet_ratio = s.problem.kernel(1, 2) / s.singlet_kernel;
+
+  // Sticking probability p_S(Ad_n).
+  if (in.sticking_probability) {
+    require_probability("sticking probability", *in.sticking_probability);
+    s.sticking_probability = *in.sticking_probability;
+    s.sticking_source = "given";
+  } else {
+    s.sticking_probability = cal.sticking(s.impact_adhesion);
+    s.sticking_source = "p_S(Ad_n), " + cal.source;
+  }
+  s.problem.sticking_probability = s.sticking_probability;
+
+  // Breakage fraction Psi = int P_C psi (eq_Psi) with psi from eq_psi_fitting at this Ad.
+  auto mechanistic_psi = [&]() {
+    if (in.breakage_fraction) {
+      require_probability("breakage fraction", *in.breakage_fraction);
+      s.breakage_fraction_source = "given";
+      return *in.breakage_fraction;
+    }
+    const auto psi = TransferFunction::from_laws(s.adhesion, cal.slope, cal.onset);  // domain_error for Ad >= 13
+    s.vc1 = psi.vc1();
+    s.vc2 = psi.vc2();
+    s.breakage_fraction_source = "int P_C psi dv_n (eq_Psi, eq_psi_fitting), P_C: " + s.impact_velocity_model;
+    if (const auto* table = dynamic_cast<const TabulatedImpactVelocity*>(pc.get())) return breakage_fraction(*table, psi);
+    return breakage_fraction(*pc, psi).value;
+  };
+
+  s.problem.fixed_breakage_rate.assign(n_max + 1, 0.0);
+  if (in.breakage == "none") {
+    s.breakage_fraction_source = "breakage off";
+  } else if (in.breakage == "collision") {
+    s.breakage_fraction = mechanistic_psi();
+    s.problem.collision_breakage_fraction = s.breakage_fraction;
+  } else if (in.breakage == "empirical") {
+    // Doublets: eq_fbr_vs_adn as a breakage fraction of their collisions (keeps its n(1) scaling);
+    // larger agglomerates: eq_fbr_vs_A.
+    const double psi2 = empirical_doublet_breakage_fraction(cal.doublet_breakage, s.impact_adhesion, p.radius,
+                                                            s.kolmogorov_time, s.problem.kernel(1, 2));
+    s.breakage_fraction = std::min(1.0, psi2);
+    if (psi2 > 1.0) s.warnings.push_back("eq_fbr_vs_adn implies more doublet breakages than collisions (Psi_2 = " + number(psi2) + "): capped at 1");
+    s.breakage_fraction_source = "eq_fbr_vs_adn (doublets) and eq_fbr_vs_A (A >= 3)";
+    s.problem.collision_breakage_fraction_by_size.assign(n_max + 1, 0.0);
+    s.problem.collision_breakage_fraction_by_size[2] = s.breakage_fraction;
+    for (std::size_t k = 3; k <= n_max; ++k)
+      s.problem.fixed_breakage_rate[k] = cal.size_breakage.rate(k, s.impact_adhesion, s.shear_rate);
+  } else if (in.breakage == "linear") {
+    if (!(in.breakage_scale >= 0.0)) throw std::invalid_argument("breakage scale = " + number(in.breakage_scale) + " is not allowed: must be >= 0");
+    for (std::size_t k = 2; k <= n_max; ++k) s.problem.fixed_breakage_rate[k] = linear_breakage_rate(k, in.breakage_scale);
+    s.breakage_fraction_source = "linear law s (k - 1)";
+  } else {
+    throw std::invalid_argument("breakage = " + in.breakage + " is not allowed: must be one of none|collision|empirical|linear");
+  }
+
+  // Shear-induced breakage (eq_fbr_sh) and the mechanism ratio (eq_fbr_ratio).
+  const double g_eff = in.effective_shear_rate.value_or(s.shear_rate);
+  if (!(g_eff > 0.0)) throw std::invalid_argument("effective shear rate = " + number(g_eff) + " is not allowed: must be > 0");
+  ShearBreakageLaw shear;
+  shear.prefactor = in.shear_prefactor;
+  s.shear_bond_number = shear_bond_number(p.surface_energy, p.radius, in.flow.viscosity, g_eff);
+  s.shear_alpha = shear.alpha(s.shear_bond_number);
+  s.shear_breakage_rate = shear.rate(s.shear_bond_number, s.kolmogorov_time);
+  s.shear_adhesion = shear_adhesion_number(p, in.flow.viscosity, g_eff);
+  s.volume_fraction = in.primary_number_density * 4.0 / 3.0 * std::numbers::pi * p.radius * p.radius * p.radius;
+  if (s.volume_fraction > 0.0)
+    s.mechanism_ratio = shear_to_collision_breakage_ratio(s.volume_fraction, s.shear_alpha, s.shear_adhesion, s.impact_adhesion,
+                                                          cal.doublet_breakage.exponent);
+  if (in.shear_breakage)
+    for (std::size_t k = 2; k <= n_max; ++k) s.problem.fixed_breakage_rate[k] += s.shear_breakage_rate;
+
+  const bool any_breakage = s.problem.collision_breakage_fraction > 0.0 || !s.problem.collision_breakage_fraction_by_size.empty() ||
+                            std::any_of(s.problem.fixed_breakage_rate.begin(), s.problem.fixed_breakage_rate.end(), [](double f) { return f > 0.0; });
+  s.problem.fragments = make_fragment_distribution(in.fragments);
+  if (!any_breakage) s.problem.fixed_breakage_rate.clear();
+  return s;
+}
+
+}  // namespace agglo::model

@@ -1,0 +1,160 @@
+// `agglo predict` end to end: outputs, conservation, and exit status 2 with a message naming the
+// option for every bad value.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "run_program.hpp"
+
+using agglo::test::fresh_directory;
+using agglo::test::run_agglo;
+
+namespace {
+nlohmann::json read_json(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  nlohmann::json j;
+  in >> j;
+  return j;
+}
+}  // namespace
+
+TEST(PredictCli, DefaultRunWritesEveryOutput) {
+  const auto dir = fresh_directory("predict_default");
+  const auto r = run_agglo("predict", "--out", dir.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* f : {"size_distribution.csv", "moments.csv", "rates.csv", "summary.json"})
+    EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << "temporary file left: " << e.path();
+  const auto s = read_json(dir / "summary.json");
+  EXPECT_TRUE(s["completed"].get<bool>());
+  EXPECT_NEAR(s["derived"]["stokes"].get<double>(), 5.8, 1e-9);
+  EXPECT_NEAR(s["derived"]["adhesion"].get<double>(), 6.4, 1e-9);
+  EXPECT_NEAR(s["derived"]["kernel_ratio_gamma11_over_gamma0"].get<double>(), 11.1, 1e-12);
+  EXPECT_LT(s["solver"]["mass_error"].get<double>(), 1e-10);
+  EXPECT_GT(s["final"]["mean_size"].get<double>(), 1.0);
+  EXPECT_TRUE(s.contains("version"));
+  EXPECT_TRUE(s["configuration"]["options"].contains("t-end"));
+  EXPECT_NE(r.output.find("breakage fraction Psi"), std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(PredictCli, ConstantKernelMatchesSmoluchowski) {
+  // Gamma = K, p_S = 1, no breakage: M0(t) = n0/(1 + K n0 t/2).
+  const auto dir = fresh_directory("predict_constant");
+  const auto r = run_agglo("predict", "--kernel", "constant", "--kernel-scale", "0.5", "--n0", "2", "--sticking-probability", "1",
+                           "--breakage", "none", "--t-end", "4", "--output-interval", "1", "--max-size", "4096", "--rtol", "1e-9",
+                           "--quiet", "--out", dir.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::ifstream in(dir / "moments.csv");
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "t,M0,M1,M2,mean_size,lost_mass");
+  int rows = 0;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    double t, m0, m1;
+    char c;
+    ss >> t >> c >> m0 >> c >> m1;
+    EXPECT_NEAR(m0, 2.0 / (1.0 + 0.5 * 2.0 * t / 2.0), 1e-7) << "t = " << t;
+    EXPECT_NEAR(m1, 2.0, 1e-10);
+    ++rows;
+  }
+  EXPECT_EQ(rows, 5);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(PredictCli, ConfigFileAndCommandLine) {
+  const auto dir = fresh_directory("predict_config");
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream ini(dir / "case.ini");
+    ini << "# a case file\nstokes = 2.9\nadhesion = 1.3\nt-end = 2\nmax-size = 256\n";
+  }
+  const auto r = run_agglo("predict", "--config", (dir / "case.ini").string(), "--t-end", "1", "--quiet", "--out", (dir / "o").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto s = read_json(dir / "o" / "summary.json");
+  EXPECT_NEAR(s["derived"]["stokes"].get<double>(), 2.9, 1e-9);
+  EXPECT_NEAR(s["final"]["time"].get<double>(), 1.0, 1e-12);  // command line wins
+  EXPECT_EQ(s["configuration"]["options"]["t-end"]["source"], "given");
+  std::filesystem::remove_all(dir);
+}
+
+TEST(PredictCli, SiUnitsGiveTheSamePhysics) {
+  const auto a = fresh_directory("predict_si_a"), b = fresh_directory("predict_si_b");
+  ASSERT_EQ(run_agglo("predict", "--t-end", "5", "--quiet", "--out", a.string()).status, 0);
+  // r = 10 um, eps = 1.05e4 m^2/s^3, nu = 1e-5 m^2/s, u' = 2.8 m/s, t = 5e-4 s, n0 in 1/m^3.
+  const double n0 = 40000.0 / std::pow(2 * M_PI, 3) * 1e9;
+  const auto r = run_agglo("predict", "--units", "si", "--radius", "1e-5", "--viscosity", "1e-5", "--dissipation", "1.05e4",
+                           "--u-rms", "2.8", "--t-end", "5e-4", "--output-interval", "1e-4", "--n0", std::to_string(n0),
+                           "--quiet", "--out", b.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto sa = read_json(a / "summary.json"), sb = read_json(b / "summary.json");
+  EXPECT_NEAR(sa["final"]["mean_size"].get<double>(), sb["final"]["mean_size"].get<double>(), 1e-6);
+  EXPECT_NEAR(sa["derived"]["impact_adhesion"].get<double>(), sb["derived"]["impact_adhesion"].get<double>(), 1e-9);
+  std::filesystem::remove_all(a);
+  std::filesystem::remove_all(b);
+}
+
+TEST(PredictCli, AdhesionOutsideTheFitIsAClearError) {
+  const auto r = run_agglo("predict", "--adhesion", "20", "--quiet", "--out", fresh_directory("predict_ad20").string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("Ad < 13"), std::string::npos) << r.output;
+  // With the breakage fraction given, the same case runs.
+  const auto ok = run_agglo("predict", "--adhesion", "20", "--breakage-fraction", "0.01", "--t-end", "1", "--quiet", "--out",
+                            fresh_directory("predict_ad20b").string());
+  EXPECT_EQ(ok.status, 0) << ok.output;
+}
+
+struct BadOption {
+  std::vector<std::string> args;
+  std::string must_mention;
+};
+
+class PredictBadInput : public ::testing::TestWithParam<BadOption> {};
+
+TEST_P(PredictBadInput, ExitsWithStatus2NamingTheOption) {
+  const auto& p = GetParam();
+  std::string command = agglo::test::shell_quote(AGGLO_BINARY) + " predict --quiet --out " +
+                        agglo::test::shell_quote(fresh_directory("predict_bad").string());
+  for (const auto& a : p.args) command += " " + agglo::test::shell_quote(a);
+  FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string output;
+  char buffer[4096];
+  std::size_t n;
+  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) output.append(buffer, n);
+  const int raw = ::pclose(pipe);
+  ASSERT_TRUE(WIFEXITED(raw));
+  EXPECT_EQ(WEXITSTATUS(raw), 2) << output;
+  EXPECT_NE(output.find(p.must_mention), std::string::npos) << "message does not name " << p.must_mention << ": " << output;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    EveryOption, PredictBadInput,
+    ::testing::Values(
+        BadOption{{"--viscosity", "-1"}, "--viscosity"}, BadOption{{"--viscosity", "abc"}, "viscosity"},
+        BadOption{{"--dissipation", "0"}, "--dissipation"}, BadOption{{"--u-rms", "-0.2"}, "--u-rms"},
+        BadOption{{"--radius", "-0.01"}, "--radius"}, BadOption{{"--density", "0"}, "--density"},
+        BadOption{{"--surface-energy", "-1"}, "--surface-energy"}, BadOption{{"--stokes", "-2"}, "--stokes"},
+        BadOption{{"--adhesion", "-1"}, "--adhesion"}, BadOption{{"--density", "50", "--stokes", "2"}, "--stokes"},
+        BadOption{{"--surface-energy", "1", "--adhesion", "2"}, "--adhesion"},
+        BadOption{{"--fractal-dimension", "4"}, "--fractal-dimension"}, BadOption{{"--fractal-prefactor", "0"}, "--fractal-prefactor"},
+        BadOption{{"--kernel", "brownian"}, "--kernel"}, BadOption{{"--kernel-scale", "-1"}, "--kernel-scale"},
+        BadOption{{"--kernel-ratio", "0"}, "--kernel-ratio"}, BadOption{{"--mean-impact-velocity", "-1"}, "--mean-impact-velocity"},
+        BadOption{{"--impact-pdf", "maxwell"}, "--impact-pdf"}, BadOption{{"--impact-pdf-file", "/no/such.csv"}, "/no/such.csv"},
+        BadOption{{"--sticking-probability", "1.5"}, "--sticking-probability"},
+        BadOption{{"--breakage-fraction", "-0.1"}, "--breakage-fraction"}, BadOption{{"--breakage", "sometimes"}, "--breakage"},
+        BadOption{{"--breakage-scale", "-1"}, "--breakage-scale"}, BadOption{{"--breakage", "linear"}, "--breakage-scale"},
+        BadOption{{"--shear-breakage", "maybe"}, "--shear-breakage"},
+        BadOption{{"--effective-shear-rate", "0"}, "--effective-shear-rate"}, BadOption{{"--fragments", "dust"}, "--fragments"},
+        BadOption{{"--calibration", "/no/such/calibration.json"}, "--calibration"}, BadOption{{"--n0", "-5"}, "--n0"},
+        BadOption{{"--initial", "/no/such/initial.csv"}, "--initial"}, BadOption{{"--max-size", "1"}, "--max-size"},
+        BadOption{{"--max-size", "2.5"}, "max-size"}, BadOption{{"--t-end", "0"}, "--t-end"},
+        BadOption{{"--output-interval", "-1"}, "--output-interval"}, BadOption{{"--t-end", "1", "--output-interval", "2"}, "--output-interval"},
+        BadOption{{"--rtol", "2"}, "--rtol"}, BadOption{{"--atol", "0"}, "--atol"}, BadOption{{"--aggregation", "magic"}, "--aggregation"},
+        BadOption{{"--scheme", "euler"}, "--scheme"}, BadOption{{"--units", "imperial"}, "--units"},
+        BadOption{{"--no-such-option", "1"}, "no-such-option"}, BadOption{{"--config", "/no/such/file.ini"}, "--config"}));

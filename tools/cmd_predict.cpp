@@ -1,0 +1,363 @@
+// `agglo predict`: Smoluchowski population-balance prediction of the agglomerate size
+// distribution n(A,t) with collision-induced breakage (DESIGN.md §4, §5).
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <numbers>
+#include <sstream>
+
+#include "model/calibration.hpp"
+#include "model/impact_velocity.hpp"
+#include "model/population_balance.hpp"
+#include "model/prediction.hpp"
+#include "model/units.hpp"
+#include "tools/cli.hpp"
+#include "tools/command_registry.hpp"
+#include "tools/interrupt.hpp"
+#include "tools/output.hpp"
+
+namespace agglo::tools {
+namespace {
+
+namespace m = agglo::model;
+
+// Conversion factors from the unit system of the inputs to the paper's dimensionless units.
+struct UnitSystem {
+  bool si = false;
+  double length = 1, density = 1, surface_energy = 1, viscosity = 1, dissipation = 1, velocity = 1, number_density = 1,
+         time = 1, kernel = 1, rate = 1;
+  static UnitSystem make(const std::string& name) {
+    UnitSystem u;
+    if (name == "si") {
+      u.si = true;
+      u.length = 1.0 / m::scales::length;
+      u.density = 1.0 / m::scales::density;
+      u.surface_energy = 1.0 / m::scales::surface_energy;
+      u.viscosity = 1.0 / m::scales::kinematic_viscosity;
+      u.dissipation = 1.0 / m::scales::dissipation;
+      u.velocity = 1.0 / m::scales::velocity;
+      u.number_density = 1.0 / m::scales::number_density;
+      u.time = 1.0 / m::scales::time;
+      u.kernel = m::scales::time / (m::scales::length * m::scales::length * m::scales::length);
+      u.rate = m::scales::time;
+    }
+    return u;
+  }
+};
+
+po::options_description predict_options() {
+  po::options_description flow("Flow (defaults: the paper's Table 1; units per --units)");
+  flow.add_options()
+      ("viscosity", po::value<double>()->default_value(0.001), "kinematic viscosity nu [L0 U0 | m^2/s]")
+      ("dissipation", po::value<double>()->default_value(0.0105), "dissipation rate epsilon [U0^3/L0 | m^2/s^3]")
+      ("u-rms", po::value<double>()->default_value(0.28), "rms velocity fluctuation u' [U0 | m/s]");
+  po::options_description particles("Particles (give --density or --stokes, --surface-energy or --adhesion)");
+  particles.add_options()
+      ("radius", po::value<double>()->default_value(0.01), "primary-particle radius r_p [L0 | m]")
+      ("density", po::value<double>(), "particle density rho_p [kg/m^3 in both systems]")
+      ("surface-energy", po::value<double>(), "surface energy gamma [M0/T0^2 = 0.1 J/m^2 | J/m^2]")
+      ("stokes", po::value<double>(), "Stokes number St = tau_p/tau_k (default 5.8 if no --density)")
+      ("adhesion", po::value<double>(), "adhesion number Ad = gamma/(rho_p u'^2 r_p) (default 6.4 if no --surface-energy)")
+      ("fractal-dimension", po::value<double>()->default_value(1.8), "D_f of R_g(i) = r_p (i/k_f)^(1/D_f)")
+      ("fractal-prefactor", po::value<double>()->default_value(1.3), "k_f of R_g(i) = r_p (i/k_f)^(1/D_f)");
+  po::options_description model("Model");
+  model.add_options()
+      ("kernel", po::value<std::string>()->default_value("turbulent"), "collision kernel: turbulent|constant|additive|product")
+      ("kernel-scale", po::value<double>()->default_value(1.0), "K of the verification kernels K, K(i+j), K i j [L0^3/T0 | m^3/s]")
+      ("kernel-ratio", po::value<double>(), "Gamma(1,1)/Gamma_0 (default: calibration table at St)")
+      ("mean-impact-velocity", po::value<double>(), "vbar_n = sqrt(<v_n^2>) [U0 | m/s] (default: calibration table at St)")
+      ("impact-pdf", po::value<std::string>()->default_value("rayleigh"), "shape of P_C(v_n): rayleigh|gamma2|exponential")
+      ("impact-pdf-file", po::value<std::string>(), "measured P_C histogram (CSV: v_lo,v_hi,pdf|count[,class]) [U0]")
+      ("sticking-probability", po::value<double>(), "override p_S(Ad_n), in [0,1]")
+      ("breakage-fraction", po::value<double>(), "override Psi = int P_C psi dv_n, in [0,1]")
+      ("breakage", po::value<std::string>()->default_value("collision"), "breakage law: none|collision|empirical|linear")
+      ("breakage-scale", po::value<double>()->default_value(0.0), "s of the linear law f_br(k) = s (k-1) [1/T0 | 1/s]")
+      ("shear-breakage", po::value<std::string>()->default_value("off"), "add shear-induced breakage eq_fbr_sh: on|off")
+      ("effective-shear-rate", po::value<double>(), "G_eff of eq_fbr_sh [1/T0 | 1/s] (default 1/tau_k)")
+      ("fragments", po::value<std::string>()->default_value("uniform"), "fragment distribution: uniform|halves|erosion|monomers")
+      ("calibration", po::value<std::string>(), "calibration.json from `agglo calibrate` (default: the paper's fits)");
+  po::options_description run("Run");
+  run.add_options()
+      ("n0", po::value<double>()->default_value(40000.0 / std::pow(2.0 * std::numbers::pi, 3)),
+       "initial number density of primary particles, monodisperse [1/L0^3 | 1/m^3] (default: 40 000 in (2 pi)^3)")
+      ("initial", po::value<std::string>(), "initial distribution file (CSV with header A,n) instead of --n0")
+      ("max-size", po::value<long>()->default_value(1024), "largest agglomerate size N tracked (2 ... 10^6)")
+      ("t-end", po::value<double>()->default_value(40.0), "end time [T0 | s]")
+      ("output-interval", po::value<double>()->default_value(1.0), "time between outputs [T0 | s]")
+      ("rtol", po::value<double>()->default_value(1e-6), "relative tolerance of the time integration")
+      ("atol", po::value<double>(), "absolute tolerance [1/L0^3 | 1/m^3] (default: rtol 1e-4 max n(0))")
+      ("aggregation", po::value<std::string>()->default_value("fft"), "aggregation sum: fft|direct")
+      ("scheme", po::value<std::string>()->default_value("imex"), "time scheme: imex (stiff-capable)|rk8pd (explicit, GSL)")
+      ("units", po::value<std::string>()->default_value("dimensionless"), "units of inputs and outputs: dimensionless|si")
+      ("out", po::value<std::string>()->default_value("predict-out"), "output folder")
+      ("quiet", po::bool_switch(), "no summary table or progress line");
+  po::options_description all;
+  all.add(flow).add(particles).add(model).add(run);
+  return all;
+}
+
+std::vector<double> read_initial_distribution(const std::string& path, std::size_t max_size, double number_density_factor) {
+  std::ifstream in(path);
+  if (!in) throw UsageError("--initial = " + path + ": no such file or it cannot be read");
+  std::string line;
+  std::getline(in, line);
+  if (line.rfind("A,n", 0) != 0) throw UsageError("--initial = " + path + ": the first line must be the header A,n");
+  std::vector<double> n(max_size + 1, 0.0);
+  int row = 1;
+  while (std::getline(in, line)) {
+    ++row;
+    if (line.empty()) continue;
+    std::istringstream ss(line);
+    double a = 0, value = 0;
+    char comma = 0;
+    if (!(ss >> a >> comma >> value) || comma != ',')
+      throw UsageError("--initial = " + path + ", line " + std::to_string(row) + ": expected 'A,n'");
+    if (a < 1 || a != std::floor(a) || a > static_cast<double>(max_size))
+      throw UsageError("--initial = " + path + ", line " + std::to_string(row) + ": size A = " + std::to_string(a) +
+                       " must be a whole number in [1, --max-size]");
+    if (!(value >= 0.0) || !std::isfinite(value))
+      throw UsageError("--initial = " + path + ", line " + std::to_string(row) + ": n must be finite and >= 0");
+    n[static_cast<std::size_t>(a)] = value * number_density_factor;
+  }
+  double total = 0;
+  for (double x : n) total += x;
+  if (!(total > 0.0)) throw UsageError("--initial = " + path + ": the distribution is empty");
+  return n;
+}
+
+std::optional<double> optional_positive(const CommandLine& cl, const std::string& name, double factor) {
+  if (!has(cl, name)) return std::nullopt;
+  return require_positive(cl, name) * factor;
+}
+
+std::string format_number(double x, int precision = 4) {
+  std::ostringstream s;
+  s << std::setprecision(precision) << x;
+  return s.str();
+}
+
+int run_predict(const std::vector<std::string>& args) {
+  const auto options = predict_options();
+  const auto parsed = parse_command_line("predict", "[--config FILE] [options]", args, options);
+  if (!parsed) return 0;
+  const CommandLine& cl = *parsed;
+
+  const auto units_name = require_one_of(cl, "units", {"dimensionless", "si"});
+  const UnitSystem u = UnitSystem::make(units_name);
+
+  m::PredictionInputs in;
+  in.flow.viscosity = require_positive(cl, "viscosity") * u.viscosity;
+  in.flow.dissipation = require_positive(cl, "dissipation") * u.dissipation;
+  in.flow.u_rms = require_positive(cl, "u-rms") * u.velocity;
+  in.particles.radius = require_positive(cl, "radius") * u.length;
+  if (has(cl, "density") && has(cl, "stokes")) throw UsageError("--density and --stokes both given: give one of them");
+  if (has(cl, "surface-energy") && has(cl, "adhesion")) throw UsageError("--surface-energy and --adhesion both given: give one of them");
+  in.particles.density = has(cl, "density") ? require_positive(cl, "density") * u.density
+                                            : m::density_for_stokes(has(cl, "stokes") ? require_positive(cl, "stokes") : 5.8,
+                                                                    in.particles.radius, in.flow);
+  in.particles.surface_energy = has(cl, "surface-energy")
+                                    ? require_non_negative(cl, "surface-energy") * u.surface_energy
+                                    : m::surface_energy_for_adhesion(has(cl, "adhesion") ? require_non_negative(cl, "adhesion") : 6.4,
+                                                                     in.particles.radius, in.particles.density, in.flow);
+  in.fractal_dimension = require_in_range(cl, "fractal-dimension", 1.0, 3.0);
+  in.fractal_prefactor = require_positive(cl, "fractal-prefactor");
+
+  in.kernel = require_one_of(cl, "kernel", {"turbulent", "constant", "additive", "product"});
+  in.kernel_scale = require_positive(cl, "kernel-scale") * u.kernel;
+  in.kernel_ratio = optional_positive(cl, "kernel-ratio", 1.0);
+  in.mean_impact_velocity = optional_positive(cl, "mean-impact-velocity", u.velocity);
+  in.impact_velocity_model = require_one_of(cl, "impact-pdf", m::impact_velocity_models());
+  if (has(cl, "impact-pdf-file")) {
+    in.impact_velocity_file = get<std::string>(cl, "impact-pdf-file");
+    if (u.si) throw UsageError("--impact-pdf-file is read in the paper's units (U0): use it with --units dimensionless");
+  }
+  if (has(cl, "sticking-probability")) in.sticking_probability = require_in_range(cl, "sticking-probability", 0.0, 1.0);
+  if (has(cl, "breakage-fraction")) in.breakage_fraction = require_in_range(cl, "breakage-fraction", 0.0, 1.0);
+  in.breakage = require_one_of(cl, "breakage", {"none", "collision", "empirical", "linear"});
+  in.breakage_scale = require_non_negative(cl, "breakage-scale") * u.rate;
+  if (in.breakage == "linear" && !(in.breakage_scale > 0.0)) reject("breakage-scale", get<double>(cl, "breakage-scale"), "must be > 0 with --breakage linear");
+  in.shear_breakage = require_one_of(cl, "shear-breakage", {"on", "off"}) == "on";
+  in.effective_shear_rate = optional_positive(cl, "effective-shear-rate", u.rate);
+  in.fragments = require_one_of(cl, "fragments", {"uniform", "halves", "erosion", "monomers"});
+  if (has(cl, "calibration")) in.calibration = m::Calibration::read(get<std::string>(cl, "calibration"));
+
+  const long max_size = get<long>(cl, "max-size");
+  if (max_size < 2 || max_size > 1'000'000) reject("max-size", max_size, "must be a whole number in [2, 1000000]");
+  in.max_size = static_cast<std::size_t>(max_size);
+
+  std::vector<double> n_initial;
+  if (has(cl, "initial")) {
+    if (!cl.values["n0"].defaulted()) throw UsageError("--n0 and --initial both given: give one of them");
+    n_initial = read_initial_distribution(get<std::string>(cl, "initial"), in.max_size, u.number_density);
+  } else {
+    n_initial = m::monodisperse_distribution(in.max_size, require_positive(cl, "n0") * u.number_density);
+  }
+  in.primary_number_density = m::compute_moments(n_initial).m1;
+
+  const double t_end = require_positive(cl, "t-end") * u.time;
+  const double interval = require_positive(cl, "output-interval") * u.time;
+  if (interval > t_end) reject("output-interval", get<double>(cl, "output-interval"), "must not exceed --t-end");
+  m::IntegratorOptions integrator;
+  integrator.rtol = require_in_range(cl, "rtol", 1e-13, 0.1);
+  if (has(cl, "atol")) integrator.atol = require_positive(cl, "atol") * u.number_density;
+  integrator.aggregation = require_one_of(cl, "aggregation", {"fft", "direct"}) == "fft" ? m::AggregationMethod::fft : m::AggregationMethod::direct;
+  integrator.scheme = require_one_of(cl, "scheme", {"imex", "rk8pd"}) == "imex" ? m::TimeScheme::imex_ark436 : m::TimeScheme::explicit_rk8pd;
+  const bool quiet = cl.values["quiet"].as<bool>();
+
+  m::PredictionSetup setup;
+  try {
+    setup = m::build_prediction(in);
+  } catch (const std::domain_error& e) {
+    throw UsageError(e.what());
+  }
+  const auto out_dir = prepare_output_folder(get<std::string>(cl, "out"));
+
+  // Output in the unit system of the inputs.
+  const double t_out = 1.0 / u.time, n_out = 1.0 / u.number_density, rate_out = 1.0 / u.rate;
+
+  AtomicFile sizes(out_dir / "size_distribution.csv"), moments(out_dir / "moments.csv"), rates_file(out_dir / "rates.csv");
+  sizes.stream() << "t,A,n\n";
+  moments.stream() << "t,M0,M1,M2,mean_size,lost_mass\n";
+  rates_file.stream() << "t,collision_rate,sticking_rate,breakage_rate,doublet_breakage_rate,singlet_density,lost_mass_rate\n";
+  sizes.stream().precision(10);
+  moments.stream().precision(15);
+  rates_file.stream().precision(10);
+
+  m::PopulationBalanceSolver solver(setup.problem, m::FftPlanning::estimate);
+  m::PopulationRates initial_rates = solver.rates(n_initial);
+  auto total_breakage = [](const m::PopulationRates& r) {
+    double b = 0;
+    for (double x : r.breakage_loss) b += x;
+    return b;
+  };
+
+  auto write_state = [&](const m::PopulationState& st) {
+    const double t = st.time * t_out;
+    for (std::size_t k = 1; k < st.n.size(); ++k)
+      if (st.n[k] > 0.0) sizes.stream() << t << ',' << k << ',' << st.n[k] * n_out << '\n';
+    const auto mo = m::compute_moments(st.n);
+    moments.stream() << t << ',' << mo.m0 * n_out << ',' << mo.m1 * n_out << ',' << mo.m2 * n_out << ',' << mo.mean_size << ','
+                     << st.lost_mass * n_out << '\n';
+    const auto r = solver.rates(st.n);
+    rates_file.stream() << t << ',' << r.collision_rate * n_out * rate_out << ','
+                        << r.collision_rate * setup.sticking_probability * n_out * rate_out << ','
+                        << total_breakage(r) * n_out * rate_out << ',' << r.breakage_rate[2] * rate_out << ','
+                        << st.n[1] * n_out << ',' << r.lost_mass_rate * n_out * rate_out << '\n';
+  };
+
+  std::vector<double> output_times;
+  for (double t = interval; t < t_end * (1 - 1e-12); t += interval) output_times.push_back(t);
+  output_times.push_back(t_end);
+
+  install_interrupt_handlers();
+  const auto wall_start = std::chrono::steady_clock::now();
+  auto last_progress = wall_start;
+  bool progress_shown = false;
+  auto on_progress = [&](const m::IntegrationProgress& p) {
+    if (stop_requested()) return false;
+    const auto now = std::chrono::steady_clock::now();
+    if (!quiet && now - wall_start > std::chrono::seconds(2) && now - last_progress > std::chrono::milliseconds(500)) {
+      const double elapsed = std::chrono::duration<double>(now - wall_start).count();
+      const double fraction = (p.time - p.start_time) / (p.end_time - p.start_time);
+      const double eta = fraction > 0 ? elapsed * (1 - fraction) / fraction : 0.0;
+      std::fprintf(stderr, "\r[predict] t = %.4g / %.4g  (%3.0f %%)  steps %zu  ETA %.0f s   ", p.time * t_out, p.end_time * t_out,
+                   100 * fraction, p.accepted_steps, eta);
+      last_progress = now;
+      progress_shown = true;
+    }
+    return true;
+  };
+
+  m::PopulationState state{0.0, n_initial, 0.0};
+  write_state(state);
+  const auto stats = solver.integrate(state, t_end, integrator, output_times, write_state, on_progress);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  if (progress_shown) std::fprintf(stderr, "\n");
+
+  const auto final_moments = m::compute_moments(state.n);
+  nlohmann::json summary = run_record("predict", cl, std::nullopt);
+  summary["units"] = u.si ? "si (inputs and outputs in SI; internally the paper's scales L0 = 1 mm, U0 = 10 m/s, T0 = 1e-4 s, M0 = 1e-9 kg)"
+                          : "dimensionless (L0 = 1 mm, U0 = 10 m/s, T0 = 1e-4 s, M0 = 1e-9 kg)";
+  summary["completed"] = stats.completed;
+  summary["interrupted"] = stats.stopped_by_callback;
+  summary["derived"] = {
+      {"stokes", setup.stokes},
+      {"adhesion", setup.adhesion},
+      {"impact_adhesion", setup.impact_adhesion},
+      {"shear_adhesion", setup.shear_adhesion},
+      {"mean_impact_velocity", setup.mean_impact_velocity},
+      {"kolmogorov_time", setup.kolmogorov_time},
+      {"kernel_ratio_gamma11_over_gamma0", setup.kernel_ratio},
+      {"gamma0_11", setup.zero_inertia_kernel},
+      {"gamma_11", setup.singlet_kernel},
+      {"s12", setup.singlet_doublet_ratio},
+      {"sticking_probability", setup.sticking_probability},
+      {"sticking_probability_source", setup.sticking_source},
+      {"breakage_fraction", setup.breakage_fraction},
+      {"breakage_fraction_source", setup.breakage_fraction_source},
+      {"vc1", setup.vc1 ? nlohmann::json(*setup.vc1) : nlohmann::json(nullptr)},
+      {"vc2", setup.vc2 ? nlohmann::json(*setup.vc2) : nlohmann::json(nullptr)},
+      {"impact_velocity_model", setup.impact_velocity_model},
+      {"volume_fraction", setup.volume_fraction},
+      {"shear_bond_number", setup.shear_bond_number},
+      {"shear_breakage_rate", setup.shear_breakage_rate},
+      {"shear_to_collision_breakage_ratio", setup.mechanism_ratio},
+      {"particle_density", in.particles.density},
+      {"surface_energy", in.particles.surface_energy},
+  };
+  summary["warnings"] = setup.warnings;
+  summary["calibration"] = in.calibration.to_json();
+  summary["initial"] = {{"collision_rate", initial_rates.collision_rate},
+                        {"sticking_rate", initial_rates.collision_rate * setup.sticking_probability},
+                        {"breakage_rate", total_breakage(initial_rates)},
+                        {"doublet_breakage_rate", initial_rates.breakage_rate[2]}};
+  summary["final"] = {{"time", state.time}, {"m0", final_moments.m0}, {"m1", final_moments.m1}, {"m2", final_moments.m2},
+                      {"mean_size", final_moments.mean_size}, {"mass_mean_size", final_moments.mass_mean_size},
+                      {"lost_mass", state.lost_mass}};
+  summary["solver"] = {{"accepted_steps", stats.accepted_steps}, {"rejected_steps", stats.rejected_steps},
+                       {"rhs_evaluations", stats.rhs_evaluations}, {"mass_error", stats.mass_error},
+                       {"max_mass_error", stats.max_mass_error}, {"atol", stats.atol}, {"wall_seconds", wall},
+                       {"aggregation", get<std::string>(cl, "aggregation")}, {"scheme", get<std::string>(cl, "scheme")}};
+  sizes.commit();
+  moments.commit();
+  rates_file.commit();
+  write_json_atomically(out_dir / "summary.json", summary);
+
+  if (!quiet) {
+    const double f2_empirical = in.calibration.doublet_breakage.rate(setup.impact_adhesion, in.particles.radius, n_initial[1], setup.kolmogorov_time);
+    std::cout << std::left;
+    auto row = [](const std::string& name, const std::string& value) { std::cout << "  " << std::setw(48) << name << value << "\n"; };
+    std::cout << "agglo predict — " << (stats.completed ? "completed" : "INTERRUPTED") << " (" << summary["units"].get<std::string>() << ")\n";
+    row("Stokes number St", format_number(setup.stokes));
+    row("adhesion number Ad", format_number(setup.adhesion));
+    row("impact adhesion number Ad_n", format_number(setup.impact_adhesion) + "  (vbar_n = " + format_number(setup.mean_impact_velocity) + " U0)");
+    row("kernel", in.kernel + (in.kernel == "turbulent" ? "  (Gamma(1,1)/Gamma_0 = " + format_number(setup.kernel_ratio) + ")" : ""));
+    row("Gamma(1,1) [L0^3/T0]", format_number(setup.singlet_kernel));
+    row("sticking probability p_S", format_number(setup.sticking_probability));
+    std::string psi_text = format_number(setup.breakage_fraction);
+    if (setup.vc1) psi_text += "  (v_C1 = " + format_number(*setup.vc1) + ", v_C2 = " + format_number(*setup.vc2) + " U0)";
+    row("breakage fraction Psi", psi_text + "  [" + in.breakage + "]");
+    row("initial collision rate [1/(L0^3 T0)]", format_number(initial_rates.collision_rate));
+    row("initial sticking rate [1/(L0^3 T0)]", format_number(initial_rates.collision_rate * setup.sticking_probability));
+    row("initial doublet breakage rate f_br(2) [1/T0]", format_number(initial_rates.breakage_rate[2]) +
+                                                          "  (eq_fbr_vs_adn: " + format_number(f2_empirical) + ")");
+    if (setup.mechanism_ratio > 0)
+      row("shear/collision breakage ratio (eq_fbr_ratio)",
+          format_number(setup.mechanism_ratio) + (setup.mechanism_ratio < 1 ? "  -> collision-induced dominates" : "  -> shear-induced dominates"));
+    row("final mean size M1/M0 at t = " + format_number(state.time * t_out), format_number(final_moments.mean_size));
+    row("mass error |dM1|/M1 (lost to sizes > N)", format_number(stats.mass_error, 3) + "  (" + format_number(state.lost_mass / stats.initial_mass, 3) + ")");
+    row("steps (rejected), wall time", std::to_string(stats.accepted_steps) + " (" + std::to_string(stats.rejected_steps) + "), " + format_number(wall, 3) + " s");
+    for (const auto& w : setup.warnings) std::cout << "  warning: " << w << "\n";
+    std::cout << "  output: " << out_dir.string() << "/{size_distribution.csv, moments.csv, rates.csv, summary.json}\n";
+  }
+  return stats.completed ? 0 : 130;
+}
+
+}  // namespace
+
+AGGLO_COMMAND(predict, "population-balance prediction of the agglomerate size distribution n(A,t)", run_predict);
+
+}  // namespace agglo::tools
