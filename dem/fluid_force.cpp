@@ -77,12 +77,22 @@ Vec3 magnus_lift_force(double rho_f, double d, const Vec3& v, const Vec3& u, con
 }
 
 void FluidForceTerms::add_drag(double beta, const Vec3& target) {
+  if (drag_coefficient == 0.0) {  // the usual case: one drag law
+    drag_coefficient = beta;
+    drag_velocity = target;
+    return;
+  }
   const double total = drag_coefficient + beta;
   if (total > 0.0) drag_velocity = (drag_coefficient * drag_velocity + beta * target) / total;
   drag_coefficient = total;
 }
 
 void FluidForceTerms::add_rotational_drag(double beta, const Vec3& target) {
+  if (rotation_coefficient == 0.0) {
+    rotation_coefficient = beta;
+    rotation_target = target;
+    return;
+  }
   const double total = rotation_coefficient + beta;
   if (total > 0.0) rotation_target = (rotation_coefficient * rotation_target + beta * target) / total;
   rotation_coefficient = total;

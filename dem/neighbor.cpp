@@ -26,7 +26,7 @@ void CellList::build(const std::vector<Vec3>& positions, const PeriodicBox& box,
   box_ = box;
   cutoff_ = cutoff;
   const double by_cutoff = std::floor(box.length() / cutoff);
-  const double by_count = std::max(1.0, std::ceil(std::cbrt(2.0 * static_cast<double>(positions.size()))));
+  const double by_count = std::max(1.0, std::ceil(std::cbrt(4.0 * static_cast<double>(positions.size()))));
   cells_per_side_ = static_cast<int>(std::max(1.0, std::min({by_cutoff, by_count, 1024.0})));
   cell_width_ = box.length() / cells_per_side_;
   if (cells_per_side_ >= 3) {

@@ -2,7 +2,7 @@
 // O(N) neighbour search in the periodic box with cell lists.
 //
 // Cells are at least `cutoff` wide, so every pair closer than the cutoff sits in the same or in
-// adjacent cells. The number of cells per side is capped near (2N)^(1/3) so that sparse systems do
+// adjacent cells. The number of cells per side is capped near (4N)^(1/3) so that sparse systems do
 // not pay for millions of empty cells (wider cells stay correct). With fewer than 3 cells per side
 // the 27 neighbour offsets would visit a cell twice; the search then visits each distinct cell
 // once, which for 1 cell per side is the brute-force double loop. Distances use the minimum

@@ -517,6 +517,7 @@ void System::advance() {
   std::vector<std::int64_t> cluster_of(n, -1);
   for (;;) {
     // Near pairs: in contact, or within interaction range somewhere along the free step.
+    // 0: far, 1: near, 2: far with a left-over history (out of range, not in contact) to forget.
     std::vector<char> near(candidates_.size(), 0);
     pool_->parallel_for(candidates_.size(), [&](std::size_t begin, std::size_t end) {
       for (std::size_t p = begin; p < end; ++p) {
@@ -529,34 +530,49 @@ void System::advance() {
         const Vec3 d0 = box_.separation(particles_.position[c.i], particles_.position[c.j]);
         const double gap = minimum_gap_along_segments(d0, displacement[c.j] - displacement[c.i],
                                                       particles_.radius[c.i] + particles_.radius[c.j]);
-        near[p] = gap < c.interaction_gap;
+        near[p] = gap < c.interaction_gap ? 1 : (it != histories_.end() ? 2 : 0);
       }
     });
-    UnionFind sets(n);
-    std::vector<char> in_cluster(n, 0);
+    for (std::size_t p = 0; p < candidates_.size(); ++p) {
+      if (near[p] == 2) {
+        histories_.erase(key(candidates_[p].i, candidates_[p].j));
+        near[p] = 0;
+      }
+    }
+    // Union-find over the particles of near pairs only (few in a dilute suspension).
+    std::vector<std::uint32_t> involved;
     for (std::size_t p = 0; p < candidates_.size(); ++p) {
       if (!near[p]) continue;
-      sets.unite(candidates_[p].i, candidates_[p].j);
-      in_cluster[candidates_[p].i] = in_cluster[candidates_[p].j] = 1;
+      involved.push_back(candidates_[p].i);
+      involved.push_back(candidates_[p].j);
       ++last_step_.near_pairs;
     }
     for (const auto& [a, b] : merges) {
-      sets.unite(a, b);
-      in_cluster[a] = in_cluster[b] = 1;
+      involved.push_back(a);
+      involved.push_back(b);
     }
+    std::sort(involved.begin(), involved.end());
+    involved.erase(std::unique(involved.begin(), involved.end()), involved.end());
+    auto slot = [&](std::uint32_t i) {
+      return static_cast<std::size_t>(std::lower_bound(involved.begin(), involved.end(), i) - involved.begin());
+    };
+    UnionFind sets(involved.size());
+    for (std::size_t p = 0; p < candidates_.size(); ++p) {
+      if (near[p]) sets.unite(slot(candidates_[p].i), slot(candidates_[p].j));
+    }
+    for (const auto& [a, b] : merges) sets.unite(slot(a), slot(b));
     // Clusters numbered by their smallest particle.
     std::fill(cluster_of.begin(), cluster_of.end(), -1);
     std::vector<std::vector<std::uint32_t>> members;
-    std::vector<std::int64_t> cluster_of_root(n, -1);
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!in_cluster[i]) continue;
-      const std::size_t root = sets.find(i);
+    std::vector<std::int64_t> cluster_of_root(involved.size(), -1);
+    for (std::size_t s = 0; s < involved.size(); ++s) {
+      const std::size_t root = sets.find(s);
       if (cluster_of_root[root] < 0) {
         cluster_of_root[root] = static_cast<std::int64_t>(members.size());
         members.emplace_back();
       }
-      cluster_of[i] = cluster_of_root[root];
-      members[static_cast<std::size_t>(cluster_of[i])].push_back(static_cast<std::uint32_t>(i));
+      cluster_of[involved[s]] = cluster_of_root[root];
+      members[static_cast<std::size_t>(cluster_of_root[root])].push_back(involved[s]);
     }
     std::vector<std::vector<std::size_t>> cluster_pairs(members.size());
     for (std::size_t p = 0; p < candidates_.size(); ++p) {
@@ -679,6 +695,14 @@ void System::advance() {
   for (std::size_t k : new_breakages) fill_q(events_.breakages()[k]);
   events_.decide(time_);
   check_sanity();
+}
+
+void System::check_collision_time_step(double max_impact_speed) const {
+  if (size() == 0) return;
+  const auto smallest = std::min_element(particles_.mass.begin(), particles_.mass.end()) - particles_.mass.begin();
+  const double r = particles_.radius[static_cast<std::size_t>(smallest)];
+  const double m = particles_.mass[static_cast<std::size_t>(smallest)];
+  pair_.check_collision_time_step(parameters_.time_steps.collision, r, r, m, m, max_impact_speed);
 }
 
 void System::advance_to(double end_time) {

@@ -38,7 +38,7 @@ struct SystemParameters {
   double volume_fraction_sampling_factor = 4.0;                 // sampling radius / r_p for phi (eq:di)
   ContactParameters contact;                                    // dem/contact.hpp
   EventOptions events;                                          // tau_C, collision window
-  double neighbor_skin_factor = 1.0;                            // Verlet skin of the candidate list / r_max
+  double neighbor_skin_factor = 2.0;                            // Verlet skin of the candidate list / r_max
   int threads = 1;                                              // force loops; results do not depend on it
   void validate() const;  // std::invalid_argument naming the bad field
 };
@@ -94,6 +94,11 @@ class System {
   // restore, re-attach the same field with FluidUpdate::unchanged. nullptr = fluid at rest.
   // The field must be safe to sample concurrently (const calls).
   void set_fluid_field(std::shared_ptr<const FluidField> field, FluidUpdate update = FluidUpdate::changed);
+
+  // Start-up check: throws std::invalid_argument (naming "collision time step") if dt_C cannot
+  // resolve a contact of the particles present (smallest radius and mass) at max_impact_speed
+  // (PairInteraction::check_collision_time_step, >= 50 steps per contact).
+  void check_collision_time_step(double max_impact_speed) const;
 
   // ---- time stepping ----
   void advance();                   // one particle step dt_P
