@@ -109,6 +109,41 @@ TEST(SystemEvents, DoubletTornApartWithoutAHitIsShearInduced) {
   EXPECT_EQ(dem.events().check_consistency(), "");
 }
 
+// A doublet at rest along the extensional axis of the simple shear u = G (y - 1/2) e_x.
+System doublet_in_shear(double surface_energy, double shear_rate) {
+  SystemParameters p;
+  p.box_length = 1.0;
+  p.fluid_forces = {"stokes-drag", "drag-torque"};
+  p.contact.surface_energy = surface_energy;
+  System dem(p);
+  const double d = equilibrium_centre_distance(dem.pair_interaction(), kRadius, kRadius);
+  const Vec3 centre(0.5, 0.5, 0.5), axis = Vec3(1, 1, 0).normalized();
+  dem.add_particle(centre - 0.5 * d * axis, Vec3::Zero(), Vec3::Zero(), kRadius, kDensity);
+  dem.add_particle(centre + 0.5 * d * axis, Vec3::Zero(), Vec3::Zero(), kRadius, kDensity);
+  dem.add_bond(0, 1, -1.0);
+  dem.set_fluid_field(std::make_shared<SimpleShearFlow>(shear_rate, 0, 1, 0.5));
+  return dem;
+}
+
+TEST(SystemEvents, StrongShearBreaksADoubletShearInduced) {
+  // The drag pulling the spheres apart, ~ 3 pi mu d G d/2, exceeds the pull-off force 3 pi gamma R
+  // for G = 50 but not for G = 5 (gamma = 1e-3).
+  System weak = doublet_in_shear(1e-3, 5.0);
+  weak.advance_to(0.1);
+  EXPECT_EQ(weak.contact_count(), 1u);
+  EXPECT_EQ(weak.events().counters().breakages, 0u);
+  System strong = doublet_in_shear(1e-3, 50.0);
+  strong.advance_to(0.1);
+  const auto& c = strong.events().counters();
+  EXPECT_EQ(strong.contact_count(), 0u);
+  EXPECT_EQ(c.collisions, 0u);
+  EXPECT_EQ(c.breakages, 1u);
+  EXPECT_EQ(c.shear_breakages, 1u);
+  ASSERT_EQ(strong.events().breakages().size(), 1u);
+  EXPECT_NEAR(strong.events().breakages()[0].q, 0.0, 1e-12);  // Q of simple shear, filled from the field
+  EXPECT_EQ(strong.events().check_consistency(), "");
+}
+
 TEST(SystemEvents, DoubletAtRestInStillFluidStaysBonded) {
   SystemParameters p;  // the paper's fluid forces, fluid at rest
   p.box_length = 1.0;
