@@ -138,6 +138,7 @@ struct PopulationBalanceSolver::Impl {
   // Work vectors.
   std::vector<std::vector<double>> weighted;  // phi_a n
   std::vector<double> gain, lambda, rate, breakage_flux, fragment_gain;
+  std::vector<double> norms;  // |phi_a n|_2 of the last FFT evaluation
   std::vector<double> psi_by_size;  // Psi(k), from the scalar or the per-size vector
 
   Impl(PopulationBalanceProblem p, FftPlanning plan) : problem(std::move(p)), planning(plan) {
@@ -240,8 +241,12 @@ struct PopulationBalanceSolver::Impl {
     make_fft_plans();
     const std::size_t spectrum = fft_size / 2 + 1;
     double* real = fft_real.get();
+    norms.assign(weighted.size(), 0.0);
     for (std::size_t a = 0; a < weighted.size(); ++a) {
       if (!basis_used[a]) continue;
+      double sq = 0.0;
+      for (double v : weighted[a]) sq += v * v;
+      norms[a] = std::sqrt(sq);
       std::copy(weighted[a].begin(), weighted[a].end(), real);
       std::fill(real + max_size + 1, real + fft_size, 0.0);
       fftw_execute_dft_r2c(forward, real, fft_spectra[a].get());
@@ -260,9 +265,17 @@ struct PopulationBalanceSolver::Impl {
       }
     }
     fftw_execute_dft_c2r(backward, sum, real);
+    // Round-off floor of the FFT convolution: |error_k| <~ eps sum |w/2| |u_a|_2 |u_b|_2 (measured
+    // ~3e-16 of that bound for N = 2^12..2^15). Values below 16x the floor are noise, not gain:
+    // they are set to zero so that empty size classes stay exactly empty. Left in, the noise is
+    // amplified along the size axis by the explicit upward transfer at stiff sizes, and at large N
+    // it pins the time step to the loss rate of the largest (empty) sizes.
+    double floor = 0.0;
+    for (const Pair& pair : pairs) floor += 0.5 * std::abs(pair.weight) * norms[pair.a] * norms[pair.b];
+    floor *= 16.0 * std::numeric_limits<double>::epsilon();
     out[0] = 0.0;
     if (max_size >= 1) out[1] = 0.0;  // no pair sums to 1: exact zero instead of round-off
-    for (std::size_t k = 2; k <= max_size; ++k) out[k] = real[k];
+    for (std::size_t k = 2; k <= max_size; ++k) out[k] = std::abs(real[k]) < floor ? 0.0 : real[k];
   }
 
   // Direct O(N^2) convolution; symmetric pairs use the half sum.
@@ -439,6 +452,9 @@ void validate_options(const IntegratorOptions& o) {
   if (!(o.initial_step >= 0.0) || std::isinf(o.initial_step)) reject("initial_step", o.initial_step, "must be >= 0 and finite (0: automatic)");
   if (!(o.max_step > 0.0)) reject("max_step", o.max_step, "must be positive");
   if (o.max_steps < 1) reject("max_steps", 0.0, "must be at least 1");
+  if (o.extrapolation_order < 2 || o.extrapolation_order > 8) {
+    reject("extrapolation_order", static_cast<double>(o.extrapolation_order), "must lie in 2..8");
+  }
 }
 
 struct Bookkeeping {
@@ -625,6 +641,26 @@ IntegrationStatistics PopulationBalanceSolver::integrate(PopulationState& state,
   };
   auto error_scale = [&](double a, double b) { return atol + rtol * std::max(std::abs(a), std::abs(b)); };
 
+  // Extrapolation tables (only for the extrapolated IMEX Euler scheme).
+  const std::size_t extrapolation_order = options.extrapolation_order;
+  std::vector<std::vector<std::vector<double>>> table;
+  std::vector<std::vector<double>> table_lost;
+  std::vector<double> gain_work(len), f0_gain(len), f0_decay(len), f0_rate(len);
+  if (options.scheme == TimeScheme::imex_euler_extrapolation) {
+    table.assign(extrapolation_order, std::vector<std::vector<double>>(extrapolation_order, std::vector<double>(len)));
+    table_lost.assign(extrapolation_order, std::vector<double>(extrapolation_order, 0.0));
+  }
+  // Aggregation gain and frozen removal operator at y (into gain_work, decay, frozen_rate).
+  auto freeze_at = [&](std::span<const double> y) {
+    ++book.stats.rhs_evaluations;
+    s.aggregation(y, gain_work, options.aggregation);
+    s.breakage_rates(s.rate);
+    for (std::size_t k = 0; k < len; ++k) {
+      decay[k] = ps * s.lambda[k] + s.rate[k];
+      frozen_rate[k] = s.rate[k];
+    }
+  };
+
   double h = options.initial_step;
   double t_span = t_end - state.time;
   if (t_span == 0.0) {
@@ -632,7 +668,9 @@ IntegrationStatistics PopulationBalanceSolver::integrate(PopulationState& state,
     book.stats.time_reached = state.time;
     return book.stats;
   }
-  const double q = static_cast<double>(tab.embedded_order + 1);
+  const double q = options.scheme == TimeScheme::imex_euler_extrapolation
+                       ? static_cast<double>(extrapolation_order)
+                       : static_cast<double>(tab.embedded_order + 1);
   double previous_error = 1.0;
   bool last_rejected = false;
 
@@ -647,7 +685,14 @@ IntegrationStatistics PopulationBalanceSolver::integrate(PopulationState& state,
         decay[k] = ps * s.lambda[k] + s.rate[k];
         frozen_rate[k] = s.rate[k];
       }
+      f0_gain = s.gain;
+      f0_decay = decay;
+      f0_rate = frozen_rate;
       have_f0 = true;
+    }
+    if (options.scheme != TimeScheme::imex_euler_extrapolation) {
+      decay = f0_decay;  // a rejected ARK step reuses the operator frozen at y_n
+      frozen_rate = f0_rate;
     }
     if (h <= 0.0) {
       // Hairer, Norsett & Wanner, Solving ODEs I, Sec. II.4: h0 = 0.01 |y0| / |f(y0)| in the error norm.
@@ -672,45 +717,96 @@ IntegrationStatistics PopulationBalanceSolver::integrate(PopulationState& state,
                                " (h = " + std::to_string(step) + ")");
     }
 
-    // Stage 0 is y_n itself (explicit first stage of the ESDIRK).
-    apply_frozen(state.n, fi[0]);
-    for (std::size_t k = 0; k < len; ++k) {
-      fi[0][k] = -fi[0][k];
-      fe[0][k] = f0[k] - fi[0][k];
-    }
-    fe_lost[0] = f0_lost;
-    for (std::size_t i = 1; i < stages; ++i) {
-      for (std::size_t k = 0; k < len; ++k) {
-        double acc = 0.0;
-        for (std::size_t j = 0; j < i; ++j) acc += tab.explicit_a[i][j] * fe[j][k] + tab.implicit_a[i][j] * fi[j][k];
-        rhs_vec[k] = state.n[k] + step * acc;
-      }
-      solve_frozen(step * tab.implicit_a[i][i], rhs_vec, stage);
-      const double lost_rate = full_rhs(stage, dndt);
-      apply_frozen(stage, fi[i]);
-      for (std::size_t k = 0; k < len; ++k) {
-        fi[i][k] = -fi[i][k];
-        fe[i][k] = dndt[k] - fi[i][k];
-      }
-      fe_lost[i] = lost_rate;
-    }
-    // Solution and embedded error; both tableaus share b, so sum b (fe + fi) = sum b f.
     double err = 0.0, min_value = 0.0, lost_increment = 0.0;
-    for (std::size_t k = 0; k < len; ++k) {
-      double inc = 0.0, diff = 0.0;
-      for (std::size_t j = 0; j < stages; ++j) {
-        const double f = fe[j][k] + fi[j][k];
-        inc += tab.b[j] * f;
-        diff += (tab.b[j] - tab.b_hat[j]) * f;
+    if (options.scheme == TimeScheme::imex_euler_extrapolation) {
+      // Linearly implicit IMEX Euler, (I + hs A(y)) y' = y + hs G(y) (G: aggregation gain), on
+      // j = 1..K equal substeps, extrapolated by Aitken-Neville (error expansion in powers of h).
+      // Every base value is positive and exactly mass-conserving; the substeps re-freeze A.
+      const std::size_t order = extrapolation_order;
+      for (std::size_t j = 1; j <= order; ++j) {
+        const double hs = step / static_cast<double>(j);
+        std::vector<double>& y = table[j - 1][0];
+        y = state.n;
+        double lost = 0.0;
+        for (std::size_t m = 0; m < j; ++m) {
+          if (m == 0) {
+            std::copy(f0_gain.begin(), f0_gain.end(), gain_work.begin());
+            std::copy(f0_decay.begin(), f0_decay.end(), decay.begin());
+            std::copy(f0_rate.begin(), f0_rate.end(), frozen_rate.begin());
+          } else {
+            freeze_at(y);
+          }
+          for (std::size_t k = 0; k < len; ++k) rhs_vec[k] = y[k] + hs * gain_work[k];
+          solve_frozen(hs, rhs_vec, stage);
+          double removed = 0.0, formed = 0.0;
+          for (std::size_t k = 1; k < len; ++k) {
+            const double kk = static_cast<double>(k);
+            removed += kk * (decay[k] - frozen_rate[k]) * stage[k];
+            formed += kk * gain_work[k];
+          }
+          lost += hs * (removed - formed);
+          y.swap(stage);
+        }
+        table_lost[j - 1][0] = lost;
+        for (std::size_t l = 1; l < j; ++l) {
+          const double ratio = static_cast<double>(j) / static_cast<double>(j - l) - 1.0;
+          const std::vector<double>& a = table[j - 1][l - 1];
+          const std::vector<double>& b = table[j - 2][l - 1];
+          std::vector<double>& out = table[j - 1][l];
+          for (std::size_t k = 0; k < len; ++k) out[k] = a[k] + (a[k] - b[k]) / ratio;
+          table_lost[j - 1][l] = table_lost[j - 1][l - 1] + (table_lost[j - 1][l - 1] - table_lost[j - 2][l - 1]) / ratio;
+        }
       }
-      y_new[k] = state.n[k] + step * inc;
-      error[k] = step * diff;
-      if (k >= 1) {
-        err = std::max(err, std::abs(error[k]) / error_scale(state.n[k], y_new[k]));
-        min_value = std::min(min_value, y_new[k]);
+      const std::vector<double>& best = table[order - 1][order - 1];
+      const std::vector<double>& lower = table[order - 1][order - 2];
+      for (std::size_t k = 0; k < len; ++k) {
+        y_new[k] = best[k];
+        if (k >= 1) {
+          err = std::max(err, std::abs(best[k] - lower[k]) / error_scale(state.n[k], best[k]));
+          min_value = std::min(min_value, best[k]);
+        }
       }
+      lost_increment = table_lost[order - 1][order - 1] / step;
+    } else {
+      // Stage 0 is y_n itself (explicit first stage of the ESDIRK).
+      apply_frozen(state.n, fi[0]);
+      for (std::size_t k = 0; k < len; ++k) {
+        fi[0][k] = -fi[0][k];
+        fe[0][k] = f0[k] - fi[0][k];
+      }
+      fe_lost[0] = f0_lost;
+      for (std::size_t i = 1; i < stages; ++i) {
+        for (std::size_t k = 0; k < len; ++k) {
+          double acc = 0.0;
+          for (std::size_t j = 0; j < i; ++j) acc += tab.explicit_a[i][j] * fe[j][k] + tab.implicit_a[i][j] * fi[j][k];
+          rhs_vec[k] = state.n[k] + step * acc;
+        }
+        solve_frozen(step * tab.implicit_a[i][i], rhs_vec, stage);
+        const double lost_rate = full_rhs(stage, dndt);
+        apply_frozen(stage, fi[i]);
+        for (std::size_t k = 0; k < len; ++k) {
+          fi[i][k] = -fi[i][k];
+          fe[i][k] = dndt[k] - fi[i][k];
+        }
+        fe_lost[i] = lost_rate;
+      }
+      // Solution and embedded error; both tableaus share b, so sum b (fe + fi) = sum b f.
+      for (std::size_t k = 0; k < len; ++k) {
+        double inc = 0.0, diff = 0.0;
+        for (std::size_t j = 0; j < stages; ++j) {
+          const double f = fe[j][k] + fi[j][k];
+          inc += tab.b[j] * f;
+          diff += (tab.b[j] - tab.b_hat[j]) * f;
+        }
+        y_new[k] = state.n[k] + step * inc;
+        error[k] = step * diff;
+        if (k >= 1) {
+          err = std::max(err, std::abs(error[k]) / error_scale(state.n[k], y_new[k]));
+          min_value = std::min(min_value, y_new[k]);
+        }
+      }
+      for (std::size_t j = 0; j < stages; ++j) lost_increment += tab.b[j] * fe_lost[j];
     }
-    for (std::size_t j = 0; j < stages; ++j) lost_increment += tab.b[j] * fe_lost[j];
 
     if (!std::isfinite(err) || err > 1.0) {
       ++book.stats.rejected_steps;

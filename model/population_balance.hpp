@@ -19,7 +19,12 @@
 // basis (FFTW r2c/c2r, zero padded to L >= 2N+1 with L a product of 2,3,5,7, plans made once and
 // reused; one inverse transform per evaluation because the products are summed in Fourier space;
 // O(N log N)), or the direct O(N^2) sum (reference path). Loss and collision-breakage sums are O(N)
-// basis moments.
+// basis moments. FFT values below the convolution's round-off floor (16 eps sum |w/2| |phi_a n|_2
+// |phi_b n|_2) are set to zero: empty size classes then stay exactly empty, as in the direct sum.
+// (Left in, that noise is amplified along the size axis by the explicit upward transfer at stiff
+// sizes and pins the step to the loss rate of the largest, empty, sizes: 30x more steps at
+// N = 1e5.) The lost-mass rate is sum_k k p_S lambda_k n_k - sum_{k<=N} k gain_k, the exact
+// balance of the truncated system, so M1 + lost_mass is conserved to round-off by either path.
 //
 // Time integration (default): additive Runge-Kutta IMEX scheme ARK4(3)6L[2]SA (Kennedy & Carpenter
 // 2003, Appl. Numer. Math. 44, 139-181), 4th order with an embedded 3rd-order error estimate,
@@ -35,8 +40,12 @@
 // the right-hand side (here M1 + lost_mass) is conserved exactly by the step. Step control: max
 // norm of e_k / (atol + rtol |n_k|), PI controller (Gustafsson 1991), steps landing exactly on the
 // output times. A step whose result has n_k < -atol is rejected and retried with h/4.
-// Alternative: GSL's explicit rk8pd (Prince-Dormand 8(9)) for non-stiff problems and
-// cross-checks.
+// Alternatives: imex_euler_extrapolation — the linearly implicit IMEX Euler step
+// (I + h A(y)) y' = y + h G(y) (G the aggregation gain; positive and mass-conserving for any h)
+// on 1..K substeps, Aitken-Neville extrapolated to order K (Deuflhard 1985, SIAM Rev. 27, 505;
+// Constantinescu & Sandu 2010, J. Sci. Comput. 44, 28), error from the last two columns; about
+// twice as many RHS evaluations as ARK4(3)6L[2]SA at rtol 1e-6. explicit_rk8pd — GSL's
+// Prince-Dormand 8(9) for non-stiff problems and cross-checks (no negativity control).
 #include <cstddef>
 #include <functional>
 #include <limits>
@@ -64,8 +73,9 @@ struct PopulationBalanceProblem {
 
 enum class AggregationMethod { fft, direct };
 enum class TimeScheme {
-  imex_ark436,    // ARK4(3)6L[2]SA, stiff-capable (default)
-  explicit_rk8pd  // GSL rk8pd, non-stiff problems only
+  imex_ark436,               // ARK4(3)6L[2]SA, stiff-capable (default)
+  imex_euler_extrapolation,  // extrapolated linearly implicit IMEX Euler (order = extrapolation_order)
+  explicit_rk8pd             // GSL rk8pd, non-stiff problems only
 };
 enum class FftPlanning { estimate, measure };
 
@@ -77,6 +87,7 @@ struct IntegratorOptions {
   std::size_t max_steps = 10'000'000;  // accepted + rejected; exceeded -> std::runtime_error
   AggregationMethod aggregation = AggregationMethod::fft;
   TimeScheme scheme = TimeScheme::imex_ark436;
+  std::size_t extrapolation_order = 5;  // columns of the extrapolation tableau (2..8), imex_euler_extrapolation only
 };
 
 // The state carried by the integrator; checkpoint all three fields to restart exactly.
