@@ -1,0 +1,241 @@
+#include "dem/coupling.hpp"
+
+#include <cmath>
+#include <complex>
+#include <sstream>
+#include <stdexcept>
+
+namespace agglo::dem {
+
+namespace {
+int wrap_index(long i, int n) {
+  long m = i % n;
+  if (m < 0) m += n;
+  return static_cast<int>(m);
+}
+}  // namespace
+
+TwoWayStencil delta_twoway_stencil(const Vec3& x, int n, double length) {
+  if (n < 4) throw std::invalid_argument("delta_twoway: grid n = " + std::to_string(n) + " is not allowed: at least 4");
+  if (!(length > 0.0)) throw std::invalid_argument("delta_twoway: box length must be > 0");
+  TwoWayStencil s;
+  const double scale = n / length;
+  for (int d = 0; d < 3; ++d) {
+    double q = x[d] * scale;
+    q -= std::floor(q / n) * n;  // fold into [0, n)
+    long cell = static_cast<long>(std::floor(q));
+    if (cell >= n) cell -= n;
+    static constexpr std::array<int, 4> counts{1, 2, 2, 1};
+    for (int m = 0; m < 4; ++m) {
+      s.node[d][m] = wrap_index(cell - 1 + m, n);
+      s.count[d][m] = counts[m];
+    }
+  }
+  return s;
+}
+
+int delta_twoway_count(const TwoWayStencil& s, int a, int b, int c) {
+  return s.count[0][a] * s.count[1][b] * s.count[2][c];
+}
+
+double delta_twoway_weight(const TwoWayStencil& s, int a, int b, int c) {
+  return static_cast<double>(delta_twoway_count(s, a, b, c)) / kTwoWayNormaliser;
+}
+
+void spread_particle_forces(const std::vector<Vec3>& positions, const std::vector<Vec3>& forces, int n,
+                            double length, double fluid_density, const std::array<double*, 3>& body_force) {
+  if (positions.size() != forces.size()) {
+    std::ostringstream m;
+    m << "spread_particle_forces: " << positions.size() << " positions but " << forces.size() << " forces";
+    throw std::invalid_argument(m.str());
+  }
+  if (!(fluid_density > 0.0)) {
+    std::ostringstream m;
+    m << "fluid density = " << fluid_density << " is not allowed: must be > 0";
+    throw std::invalid_argument(m.str());
+  }
+  const double dx = length / n;
+  const double per_node = 1.0 / (fluid_density * dx * dx * dx * kTwoWayNormaliser);
+  const std::size_t nn = static_cast<std::size_t>(n);
+  for (std::size_t p = 0; p < positions.size(); ++p) {
+    const TwoWayStencil s = delta_twoway_stencil(positions[p], n, length);
+    // -F / (rho_f dx^3 N_g N_b), then times the integer n_bi (a power of two: exact).
+    const Vec3 g = -per_node * forces[p];
+    for (int a = 0; a < 4; ++a) {
+      const std::size_t ia = static_cast<std::size_t>(s.node[0][a]) * nn;
+      for (int b = 0; b < 4; ++b) {
+        const std::size_t row = (ia + static_cast<std::size_t>(s.node[1][b])) * nn;
+        const int cab = s.count[0][a] * s.count[1][b];
+        for (int c = 0; c < 4; ++c) {
+          const std::size_t idx = row + static_cast<std::size_t>(s.node[2][c]);
+          const double w = static_cast<double>(cab * s.count[2][c]);
+          body_force[0][idx] += w * g.x();
+          body_force[1][idx] += w * g.y();
+          body_force[2][idx] += w * g.z();
+        }
+      }
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+
+DnsFluidField::DnsFluidField(int n, double length, int interpolation_points)
+    : interpolator_(n, length, interpolation_points), n_(n), length_(length) {}
+
+void DnsFluidField::update(flow::NavierStokesSolver& solver) {
+  if (solver.n() != n_) {
+    std::ostringstream m;
+    m << "DnsFluidField: the solver grid " << solver.n() << "^3 differs from the field's " << n_ << "^3";
+    throw std::invalid_argument(m.str());
+  }
+  solver.update_physical_fields();
+  const std::size_t size = static_cast<std::size_t>(n_) * n_ * n_;
+  packed_.resize(size * kStride);
+  const double* src[6] = {solver.velocity(0).data(),  solver.velocity(1).data(),  solver.velocity(2).data(),
+                          solver.vorticity(0).data(), solver.vorticity(1).data(), solver.vorticity(2).data()};
+  for (std::size_t p = 0; p < size; ++p) {
+    double* dst = packed_.data() + p * kStride;
+    for (int c = 0; c < 6; ++c) dst[c] = src[c][p];
+    dst[6] = dst[7] = 0.0;
+  }
+}
+
+namespace {
+// Cubic Lagrange weights at t in [0, 1) for the nodes -1, 0, 1, 2 (the 4-point stencil of
+// flow::lagrange_weights with i0 = floor(s) - 1), without divisions.
+inline void cubic_weights(double t, double* w) {
+  const double tm1 = t - 1.0, tm2 = t - 2.0, tp1 = t + 1.0;
+  constexpr double sixth = 1.0 / 6.0;
+  w[0] = -sixth * t * tm1 * tm2;
+  w[1] = 0.5 * tp1 * tm1 * tm2;
+  w[2] = -0.5 * tp1 * t * tm2;
+  w[3] = sixth * tp1 * t * tm1;
+}
+}  // namespace
+
+FluidSample DnsFluidField::sample(const Vec3& x) const {
+  FluidSample out;
+  if (packed_.empty()) return out;
+  alignas(64) double acc[kStride] = {0, 0, 0, 0, 0, 0, 0, 0};
+  const std::size_t n = static_cast<std::size_t>(n_);
+  if (interpolator_.points() == 4) {
+    std::size_t index[3][4];
+    double weight[3][4];
+    const double scale = n_ / length_;
+    for (int d = 0; d < 3; ++d) {
+      double s = x[d] * scale;
+      if (s < 0.0 || s >= n_) {
+        s -= std::floor(s / n_) * n_;
+        if (s >= n_) s -= n_;
+      }
+      const long base = static_cast<long>(s);  // s >= 0: truncation is floor
+      cubic_weights(s - static_cast<double>(base), weight[d]);
+      for (int m = 0; m < 4; ++m) {
+        long i = base - 1 + m;
+        if (i < 0) i += n_;
+        if (i >= n_) i -= n_;
+        index[d][m] = static_cast<std::size_t>(i);
+      }
+    }
+    for (int a = 0; a < 4; ++a) {
+      const std::size_t ia = index[0][a] * n;
+      for (int b = 0; b < 4; ++b) {
+        const std::size_t row = (ia + index[1][b]) * n;
+        const double wab = weight[0][a] * weight[1][b];
+        for (int g = 0; g < 4; ++g) {
+          const double w = wab * weight[2][g];
+          const double* v = packed_.data() + (row + index[2][g]) * kStride;
+          for (int c = 0; c < kStride; ++c) acc[c] += w * v[c];
+        }
+      }
+    }
+  } else {
+    const flow::PeriodicInterpolator::Stencil st = interpolator_.stencil(x);
+    const int points = interpolator_.points();
+    for (int a = 0; a < points; ++a) {
+      const std::size_t ia = static_cast<std::size_t>(st.index[0][a]) * n;
+      const double wa = st.weight[0][a];
+      for (int b = 0; b < points; ++b) {
+        const std::size_t row = (ia + static_cast<std::size_t>(st.index[1][b])) * n;
+        const double wab = wa * st.weight[1][b];
+        for (int g = 0; g < points; ++g) {
+          const double w = wab * st.weight[2][g];
+          const double* v = packed_.data() + (row + static_cast<std::size_t>(st.index[2][g])) * kStride;
+          for (int c = 0; c < kStride; ++c) acc[c] += w * v[c];
+        }
+      }
+    }
+  }
+  out.velocity = Vec3(acc[0], acc[1], acc[2]);
+  out.vorticity = Vec3(acc[3], acc[4], acc[5]);
+  out.has_gradient = false;
+  return out;
+}
+
+void DnsFluidField::sample(const std::vector<Vec3>& x, std::vector<FluidSample>& out) const {
+  out.resize(x.size());
+  for (std::size_t p = 0; p < x.size(); ++p) out[p] = sample(x[p]);
+}
+
+// ---------------------------------------------------------------------------------------------
+
+SpectralPointValue evaluate_spectral(const flow::SpectralGrid& grid, const flow::SpectralVector& u,
+                                     const Vec3& x) {
+  using flow::Complex;
+  const int n = grid.n();
+  const int h = grid.half();
+  for (const auto& c : u) {
+    if (c.size() != grid.spectral_size()) throw std::invalid_argument("evaluate_spectral: velocity_hat has the wrong size");
+  }
+  // Modes outside the cubic 2/3 set are zero in every state the solver holds, so only |k| < n/3 per
+  // axis is visited (the spherical set lies inside it).
+  std::vector<Complex> ex(n), ey(n), ez(h);
+  for (int i = 0; i < n; ++i) {
+    const int k = grid.wavenumber(i);
+    ex[i] = std::polar(1.0, k * x.x());
+    ey[i] = std::polar(1.0, k * x.y());
+  }
+  for (int kz = 0; kz < h; ++kz) ez[kz] = std::polar(1.0, kz * x.z());
+  double vel[3] = {0, 0, 0};
+  double grad[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+  for (int i = 0; i < n; ++i) {
+    const int kx = grid.wavenumber(i);
+    if (3 * std::abs(kx) >= n) continue;
+    for (int j = 0; j < n; ++j) {
+      const int ky = grid.wavenumber(j);
+      if (3 * std::abs(ky) >= n) continue;
+      const Complex exy = ex[i] * ey[j];
+      const std::size_t row = grid.spectral_index(i, j, 0);
+      for (int kz = 0; 3 * kz < n && kz < h; ++kz) {
+        const double w = grid.hermitian_weight(kz);
+        const Complex phase = exy * ez[kz];
+        const double k[3] = {static_cast<double>(kx), static_cast<double>(ky), static_cast<double>(kz)};
+        for (int a = 0; a < 3; ++a) {
+          const Complex v = u[a][row + kz] * phase;
+          vel[a] += w * v.real();
+          const double im = w * v.imag();
+          for (int b = 0; b < 3; ++b) grad[a][b] -= k[b] * im;
+        }
+      }
+    }
+  }
+  SpectralPointValue out;
+  for (int a = 0; a < 3; ++a) {
+    out.velocity[a] = vel[a];
+    for (int b = 0; b < 3; ++b) out.velocity_gradient(a, b) = grad[a][b];
+  }
+  return out;
+}
+
+double normalised_q(const Mat3& velocity_gradient, double kolmogorov_time) {
+  return q_criterion(kolmogorov_time * velocity_gradient);
+}
+
+Vec3 fluid_mean_velocity(const flow::SpectralVector& velocity_hat) {
+  Vec3 m;
+  for (int c = 0; c < 3; ++c) m[c] = velocity_hat[c].empty() ? 0.0 : velocity_hat[c][0].real();
+  return m;
+}
+
+}  // namespace agglo::dem

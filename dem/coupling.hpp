@@ -1,0 +1,96 @@
+#pragma once
+// Two-way coupling of the DEM with the pseudospectral DNS (paper Sec. 2.1, eq:fmom and
+// delta_twoway; issue 5 item 2). Dimensionless units (DESIGN.md §2).
+//
+//  * Fluid -> particles: u and omega of the DNS grid interpolated at the particle centres by periodic
+//    tensor-product Lagrange interpolation (flow/interpolation.hpp, 4 or 6 points per direction).
+//    DnsFluidField packs the six grid fields node by node so that one stencil touches contiguous
+//    memory; it is the dem::FluidField the System samples, frozen over one fluid step.
+//  * Particles -> fluid: the body force per unit fluid mass at grid node x_i (eq:fmom)
+//        f_P(x_i) = -(1/(rho_f dx^3)) sum_n F^F_n delta_h(x_i - X_n),
+//        delta_h(x_i - X) = n_bi / (N_g N_b)  for x_i in N^B(X), 0 otherwise      (delta_twoway)
+//    N^B = the grid cell that contains X and one cell on each side (N_b = 27 cells), N_g = 8 nodes
+//    per cell, n_bi = number of cells of N^B that contain node x_i. Per direction the four nodes
+//    i0-1, i0, i0+1, i0+2 (i0 = floor(X/dx)) lie in 1, 2, 2, 1 of the three cells, so
+//    n_bi = c_x c_y c_z with c in {1, 2, 2, 1}, sum n_bi = 6^3 = 216 = N_g N_b: the weights sum to
+//    one and the spread force integrates to -sum F^F_n (force conservation). The paper writes
+//    delta_h dimensionless (weights); dividing by the cell volume dx^3 makes f_P a force density.
+//    F^F_n is the fluid force averaged over the fluid step (System::mean_fluid_force, the exact
+//    impulse the particles received), spread at the particle positions of the middle of the step.
+//  * Q at an event point: the velocity gradient evaluated exactly from the Fourier coefficients
+//    (no interpolation error), A = tau_k grad u, Q = (|R|^2 - |S|^2)/2 (paper Sec. 3.5).
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "dem/fluid_field.hpp"
+#include "dem/types.hpp"
+#include "flow/interpolation.hpp"
+#include "flow/navier_stokes.hpp"
+
+namespace agglo::dem {
+
+inline constexpr int kTwoWayCells = 27;      // N_b
+inline constexpr int kNodesPerCell = 8;      // N_g
+inline constexpr int kTwoWayNormaliser = kTwoWayCells * kNodesPerCell;  // 216
+
+// The 4 x 4 x 4 nodes of N^B(X) and their cell counts: node[d][m] is the (wrapped) grid index of
+// node m along direction d, count[d][m] in {1, 2, 2, 1}; n_bi = count[0][a] count[1][b] count[2][c].
+struct TwoWayStencil {
+  std::array<std::array<int, 4>, 3> node{};
+  std::array<std::array<int, 4>, 3> count{};
+};
+
+// Pure function: the stencil of delta_twoway for a point x anywhere (periodic images folded in) on
+// an n^3 grid of the box [0, length)^3 with nodes at (i, j, k) dx.
+TwoWayStencil delta_twoway_stencil(const Vec3& x, int n, double length);
+// n_bi of node (a, b, c) of the stencil (integer, exact) and the weight n_bi / (N_g N_b).
+int delta_twoway_count(const TwoWayStencil& s, int a, int b, int c);
+double delta_twoway_weight(const TwoWayStencil& s, int a, int b, int c);
+
+// Adds f_P = -(1/(rho_f dx^3)) sum_n F_n delta_h(x - X_n) to the three body-force arrays (layout
+// (i n + j) n + k of flow/spectral_grid.hpp). Serial, particle order: the result is deterministic.
+// Throws std::invalid_argument if the sizes disagree or rho_f <= 0.
+void spread_particle_forces(const std::vector<Vec3>& positions, const std::vector<Vec3>& forces, int n,
+                            double length, double fluid_density, const std::array<double*, 3>& body_force);
+
+// The DNS velocity and vorticity as the DEM sees them: Lagrange interpolation of a packed copy of
+// the solver's grid fields. update() re-packs after every flow step; between updates the field is
+// frozen and safe to sample concurrently.
+class DnsFluidField final : public FluidField {
+ public:
+  DnsFluidField(int n, double length, int interpolation_points);  // 4 or 6 points per direction
+  // Copies u and omega of the solver's current state (calls update_physical_fields()).
+  void update(flow::NavierStokesSolver& solver);
+  FluidSample sample(const Vec3& x) const override;
+  void sample(const std::vector<Vec3>& x, std::vector<FluidSample>& out) const override;
+  bool provides_gradient() const override { return false; }  // Q comes from spectral_velocity_gradient
+  int interpolation_points() const { return interpolator_.points(); }
+
+ private:
+  static constexpr int kStride = 8;  // u (3), omega (3), padding (2): one 64-byte line per node
+  flow::PeriodicInterpolator interpolator_;
+  int n_;
+  double length_;
+  std::vector<double> packed_;
+};
+
+// u and grad u at x from the Fourier coefficients: u_a(x) = sum w Re(u_a^(k) e^{ik.x}),
+// du_a/dx_b = -sum w k_b Im(u_a^(k) e^{ik.x}) over the stored half spectrum (w = Hermitian weight).
+// Exact for the truncated field; O(retained modes) per point.
+struct SpectralPointValue {
+  Vec3 velocity = Vec3::Zero();
+  Mat3 velocity_gradient = Mat3::Zero();  // A_ab = du_a/dx_b
+};
+SpectralPointValue evaluate_spectral(const flow::SpectralGrid& grid, const flow::SpectralVector& velocity_hat,
+                                     const Vec3& x);
+
+// Q of the tau_k-normalised velocity gradient A = tau_k grad u (paper Sec. 3.5).
+double normalised_q(const Mat3& velocity_gradient, double kolmogorov_time);
+
+// Total momentum bookkeeping of the coupled system (per unit fluid density; rho_f = 1 in agglo):
+// the fluid's k = 0 mode times the volume, and the particles' sum m v.
+Vec3 fluid_mean_velocity(const flow::SpectralVector& velocity_hat);  // u^(k = 0)
+
+}  // namespace agglo::dem

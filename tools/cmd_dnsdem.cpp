@@ -1,0 +1,396 @@
+// `agglo dnsdem` — the coupled DNS-DEM calibration run (DESIGN.md §5-6, issue 5).
+//   agglo dnsdem --config FILE --out DIR [--t-end T]     a new run
+//   agglo dnsdem --restart DIR [--t-end T] [--threads N]  continue DIR from its latest checkpoint
+// Writes the run folder of the pinned format (run.json, events.csv, breakages.csv, counts.csv,
+// pdf_collision.csv, pdf_breakage.csv, agglomerates.csv, breakage_by_size.csv, flow_stats.csv,
+// checkpoint/, log.txt). Every file is rewritten complete at every checkpoint and at the end.
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "dem/dnsdem.hpp"
+#include "tools/cli.hpp"
+#include "tools/command_registry.hpp"
+#include "tools/interrupt.hpp"
+#include "tools/output.hpp"
+
+namespace agglo::tools {
+namespace {
+
+using dem::DnsDemConfig;
+using dem::DnsDemRun;
+
+dem::TimeWindow parse_window(const CommandLine& cl, const std::string& option) {
+  const std::string text = get<std::string>(cl, option);
+  const auto colon = text.find(':');
+  dem::TimeWindow w;
+  try {
+    if (colon == std::string::npos) throw std::invalid_argument("no colon");
+    std::size_t used = 0;
+    w.begin = std::stod(text.substr(0, colon), &used);
+    if (used != colon) throw std::invalid_argument("trailing characters");
+    const std::string rest = text.substr(colon + 1);
+    w.end = std::stod(rest, &used);
+    if (used != rest.size()) throw std::invalid_argument("trailing characters");
+  } catch (const std::exception&) {
+    reject(option, text, "must be T0:T1 (two times separated by a colon)");
+  }
+  if (!(w.begin >= 0.0 && w.end > w.begin)) reject(option, text, "must be T0:T1 with 0 <= T0 < T1");
+  return w;
+}
+
+bool on_off(const CommandLine& cl, const std::string& option) {
+  return require_one_of(cl, option, {"on", "off"}) == "on";
+}
+
+bool given(const CommandLine& cl, const std::string& option) {
+  return cl.values.count(option) > 0 && !cl.values[option].defaulted();
+}
+
+std::vector<std::string> split_list(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    const auto b = item.find_first_not_of(" \t");
+    const auto e = item.find_last_not_of(" \t");
+    if (b != std::string::npos) out.push_back(item.substr(b, e - b + 1));
+  }
+  return out;
+}
+
+std::string join(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : ",") + x;
+  return s;
+}
+
+po::options_description make_options() {
+  const DnsDemConfig d;
+  po::options_description run("Run");
+  run.add_options()
+      ("out", po::value<std::string>(), "output folder of a new run")
+      ("restart", po::value<std::string>(), "continue the run in this folder from its latest checkpoint")
+      ("t-end", po::value<double>()->default_value(d.t_end), "simulated end time (T0 = 1e-4 s)")
+      ("output-interval", po::value<double>()->default_value(d.output_interval),
+       "interval of the counts/agglomerates/flow_stats rows (multiple of --dt-fluid)")
+      ("checkpoint-interval", po::value<double>()->default_value(d.checkpoint_interval),
+       "interval of checkpoints and file rewrites (multiple of --dt-fluid)")
+      ("keep-checkpoints", po::value<int>()->default_value(d.keep_checkpoints), "checkpoint files kept")
+      ("pdf-window", po::value<std::string>()->default_value("15:25"), "T0:T1 of the v_n PDFs and Gamma(1,1)")
+      ("size-window", po::value<std::string>()->default_value("30:40"), "T0:T1 of N_mean(A) and f_br(A)")
+      ("pdf-bins", po::value<int>()->default_value(d.pdf_bins), "number of v_n bins")
+      ("pdf-max-velocity", po::value<double>()->default_value(0.0),
+       "upper edge of the v_n bins (U0 = 10 m/s); 0: the largest v_n in the window")
+      ("threads", po::value<int>()->default_value(d.threads), "threads (FFTW and DEM force loops)")
+      ("progress-interval", po::value<double>()->default_value(10.0), "seconds of wall time between progress lines")
+      ("quiet", po::bool_switch(), "no progress lines on stdout (the log file still gets them)");
+  po::options_description flow("Flow (DNS)");
+  flow.add_options()
+      ("flow-field", po::value<std::string>()->default_value(""),
+       "flow-state file written by `agglo flow` to start from (grid, viscosity and forcing are taken from it); "
+       "empty: spin up a random field")
+      ("grid", po::value<int>()->default_value(d.grid), "grid points per direction N")
+      ("viscosity", po::value<double>()->default_value(d.viscosity), "kinematic viscosity nu (L0 U0 = 1e-2 m^2/s)")
+      ("dealiasing", po::value<std::string>()->default_value(d.dealiasing), "cubic|spherical 2/3 rule")
+      ("forcing", po::value<std::string>()->default_value("auto"),
+       "auto|none|constant-power|constant-energy (auto: the field file's, else constant-energy)")
+      ("forcing-band", po::value<double>()->default_value(d.forcing_band), "forced band 0 < |k| <= k_f (1/L0)")
+      ("forcing-power", po::value<double>()->default_value(d.forcing_power), "P0 of constant-power (U0^3/L0)")
+      ("target-energy", po::value<double>()->default_value(d.target_energy), "E* of constant-energy (U0^2)")
+      ("forcing-relaxation", po::value<double>()->default_value(d.forcing_relaxation), "tau_r of constant-energy (T0)")
+      ("spin-up", po::value<double>()->default_value(d.spin_up), "spin-up time of a random start before seeding (T0)")
+      ("initial-energy", po::value<double>()->default_value(d.initial_energy), "E0 of the random start (U0^2)")
+      ("peak-wavenumber", po::value<double>()->default_value(d.peak_wavenumber), "k_p of the random start (1/L0)")
+      ("flow-seed", po::value<unsigned long long>()->default_value(d.flow_seed), "seed of the random start");
+  po::options_description particles("Particles");
+  particles.add_options()
+      ("particles", po::value<unsigned long long>()->default_value(d.particles), "number of primary particles N")
+      ("radius", po::value<double>()->default_value(d.radius), "radius r_p (L0 = 1 mm)")
+      ("density", po::value<double>()->default_value(d.density), "density rho_p (1 kg/m^3); or --stokes")
+      ("surface-energy", po::value<double>()->default_value(d.surface_energy),
+       "surface energy gamma (0.1 J/m^2); or --adhesion")
+      ("stokes", po::value<double>(), "St = tau_p/tau_k: sets --density at --radius (reference flow)")
+      ("adhesion", po::value<double>(), "Ad = gamma/(rho_p u'^2 r_p): sets --surface-energy (reference flow)")
+      ("reference-dissipation", po::value<double>()->default_value(d.reference_dissipation),
+       "epsilon used to turn St into rho_p (paper Table 1)")
+      ("reference-u-rms", po::value<double>()->default_value(d.reference_u_rms),
+       "u' used to turn Ad into gamma (paper Table 1)")
+      ("initial-velocity", po::value<std::string>()->default_value(d.initial_velocity),
+       "fluid (v = u(x), Omega = omega/2) | rest")
+      ("seed", po::value<unsigned long long>()->default_value(d.seed), "seed of the particle positions");
+  po::options_description contact("Contact (dem/contact.hpp defaults)");
+  contact.add_options()
+      ("young", po::value<double>()->default_value(d.young), "Young's modulus E (100 Pa)")
+      ("poisson", po::value<double>()->default_value(d.poisson), "Poisson ratio")
+      ("restitution", po::value<double>()->default_value(d.restitution), "restitution e0 of a non-adhesive impact")
+      ("friction", po::value<double>()->default_value(d.friction), "sliding friction coefficient mu_S")
+      ("rolling-angle", po::value<double>()->default_value(d.rolling_angle), "critical rolling angle theta_crit (rad)")
+      ("lubrication", po::value<std::string>()->default_value("on"), "on|off squeeze-film force eq:lubrication")
+      ("fluid-forces", po::value<std::string>()->default_value(join(d.fluid_forces)),
+       "comma list of fluid force laws (dem/fluid_force.hpp)")
+      ("volume-fraction-sampling", po::value<double>()->default_value(d.volume_fraction_sampling),
+       "sampling radius / r_p of the local volume fraction (eq:di)");
+  po::options_description steps("Time steps");
+  steps.add_options()
+      ("dt-fluid", po::value<double>()->default_value(d.dt_fluid), "fluid time step dt_F (T0)")
+      ("dt-particle", po::value<double>()->default_value(d.dt_particle), "particle time step dt_P (T0)")
+      ("dt-collision", po::value<double>()->default_value(d.dt_collision), "collision time step dt_C (T0)")
+      ("tau-c", po::value<double>()->default_value(d.tau_c), "critical contact time tau_C: rebound below (T0)")
+      ("collision-window", po::value<double>()->default_value(d.collision_window),
+       "a hit this recent makes a breakage collision-induced (T0)")
+      ("max-impact-speed", po::value<double>()->default_value(d.max_impact_speed),
+       "impact speed dt_C must resolve (start-up check, U0)")
+      ("steps-per-contact", po::value<double>()->default_value(d.steps_per_contact), "dt_C steps per contact required")
+      ("max-overlap", po::value<double>()->default_value(d.max_overlap),
+       "a contact overlap above this fraction of r_p stops the run (blown-up contact)");
+  po::options_description coupling("Coupling");
+  coupling.add_options()
+      ("two-way", po::value<std::string>()->default_value("on"), "on|off particle back-reaction (delta_twoway)")
+      ("interpolation", po::value<int>()->default_value(d.interpolation), "Lagrange points per direction: 4|6");
+  po::options_description all;
+  all.add(run).add(flow).add(particles).add(contact).add(steps).add(coupling);
+  return all;
+}
+
+DnsDemConfig config_from(const CommandLine& cl) {
+  DnsDemConfig c;
+  c.t_end = get<double>(cl, "t-end");
+  c.output_interval = get<double>(cl, "output-interval");
+  c.checkpoint_interval = get<double>(cl, "checkpoint-interval");
+  c.keep_checkpoints = get<int>(cl, "keep-checkpoints");
+  c.pdf_window = parse_window(cl, "pdf-window");
+  c.size_window = parse_window(cl, "size-window");
+  c.pdf_bins = get<int>(cl, "pdf-bins");
+  c.pdf_max_velocity = get<double>(cl, "pdf-max-velocity");
+  c.threads = get<int>(cl, "threads");
+  c.flow_field = get<std::string>(cl, "flow-field");
+  c.grid = get<int>(cl, "grid");
+  c.viscosity = get<double>(cl, "viscosity");
+  c.dealiasing = get<std::string>(cl, "dealiasing");
+  c.forcing = get<std::string>(cl, "forcing");
+  c.forcing_band = get<double>(cl, "forcing-band");
+  c.forcing_power = get<double>(cl, "forcing-power");
+  c.target_energy = get<double>(cl, "target-energy");
+  c.forcing_relaxation = get<double>(cl, "forcing-relaxation");
+  c.spin_up = get<double>(cl, "spin-up");
+  c.initial_energy = get<double>(cl, "initial-energy");
+  c.peak_wavenumber = get<double>(cl, "peak-wavenumber");
+  c.flow_seed = get<unsigned long long>(cl, "flow-seed");
+  c.particles = get<unsigned long long>(cl, "particles");
+  c.radius = get<double>(cl, "radius");
+  c.density = get<double>(cl, "density");
+  c.surface_energy = get<double>(cl, "surface-energy");
+  if (has(cl, "stokes")) {
+    if (given(cl, "density")) throw UsageError("--stokes and --density both given: give one of them");
+    c.stokes = get<double>(cl, "stokes");
+  }
+  if (has(cl, "adhesion")) {
+    if (given(cl, "surface-energy")) throw UsageError("--adhesion and --surface-energy both given: give one of them");
+    c.adhesion = get<double>(cl, "adhesion");
+  }
+  c.reference_dissipation = get<double>(cl, "reference-dissipation");
+  c.reference_u_rms = get<double>(cl, "reference-u-rms");
+  c.initial_velocity = get<std::string>(cl, "initial-velocity");
+  c.seed = get<unsigned long long>(cl, "seed");
+  c.young = get<double>(cl, "young");
+  c.poisson = get<double>(cl, "poisson");
+  c.restitution = get<double>(cl, "restitution");
+  c.friction = get<double>(cl, "friction");
+  c.rolling_angle = get<double>(cl, "rolling-angle");
+  c.lubrication = on_off(cl, "lubrication");
+  c.fluid_forces = split_list(get<std::string>(cl, "fluid-forces"));
+  c.volume_fraction_sampling = get<double>(cl, "volume-fraction-sampling");
+  c.dt_fluid = get<double>(cl, "dt-fluid");
+  c.dt_particle = get<double>(cl, "dt-particle");
+  c.dt_collision = get<double>(cl, "dt-collision");
+  c.tau_c = get<double>(cl, "tau-c");
+  c.collision_window = get<double>(cl, "collision-window");
+  c.max_impact_speed = get<double>(cl, "max-impact-speed");
+  c.steps_per_contact = get<double>(cl, "steps-per-contact");
+  c.max_overlap = get<double>(cl, "max-overlap");
+  c.two_way = on_off(cl, "two-way");
+  c.interpolation = get<int>(cl, "interpolation");
+  return c;
+}
+
+std::string clock_text(double seconds) {
+  if (!std::isfinite(seconds) || seconds < 0) return "--:--:--";
+  const long s = std::lround(seconds);
+  std::ostringstream o;
+  o << std::setfill('0') << std::setw(2) << s / 3600 << ':' << std::setw(2) << (s / 60) % 60 << ':' << std::setw(2)
+    << s % 60;
+  return o.str();
+}
+
+std::string utc_now() {
+  const auto now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buffer[32];
+  std::strftime(buffer, sizeof buffer, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buffer;
+}
+
+class RunFolder {
+ public:
+  RunFolder(std::filesystem::path dir, bool quiet) : dir_(std::move(dir)), quiet_(quiet) {
+    log_.open(dir_ / "log.txt", std::ios::app);
+    if (!log_) throw UsageError("cannot write the log file " + (dir_ / "log.txt").string());
+  }
+  void log(const std::string& line, bool echo = true) {
+    log_ << "[" << utc_now() << "] " << line << '\n';
+    log_.flush();
+    if (echo && !quiet_) std::cout << line << std::endl;
+  }
+  void write_files(const DnsDemRun& run, const nlohmann::json& record, const nlohmann::json& extra = {}) {
+    write_file_atomically(dir_ / "events.csv", [&](std::ostream& o) { run.write_events_csv(o); });
+    write_file_atomically(dir_ / "breakages.csv", [&](std::ostream& o) { run.write_breakages_csv(o); });
+    write_file_atomically(dir_ / "counts.csv", [&](std::ostream& o) { run.write_counts_csv(o); });
+    write_file_atomically(dir_ / "pdf_collision.csv", [&](std::ostream& o) { run.write_pdf_collision_csv(o); });
+    write_file_atomically(dir_ / "pdf_breakage.csv", [&](std::ostream& o) { run.write_pdf_breakage_csv(o); });
+    write_file_atomically(dir_ / "agglomerates.csv", [&](std::ostream& o) { run.write_agglomerates_csv(o); });
+    write_file_atomically(dir_ / "breakage_by_size.csv", [&](std::ostream& o) { run.write_breakage_by_size_csv(o); });
+    write_file_atomically(dir_ / "flow_stats.csv", [&](std::ostream& o) { run.write_flow_stats_csv(o); });
+    write_run_json(run, record, extra);
+  }
+  void write_run_json(const DnsDemRun& run, const nlohmann::json& record, const nlohmann::json& extra) {
+    nlohmann::json j = record;
+    const nlohmann::json summary = run.summary();
+    for (const auto& [k, v] : summary.items()) j[k] = v;
+    for (const auto& [k, v] : extra.items()) j[k] = v;
+    write_json_atomically(dir_ / "run.json", j);
+  }
+  const std::filesystem::path& dir() const { return dir_; }
+
+ private:
+  std::filesystem::path dir_;
+  bool quiet_;
+  std::ofstream log_;
+};
+
+int run_dnsdem(const std::vector<std::string>& args) {
+  const auto options = make_options();
+  const auto parsed = parse_command_line(
+      "dnsdem", "--config FILE --out DIR [--t-end T] | --restart DIR [--t-end T] [--threads N]", args, options);
+  if (!parsed) return 0;
+  const CommandLine& cl = *parsed;
+  const bool quiet = get<bool>(cl, "quiet");
+  const double progress_interval = require_positive(cl, "progress-interval");
+  install_interrupt_handlers();
+
+  std::unique_ptr<DnsDemRun> run;
+  nlohmann::json record;
+  std::unique_ptr<RunFolder> folder;
+  if (has(cl, "restart")) {
+    if (has(cl, "out")) throw UsageError("--restart and --out both given: a restart continues in its own folder");
+    for (const auto& [name, value] : cl.values) {
+      if (value.defaulted() || name == "restart" || name == "t-end" || name == "threads" || name == "quiet" ||
+          name == "progress-interval" || name == "config")
+        continue;
+      throw UsageError("--" + name + " cannot be changed on --restart (only --t-end and --threads can)");
+    }
+    const std::filesystem::path dir = get<std::string>(cl, "restart");
+    if (!std::filesystem::is_directory(dir)) reject("restart", dir.string(), "no such run folder");
+    const auto checkpoint = DnsDemRun::latest_checkpoint(dir / "checkpoint");
+    folder = std::make_unique<RunFolder>(dir, quiet);
+    std::optional<double> t_end;
+    if (given(cl, "t-end")) t_end = require_positive(cl, "t-end");
+    std::optional<int> threads;
+    if (given(cl, "threads")) threads = get<int>(cl, "threads");
+    run = DnsDemRun::restore(checkpoint, t_end, threads, [&](const std::string& s) { folder->log(s); });
+    record = nlohmann::json::parse(DnsDemRun::stored_record(checkpoint));
+    record["restarts"].push_back({{"started_utc", utc_now()}, {"arguments", cl.arguments},
+                                  {"checkpoint", checkpoint.filename().string()}});
+  } else {
+    if (!has(cl, "out")) throw UsageError("--out is required (or --restart DIR to continue a run)");
+    DnsDemConfig config = config_from(cl);
+    const auto dir = prepare_output_folder(get<std::string>(cl, "out"));
+    if (std::filesystem::exists(dir / "checkpoint" / "latest"))
+      reject("out", dir.string(), "holds a run already (continue it with --restart, or choose another folder)");
+    folder = std::make_unique<RunFolder>(dir, quiet);
+    folder->log("agglo dnsdem: new run in " + dir.string());
+    run = DnsDemRun::start(config, [&](const std::string& s) { folder->log(s); });
+    if (!config.flow_field.empty()) {
+      if (given(cl, "grid") && run->config().grid != config.grid)
+        reject("grid", config.grid, "differs from the grid of --flow-field (" + std::to_string(run->config().grid) + ")");
+      if (given(cl, "viscosity") && run->config().viscosity != config.viscosity)
+        reject("viscosity", config.viscosity, "differs from the viscosity of --flow-field");
+    }
+    record = run_record("dnsdem", cl, config.seed);
+  }
+  const std::filesystem::path checkpoints = folder->dir() / "checkpoint";
+
+  using clock = std::chrono::steady_clock;
+  const auto wall_start = clock::now();
+  auto last_progress = wall_start;
+  const double t_start = run->time();
+  const std::uint64_t steps_start = run->dem().step();
+  auto progress_line = [&](const DnsDemRun& r) {
+    const double wall = std::chrono::duration<double>(clock::now() - wall_start).count();
+    const double simulated = r.time() - t_start;
+    const double rate = wall > 0 ? simulated / wall : 0.0;
+    const auto& n = r.dem().events().counters();
+    std::ostringstream m;
+    m << std::fixed << std::setprecision(3) << "t = " << r.time() << " / " << r.config().t_end << " | N_C " << n.collisions
+      << " N_S " << n.sticking << " N_R " << n.rebounds << " N_B " << n.breakages << " | bonds " << r.dem().contact_count()
+      << " | " << std::setprecision(1) << (wall > 0 ? static_cast<double>(r.dem().step() - steps_start) / wall : 0.0)
+      << " particle steps/s | ETA " << clock_text(rate > 0 ? (r.config().t_end - r.time()) / rate : NAN);
+    return m.str();
+  };
+
+  DnsDemRun::Hooks hooks;
+  hooks.stop = [] { return stop_requested(); };
+  hooks.on_progress = [&](const DnsDemRun& r) {
+    if (std::chrono::duration<double>(clock::now() - last_progress).count() < progress_interval) return;
+    last_progress = clock::now();
+    folder->log(progress_line(r));
+  };
+  std::filesystem::path last_checkpoint;
+  hooks.on_checkpoint = [&](DnsDemRun& r) {
+    last_checkpoint = r.write_checkpoint(checkpoints, record.dump());
+    folder->write_files(r, record, {{"last_checkpoint", last_checkpoint.filename().string()}});
+  };
+  // The start itself is a checkpoint, so that a failure in the first interval still leaves one.
+  if (!has(cl, "restart")) hooks.on_checkpoint(*run);
+
+  DnsDemRun::Outcome outcome;
+  try {
+    outcome = run->run(hooks);
+  } catch (const dem::DnsDemFailure& e) {
+    const std::string where = last_checkpoint.empty() ? std::string("none") : last_checkpoint.string();
+    folder->log(std::string("FAILED: ") + e.what() + "; the last good checkpoint is " + where);
+    folder->write_run_json(*run, record, {{"error", e.what()}, {"last_checkpoint", where}, {"completed", false}});
+    throw std::runtime_error(std::string(e.what()) + " (last good checkpoint: " + where + ")");
+  }
+  folder->log(progress_line(*run));
+  const auto& t = run->timing();
+  {
+    std::ostringstream m;
+    m << "wall seconds: flow " << t.flow << ", particles " << t.particles << ", coupling " << t.coupling
+      << ", statistics " << t.statistics << ", output " << t.output;
+    folder->log(m.str());
+  }
+  if (outcome == DnsDemRun::Outcome::stopped) {
+    folder->log("interrupted at t = " + std::to_string(run->time()) + ": checkpoint " + last_checkpoint.string() +
+                " written; continue with: agglo dnsdem --restart " + folder->dir().string());
+    return 0;
+  }
+  const auto s = run->summary();
+  std::ostringstream m;
+  m << "completed t = " << run->time() << ": N_C " << s["totals"]["N_C"] << ", N_S " << s["totals"]["N_S"] << ", N_R "
+    << s["totals"]["N_R"] << ", N_B " << s["totals"]["N_B"] << ", Ad_n " << s["derived"]["impact_adhesion"]
+    << ", Gamma(1,1)/Gamma_0 " << s["derived"]["gamma11_over_gamma0"];
+  folder->log(m.str());
+  return 0;
+}
+
+}  // namespace
+
+AGGLO_COMMAND(dnsdem, "coupled DNS-DEM run: events, impact-velocity PDFs, breakage rates", run_dnsdem);
+
+}  // namespace agglo::tools
