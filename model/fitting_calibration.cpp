@@ -1,0 +1,601 @@
+#include "model/fitting_calibration.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <set>
+#include <sstream>
+
+#include "model/breakage_fraction.hpp"
+#include "model/calibration.hpp"
+#include "model/impact_velocity.hpp"
+#include "model/turbulent_collision.hpp"
+
+namespace agglo::model {
+
+namespace {
+
+std::string format(double v) {
+  std::ostringstream s;
+  s.precision(4);
+  s << v;
+  return s.str();
+}
+
+// Strict mode throws; skip mode records a note and returns.
+void sparse(const CalibrationOptions& options, std::vector<std::string>& notes, const std::string& message) {
+  if (!options.skip_sparse)
+    throw InsufficientDataError(message + "; add runs (or longer ones), lower the threshold, or pass --skip-sparse "
+                                          "to leave this run out of that fit");
+  notes.push_back(message + ": left out of that fit (--skip-sparse)");
+}
+
+bool same(double a, double b, double rel = 1e-3) { return std::abs(a - b) <= rel * std::max(std::abs(a), std::abs(b)); }
+
+std::size_t distinct_count(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (i == 0 || !same(v[i], v[i - 1])) ++n;
+  return n;
+}
+
+// v_n rms and its 1-sigma from a histogram: <v^2>, var(v^2) from bin moments.
+std::optional<Estimate> rms_from_histogram(const VelocityHistogram& h) {
+  double n = 0.0, m2 = 0.0, m4 = 0.0;
+  for (std::size_t i = 0; i < h.count.size(); ++i) {
+    const double a = h.v_lo[i], b = h.v_hi[i], w = b - a;
+    const double e2 = (b * b * b - a * a * a) / (3.0 * w);
+    const double e4 = (std::pow(b, 5) - std::pow(a, 5)) / (5.0 * w);
+    n += h.count[i];
+    m2 += h.count[i] * e2;
+    m4 += h.count[i] * e4;
+  }
+  if (!(n > 1.0)) return std::nullopt;
+  m2 /= n;
+  m4 /= n;
+  const double v = std::sqrt(m2);
+  return Estimate{v, std::sqrt(std::max(0.0, m4 - m2 * m2) / n) / (2.0 * v)};
+}
+
+double sigma_of_rms_from_events(const std::vector<CollisionEvent>& events, double rms) {
+  if (events.size() < 2 || !(rms > 0.0)) return 0.0;
+  double m2 = 0.0, m4 = 0.0;
+  for (const auto& e : events) {
+    const double v2 = e.v_n * e.v_n;
+    m2 += v2;
+    m4 += v2 * v2;
+  }
+  const double n = static_cast<double>(events.size());
+  m2 /= n;
+  m4 /= n;
+  return std::sqrt(std::max(0.0, m4 - m2 * m2) / n) / (2.0 * rms);
+}
+
+// Pool-adjacent-violators: the count-weighted non-decreasing sequence closest to p.
+struct Pooled {
+  double log_x_weighted = 0.0, sticks = 0.0, collisions = 0.0;
+  double p() const { return sticks / collisions; }
+};
+std::vector<Pooled> pool_adjacent_violators(std::vector<Pooled> points) {
+  std::vector<Pooled> out;
+  for (const auto& p : points) {
+    out.push_back(p);
+    while (out.size() >= 2 && out[out.size() - 2].p() >= out.back().p()) {
+      Pooled merged;
+      const auto& a = out[out.size() - 2];
+      const auto& b = out.back();
+      merged.log_x_weighted = a.log_x_weighted + b.log_x_weighted;
+      merged.sticks = a.sticks + b.sticks;
+      merged.collisions = a.collisions + b.collisions;
+      out.pop_back();
+      out.back() = merged;
+    }
+  }
+  return out;
+}
+
+nlohmann::json estimate_json(const Estimate& e) { return {{"value", e.value}, {"sigma", e.sigma}}; }
+nlohmann::json line_json(const LinearFit& f) {
+  return {{"chi2", f.chi2}, {"dof", f.dof}, {"points", f.points}, {"covariance_scale", f.scale}};
+}
+
+}  // namespace
+
+RunMeasurement measure_run(const RunFolder& run, const CalibrationOptions& options, std::vector<std::string>& notes) {
+  const auto& info = run.info;
+  RunMeasurement m;
+  m.path = run.path;
+  m.name = run.name();
+  m.stokes = info.stokes;
+  m.adhesion = info.adhesion;
+  m.impact_adhesion = info.impact_adhesion;
+  m.radius = info.radius;
+  m.particle_count = info.particle_count;
+  m.kolmogorov_time = info.kolmogorov_time;
+  m.shear_rate = info.shear_rate;
+  m.u_rms = info.u_rms;
+  const std::string who = "run " + run.path;
+
+  // Event fractions over the whole run (figure fig_nevent2).
+  m.collisions = info.total_collisions;
+  m.sticks = info.total_sticks;
+  m.rebounds = info.total_rebounds;
+  m.breakages = info.total_breakages;
+  if (m.collisions > 0.0 && m.sticks <= m.collisions) m.sticking_fraction = binomial_fraction(m.sticks, m.collisions);
+
+  // vbar_n / u' (eq_adn); the 1-sigma from the spread of v_n^2.
+  if (info.mean_impact_velocity > 0.0) {
+    double sigma = 0.0;
+    if (run.events && !run.events->empty()) sigma = sigma_of_rms_from_events(*run.events, info.mean_impact_velocity);
+    else if (const auto* h = run.collision_histogram("all")) {
+      if (auto e = rms_from_histogram(*h)) sigma = e->sigma;
+    }
+    if (sigma > 0.0) m.vbar_over_urms = Estimate{info.mean_impact_velocity / info.u_rms, sigma / info.u_rms};
+  }
+  // Gamma(1,1)/Gamma_0 with a Poisson error from the singlet-singlet collisions of the pdf window.
+  if (std::isfinite(info.gamma11_over_gamma0) && info.gamma11_over_gamma0 > 0.0) {
+    const auto* ss = run.collision_histogram("singlet-singlet");
+    const double n = ss ? ss->normalisation_count() : 0.0;
+    if (n > 0.0) m.kernel_ratio = Estimate{info.gamma11_over_gamma0, info.gamma11_over_gamma0 / std::sqrt(n)};
+  }
+
+  // Doublet breakage rate over the pdf window.
+  const double t0 = info.pdf_window[0], t1 = info.pdf_window[1];
+  if (!run.agglomerates) {
+    m.doublet_not_measured = "no agglomerates.csv (the number of doublets is needed)";
+  } else {
+    std::size_t samples = 0;
+    const double n2 = mean_number_in_window(*run.agglomerates, 2, t0, t1, &samples);
+    double nb2 = 0.0;
+    if (run.breakages) {
+      for (const auto& b : *run.breakages)
+        if (b.size_before == 2 && b.mechanism == BreakageMechanism::collision && b.t >= t0 && b.t <= t1) nb2 += 1.0;
+    } else if (const auto* h = run.breakage_histogram("singlet-doublet")) {
+      nb2 = h->normalisation_count();
+    }
+    double n1 = info.singlet_density_pdf_window;
+    if (!(n1 > 0.0) && info.volume > 0.0) n1 = mean_number_in_window(*run.agglomerates, 1, t0, t1) / info.volume;
+    if (samples == 0 || !(n2 > 0.0)) {
+      m.doublet_not_measured = "no doublets sampled in the pdf window";
+    } else if (!(n1 > 0.0)) {
+      m.doublet_not_measured = "the singlet number density of the pdf window is unknown";
+    } else if (nb2 < options.min_breakages) {
+      m.doublet_not_measured = "only " + format(nb2) + " collision-induced doublet breakages";
+      sparse(options, notes,
+             who + ": " + format(nb2) + " collision-induced doublet breakages in the pdf window [" + format(t0) + ", " +
+                 format(t1) + "], the f_br(2) fit (eq_fbr_vs_adn) needs at least " + format(options.min_breakages) +
+                 " (--min-breakages)");
+    } else {
+      const double rate = nb2 / (n2 * (t1 - t0));
+      const double rel = 1.0 / std::sqrt(nb2);
+      m.doublet_breakages = nb2;
+      m.mean_doublets = n2;
+      m.singlet_density = n1;
+      m.doublet_rate = Estimate{rate, rate * rel};
+      const double y = rate * info.kolmogorov_time / (info.radius * info.radius * info.radius * n1);
+      m.doublet_rate_normalised = Estimate{y, y * rel};
+    }
+  }
+
+  // Size dependence f_br(A)/G = zeta A + chi over the size window.
+  if (!run.breakage_by_size) {
+    m.size_not_fitted = "no breakage_by_size.csv";
+  } else {
+    std::vector<double> a, y, w;
+    for (const auto& r : *run.breakage_by_size)
+      if (r.size >= 2 && r.breakages > options.min_size_breakages && r.rate > 0.0) {
+        m.size_rows.push_back(r);
+        a.push_back(static_cast<double>(r.size));
+        const double yy = r.rate / info.shear_rate;
+        y.push_back(yy);
+        w.push_back(r.breakages / (yy * yy));
+      }
+    if (a.size() < 2) {
+      m.size_not_fitted = "only " + std::to_string(a.size()) + " sizes with more than " +
+                          format(options.min_size_breakages) + " breakages";
+      m.size_rows.clear();
+      sparse(options, notes,
+             who + ": " + std::to_string(a.size()) + " agglomerate sizes A >= 2 with more than " +
+                 format(options.min_size_breakages) + " breakages in the size window [" + format(info.size_window[0]) +
+                 ", " + format(info.size_window[1]) + "], the fit of f_br(A)/G = zeta A + chi (eq_fbr_vs_A) needs 2 "
+                 "(--min-size-breakages)");
+    } else {
+      m.size_fit = fit_line(a, y, w, ErrorScaling::inflate, "f_br(A)/G = zeta A + chi (eq_fbr_vs_A)");
+    }
+  }
+  return m;
+}
+
+std::vector<TransferFunctionMeasurement> measure_transfer_functions(const std::vector<RunFolder>& runs,
+                                                                    const CalibrationOptions& options,
+                                                                    std::vector<std::string>& notes) {
+  std::vector<TransferFunctionMeasurement> groups;
+  for (const auto& run : runs) {
+    const auto* pc = run.collision_histogram("singlet-doublet");
+    if (pc == nullptr) {
+      notes.push_back("run " + run.path + ": pdf_collision.csv has no singlet-doublet class; no psi(v_n) from this run");
+      continue;
+    }
+    const auto* pb = run.breakage_histogram("singlet-doublet");
+    std::vector<double> nb(pc->count.size(), 0.0);
+    if (pb != nullptr) {
+      if (pb->v_lo.size() != pc->v_lo.size())
+        throw std::invalid_argument("run " + run.path + ": pdf_collision.csv and pdf_breakage.csv must use the same bins (" +
+                                    std::to_string(pc->v_lo.size()) + " and " + std::to_string(pb->v_lo.size()) + " bins)");
+      for (std::size_t i = 0; i < nb.size(); ++i) {
+        if (!same(pb->v_lo[i], pc->v_lo[i], 1e-9) || !same(pb->v_hi[i], pc->v_hi[i], 1e-9))
+          throw std::invalid_argument("run " + run.path + ": pdf_collision.csv and pdf_breakage.csv must use the same bins");
+        nb[i] = pb->count[i];
+      }
+    }
+    TransferFunctionMeasurement* target = nullptr;
+    if (options.pool_replicas)
+      for (auto& g : groups)
+        if (same(g.stokes, run.info.stokes) && same(g.adhesion, run.info.adhesion) && same(g.radius, run.info.radius) &&
+            g.bins.size() == pc->v_lo.size() &&
+            std::equal(g.bins.begin(), g.bins.end(), pc->v_lo.begin(),
+                       [](const TransferFunctionBin& b, double lo) { return same(b.v_lo, lo, 1e-9); }))
+          target = &g;
+    if (target == nullptr) {
+      groups.push_back({});
+      target = &groups.back();
+      target->stokes = run.info.stokes;
+      target->adhesion = run.info.adhesion;
+      target->radius = run.info.radius;
+      target->collision_counts.assign(pc->count.size(), 0.0);
+      std::vector<double> zeros(pc->count.size(), 0.0);
+      target->bins = measure_transfer_function(pc->v_lo, pc->v_hi, zeros, zeros, run.path);
+    }
+    // Ad_n of a pool: collision-weighted mean of the replicas' values.
+    const double nc = pc->normalisation_count(), nbt = pb ? pb->normalisation_count() : 0.0;
+    target->impact_adhesion = (target->impact_adhesion * target->collisions + run.info.impact_adhesion * nc) /
+                              std::max(1.0, target->collisions + nc);
+    target->runs.push_back(run.path);
+    target->collisions += nc;
+    target->breakages += nbt;
+    std::vector<double> ncounts(pc->count.size()), bcounts(pc->count.size());
+    for (std::size_t i = 0; i < ncounts.size(); ++i) {
+      target->collision_counts[i] += pc->count[i];
+      ncounts[i] = target->collision_counts[i];
+      bcounts[i] = target->bins[i].breakages + nb[i];
+    }
+    // The abscissa of a bin: the mean v_n of its collisions (events.csv), else the bin centre.
+    std::vector<double> vsum(ncounts.size(), 0.0), vcount(ncounts.size(), 0.0);
+    for (std::size_t i = 0; i < ncounts.size(); ++i) {
+      vsum[i] = target->bins[i].v * target->bins[i].collisions;
+      vcount[i] = target->bins[i].collisions;
+    }
+    bool from_events = false;
+    if (run.events) {
+      const double t0 = run.info.pdf_window[0], t1 = run.info.pdf_window[1];
+      std::vector<double> s(ncounts.size(), 0.0), c(ncounts.size(), 0.0);
+      for (const auto& e : *run.events) {
+        if (e.t < t0 || e.t > t1 || std::min(e.size_i, e.size_j) != 1 || std::max(e.size_i, e.size_j) != 2) continue;
+        const auto it = std::upper_bound(pc->v_lo.begin(), pc->v_lo.end(), e.v_n);
+        if (it == pc->v_lo.begin()) continue;
+        const std::size_t i = static_cast<std::size_t>(it - pc->v_lo.begin()) - 1;
+        if (e.v_n >= pc->v_hi[i]) continue;
+        s[i] += e.v_n;
+        c[i] += 1.0;
+      }
+      // Use them only if events.csv and the histogram agree on the counts.
+      from_events = std::equal(c.begin(), c.end(), pc->count.begin());
+      if (from_events)
+        for (std::size_t i = 0; i < s.size(); ++i) {
+          vsum[i] += s[i];
+          vcount[i] += c[i];
+        }
+    }
+    target->bins = measure_transfer_function(pc->v_lo, pc->v_hi, ncounts, bcounts, run.path);
+    if (from_events)
+      for (std::size_t i = 0; i < vsum.size(); ++i)
+        if (vcount[i] > 0.0) target->bins[i].v = vsum[i] / vcount[i];
+  }
+
+  for (auto& g : groups) {
+    std::string who = "run " + g.runs.front();
+    if (g.runs.size() > 1) who = "runs " + g.runs.front() + " (+" + std::to_string(g.runs.size() - 1) + " replicas)";
+    if (!(g.collisions > 0.0)) {
+      g.not_fitted = "no singlet-doublet collisions in the pdf window";
+      sparse(options, notes, who + ": 0 singlet-doublet collisions in the pdf window, psi(v_n) cannot be measured");
+      continue;
+    }
+    g.breakage_fraction = binomial_fraction(std::min(g.breakages, g.collisions), g.collisions);
+    if (g.breakages < options.min_breakages) {
+      g.not_fitted = "only " + format(g.breakages) + " singlet-doublet breakages";
+      sparse(options, notes,
+             who + ": " + format(g.breakages) + " singlet-doublet breakages in the pdf window (of " + format(g.collisions) +
+                 " singlet-doublet collisions), the psi(v_n) fit (eq_psi_fitting) needs at least " +
+                 format(options.min_breakages) + " (--min-breakages)");
+      continue;
+    }
+    TransferFunctionFitOptions fo;
+    fo.min_bin_collisions = options.min_bin_collisions;
+    try {
+      g.fit = fit_transfer_function(g.bins, who, fo);
+    } catch (const std::invalid_argument& e) {
+      g.not_fitted = e.what();
+      sparse(options, notes, std::string(e.what()));
+      continue;
+    }
+    if (!g.fit->converged) notes.push_back(who + ": the choice of the linear part of psi(v_n) did not settle; the last fit is used");
+    // eq_Psi with the measured P_C and the fitted psi: the consistency of the fit with Psi.
+    std::vector<double> edges{g.bins.front().v_lo};
+    for (const auto& b : g.bins) edges.push_back(b.v_hi);
+    if (std::accumulate(g.collision_counts.begin(), g.collision_counts.end(), 0.0) > 0.0 && g.fit->slope.value > 0.0) {
+      std::vector<double> density(g.bins.size());
+      for (std::size_t i = 0; i < g.bins.size(); ++i) density[i] = g.collision_counts[i] / (g.bins[i].v_hi - g.bins[i].v_lo);
+      const TabulatedImpactVelocity pcd(edges, density);
+      g.fitted_breakage_fraction =
+          breakage_fraction(pcd, TransferFunction(std::max(0.0, g.fit->vc1.value), g.fit->slope.value));
+    }
+  }
+  return groups;
+}
+
+CalibrationReport calibrate_runs(const std::vector<RunFolder>& runs, const CalibrationOptions& options,
+                                 const std::string& version) {
+  if (runs.empty()) throw std::invalid_argument("calibration needs at least one run folder");
+  CalibrationReport rep;
+  for (const auto& run : runs) rep.runs.push_back(measure_run(run, options, rep.notes));
+  rep.transfer_functions = measure_transfer_functions(runs, options, rep.notes);
+
+  nlohmann::json cal = {{"format", "agglo-calibration"}, {"format_version", 1}, {"version", version}};
+  nlohmann::json run_list = nlohmann::json::array();
+  for (const auto& r : runs) run_list.push_back(r.path);
+  cal["runs"] = run_list;
+  cal["source"] = "agglo calibrate from " + std::to_string(runs.size()) + " DNS-DEM run folder(s)";
+  nlohmann::json unc = nlohmann::json::object();
+
+  auto leave = [&](const std::string& block, const std::string& why) { rep.defaulted.push_back(block + ": " + why); };
+
+  // ---- transfer_function: eq_slopad_fitting and v_C1 = b Ad^2 ---------------------------------
+  {
+    std::vector<double> ad, s, ss, v1, sv1;
+    for (const auto& g : rep.transfer_functions)
+      if (g.fit) {
+        ad.push_back(g.adhesion);
+        s.push_back(g.fit->slope.value);
+        ss.push_back(g.fit->slope.sigma);
+        v1.push_back(g.fit->vc1.value);
+        sv1.push_back(g.fit->vc1.sigma);
+      }
+    if (distinct_count(ad) < 2) {
+      leave("transfer_function", "psi(v_n) was fitted at " + std::to_string(distinct_count(ad)) +
+                                     " adhesion number(s); the Ad laws need at least 2");
+    } else {
+      try {
+        rep.slope_law = fit_logarithmic_law(ad, s, ss);
+        rep.onset_law = fit_fixed_power_law(ad, v1, sv1, 2.0);
+        if (!(rep.slope_law->coefficient.value > 0.0))
+          throw std::invalid_argument("the fitted slope coefficient a = " + format(rep.slope_law->coefficient.value) +
+                                      " is not > 0 (the slope of psi does not fall with Ad)");
+        if (!(rep.onset_law->coefficient.value >= 0.0))
+          throw std::invalid_argument("the fitted onset prefactor b = " + format(rep.onset_law->coefficient.value) +
+                                      " is negative");
+        cal["transfer_function"] = {{"slope_coefficient", rep.slope_law->coefficient.value},
+                                    {"slope_reference_adhesion", rep.slope_law->reference.value},
+                                    {"onset_prefactor", rep.onset_law->coefficient.value},
+                                    {"onset_exponent", 2.0},
+                                    {"fit",
+                                     {{"slope_law", line_json(rep.slope_law->line)},
+                                      {"onset_law", {{"chi2", rep.onset_law->chi2}, {"dof", rep.onset_law->dof},
+                                                     {"points", rep.onset_law->points}}},
+                                      {"onset_exponent", "fixed (the paper's v_C1 = a Ad^2)"}}}};
+        unc["transfer_function"] = {{"slope_coefficient", rep.slope_law->coefficient.sigma},
+                                    {"slope_reference_adhesion", rep.slope_law->reference.sigma},
+                                    {"onset_prefactor", rep.onset_law->coefficient.sigma}};
+        rep.fitted.push_back("transfer_function");
+      } catch (const std::invalid_argument& e) {
+        rep.slope_law.reset();
+        rep.onset_law.reset();
+        leave("transfer_function", e.what());
+      }
+    }
+  }
+
+  // ---- doublet_breakage: eq_fbr_vs_adn -----------------------------------------------------
+  {
+    std::vector<double> x, y, w;
+    for (const auto& r : rep.runs)
+      if (r.doublet_rate_normalised) {
+        x.push_back(r.impact_adhesion);
+        y.push_back(r.doublet_rate_normalised->value);
+        w.push_back(*r.doublet_breakages);
+      }
+    if (distinct_count(x) < 2) {
+      leave("doublet_breakage", "f_br(2) was measured at " + std::to_string(distinct_count(x)) + " Ad_n value(s); need 2");
+    } else {
+      rep.doublet_law = fit_exponential_law(x, y, w);
+      cal["doublet_breakage"] = {{"prefactor", rep.doublet_law->prefactor.value},
+                                 {"exponent", rep.doublet_law->rate.value},
+                                 {"fit", line_json(rep.doublet_law->line)}};
+      unc["doublet_breakage"] = {{"prefactor", rep.doublet_law->prefactor.sigma}, {"exponent", rep.doublet_law->rate.sigma}};
+      rep.fitted.push_back("doublet_breakage");
+    }
+  }
+
+  // ---- size_breakage: eq_fbr_vs_A, zeta = a Ad_n^b ---------------------------------------------
+  {
+    std::vector<double> x, z, sz, chi, schi;
+    for (const auto& r : rep.runs) {
+      if (!r.size_fit) continue;
+      const Estimate zeta = r.size_fit->slope_estimate(), c = r.size_fit->intercept_estimate();
+      if (!(zeta.value > 0.0) || !(zeta.sigma > 0.0)) {
+        rep.notes.push_back("run " + r.path + ": fitted zeta = " + format(zeta.value) +
+                            " is not > 0; left out of the power law zeta = a Ad_n^b");
+        continue;
+      }
+      x.push_back(r.impact_adhesion);
+      z.push_back(zeta.value);
+      sz.push_back(zeta.sigma);
+      chi.push_back(c.value);
+      schi.push_back(std::max(c.sigma, 1e-300));
+    }
+    if (distinct_count(x) < 2) {
+      leave("size_breakage", "zeta was fitted at " + std::to_string(distinct_count(x)) + " Ad_n value(s); need 2");
+    } else {
+      rep.zeta_law = fit_power_law(x, z, sz);
+      rep.size_intercept = weighted_mean(chi, schi);
+      cal["size_breakage"] = {{"zeta_prefactor", rep.zeta_law->prefactor.value},
+                              {"zeta_exponent", rep.zeta_law->exponent.value},
+                              {"intercept", rep.size_intercept->value},
+                              {"fit", {{"zeta_law", line_json(rep.zeta_law->line)},
+                                       {"intercept", "weighted mean of the per-run chi"}}}};
+      unc["size_breakage"] = {{"zeta_prefactor", rep.zeta_law->prefactor.sigma},
+                              {"zeta_exponent", rep.zeta_law->exponent.sigma},
+                              {"intercept", rep.size_intercept->sigma}};
+      rep.fitted.push_back("size_breakage");
+    }
+  }
+
+  // ---- sticking_probability: anchors from the event fractions ----------------------------------
+  {
+    std::vector<std::tuple<double, double, double>> pts;  // Ad_n, N_S, N_C
+    for (const auto& r : rep.runs)
+      if (r.collisions > 0.0 && r.impact_adhesion > 0.0) pts.emplace_back(r.impact_adhesion, r.sticks, r.collisions);
+    std::sort(pts.begin(), pts.end());
+    std::vector<Pooled> pooled;
+    for (const auto& [a, s, c] : pts) {
+      if (!pooled.empty() && same(std::exp(pooled.back().log_x_weighted / pooled.back().collisions), a)) {
+        pooled.back().log_x_weighted += std::log(a) * c;
+        pooled.back().sticks += s;
+        pooled.back().collisions += c;
+      } else {
+        pooled.push_back({std::log(a) * c, s, c});
+      }
+    }
+    if (pooled.size() >= 2) {
+      std::vector<double> x, k, n;
+      for (const auto& p : pooled) {
+        x.push_back(std::exp(p.log_x_weighted / p.collisions));
+        k.push_back(p.sticks);
+        n.push_back(p.collisions);
+      }
+      rep.sticking_law = fit_logistic_law(x, k, n);
+    }
+    const auto monotone = pool_adjacent_violators(pooled);
+    if (monotone.size() < 2) {
+      leave("sticking_probability", pooled.size() < 2 ? "event fractions at " + std::to_string(pooled.size()) +
+                                                            " Ad_n value(s); the anchors need 2"
+                                                      : "the sticking fraction does not increase with Ad_n over the runs");
+    } else {
+      nlohmann::json anchors = nlohmann::json::array(), sig = nlohmann::json::array(), measured = nlohmann::json::array();
+      for (const auto& p : monotone) {
+        const double ad = std::exp(p.log_x_weighted / p.collisions);
+        const double prob = (p.sticks + 0.5) / (p.collisions + 1.0);
+        const double sigma = binomial_fraction(p.sticks, p.collisions).sigma;
+        rep.sticking_anchors.emplace_back(ad, prob);
+        rep.sticking_anchor_sigma.push_back(sigma);
+        anchors.push_back({ad, prob});
+        sig.push_back({0.0, sigma});
+      }
+      for (const auto& [a, s, c] : pts) measured.push_back({a, s, c});
+      cal["sticking_probability"] = {{"anchors", anchors},
+                                     {"measured", measured},
+                                     {"method", "measured N_S/N_C per Ad_n, pooled where equal, made non-decreasing "
+                                                "(pool-adjacent-violators); p = (N_S + 1/2)/(N_C + 1)"}};
+      unc["sticking_probability"] = {{"anchors", sig}};
+      if (rep.sticking_law && rep.sticking_law->line.slope > 0.0) {
+        const Estimate lo = rep.sticking_law->inverse(0.05), hi = rep.sticking_law->inverse(0.95);
+        cal["sticking_probability"]["regime_boundaries"] = {{"rebound_below", lo.value}, {"sticking_above", hi.value}};
+        cal["sticking_probability"]["logistic"] = {{"intercept", rep.sticking_law->line.intercept},
+                                                   {"slope", rep.sticking_law->line.slope},
+                                                   {"fit", line_json(rep.sticking_law->line)}};
+        unc["sticking_probability"]["regime_boundaries"] = {{"rebound_below", lo.sigma}, {"sticking_above", hi.sigma}};
+        unc["sticking_probability"]["logistic"] = {{"intercept", std::sqrt(rep.sticking_law->line.var_intercept)},
+                                                   {"slope", std::sqrt(rep.sticking_law->line.var_slope)}};
+      }
+      rep.fitted.push_back("sticking_probability");
+    }
+  }
+
+  // ---- Stokes tables: mean_impact_velocity and collision_kernel ------------------------------
+  auto stokes_table = [&](auto member, const std::string& block, const std::string& key, double value_at_zero,
+                          std::vector<StokesPoint>& out) {
+    std::vector<const RunMeasurement*> rs;
+    for (const auto& r : rep.runs)
+      if ((r.*member).has_value()) rs.push_back(&r);
+    std::sort(rs.begin(), rs.end(), [](auto a, auto b) { return a->stokes < b->stokes; });
+    for (std::size_t i = 0; i < rs.size();) {
+      std::size_t j = i;
+      std::vector<double> v, s;
+      StokesPoint p;
+      while (j < rs.size() && same(rs[j]->stokes, rs[i]->stokes)) {
+        v.push_back((rs[j]->*member)->value);
+        s.push_back((rs[j]->*member)->sigma);
+        p.runs.push_back(rs[j]->path);
+        ++j;
+      }
+      p.stokes = rs[i]->stokes;
+      p.value = weighted_mean(v, s);
+      out.push_back(p);
+      i = j;
+    }
+    if (out.size() < 2) {
+      leave(block, "measured at " + std::to_string(out.size()) + " Stokes number(s); a table needs 2");
+      return;
+    }
+    nlohmann::json st = nlohmann::json::array(), val = nlohmann::json::array(), sig = nlohmann::json::array();
+    for (const auto& p : out) {
+      st.push_back(p.stokes);
+      val.push_back(p.value.value);
+      sig.push_back(p.value.sigma);
+    }
+    cal[block] = {{"stokes", st}, {key, val}, {"value_at_zero", value_at_zero}};
+    unc[block] = {{key, sig}};
+    rep.fitted.push_back(block);
+  };
+  stokes_table(&RunMeasurement::vbar_over_urms, "mean_impact_velocity", "vbar_over_urms",
+               paper_mean_impact_velocity_table().value_at_zero(), rep.mean_impact_velocity);
+  stokes_table(&RunMeasurement::kernel_ratio, "collision_kernel", "gamma11_over_gamma0", 1.0, rep.kernel_ratio);
+
+  // ---- per-run record ------------------------------------------------------------------------
+  nlohmann::json per_run = nlohmann::json::array();
+  for (const auto& r : rep.runs) {
+    nlohmann::json j = {{"run", r.path}, {"stokes", r.stokes}, {"adhesion", r.adhesion}, {"impact_adhesion", r.impact_adhesion},
+                        {"radius", r.radius}, {"N_C", r.collisions}, {"N_S", r.sticks}, {"N_R", r.rebounds}, {"N_B", r.breakages}};
+    if (r.doublet_rate_normalised) {
+      j["doublet_breakages"] = *r.doublet_breakages;
+      j["doublet_rate"] = estimate_json(*r.doublet_rate);
+      j["doublet_rate_normalised"] = estimate_json(*r.doublet_rate_normalised);
+    }
+    if (r.size_fit) {
+      j["zeta"] = estimate_json(r.size_fit->slope_estimate());
+      j["chi"] = estimate_json(r.size_fit->intercept_estimate());
+    }
+    if (r.vbar_over_urms) j["vbar_over_urms"] = estimate_json(*r.vbar_over_urms);
+    if (r.kernel_ratio) j["gamma11_over_gamma0"] = estimate_json(*r.kernel_ratio);
+    per_run.push_back(j);
+  }
+  nlohmann::json psi = nlohmann::json::array();
+  for (const auto& g : rep.transfer_functions) {
+    nlohmann::json j = {{"runs", g.runs}, {"stokes", g.stokes}, {"adhesion", g.adhesion},
+                        {"impact_adhesion", g.impact_adhesion}, {"singlet_doublet_collisions", g.collisions},
+                        {"singlet_doublet_breakages", g.breakages}, {"breakage_fraction", estimate_json(g.breakage_fraction)}};
+    if (g.fit) {
+      j["vc1"] = estimate_json(g.fit->vc1);
+      j["slope"] = estimate_json(g.fit->slope);
+      j["vc2"] = estimate_json(g.fit->vc2);
+      j["linear_bins"] = g.fit->linear_bins.size();
+      j["fit"] = line_json(g.fit->line);
+      j["breakage_fraction_from_fit"] = g.fitted_breakage_fraction;
+    } else {
+      j["not_fitted"] = g.not_fitted;
+    }
+    psi.push_back(j);
+  }
+  cal["measurements"] = {{"runs", per_run}, {"transfer_function", psi}};
+  cal["uncertainty"] = unc;
+  cal["fitted"] = rep.fitted;
+  cal["left_to_paper"] = rep.defaulted;
+  cal["notes"] = rep.notes;
+  // The file must be readable by model/calibration.hpp: parse it back before anyone writes it.
+  (void)Calibration::from_json(cal, "calibration being written");
+  rep.calibration = std::move(cal);
+  return rep;
+}
+
+}  // namespace agglo::model

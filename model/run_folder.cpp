@@ -1,0 +1,424 @@
+#include "model/run_folder.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+namespace agglo::model {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+[[noreturn]] void file_error(const std::string& file, const std::string& problem) {
+  throw std::invalid_argument(file + ": " + problem);
+}
+[[noreturn]] void line_error(const std::string& file, std::size_t line, const std::string& problem) {
+  throw std::invalid_argument(file + ", line " + std::to_string(line) + ": " + problem);
+}
+
+std::string trim(std::string s) {
+  const auto issp = [](unsigned char c) { return std::isspace(c) != 0; };
+  s.erase(s.begin(), std::find_if_not(s.begin(), s.end(), issp));
+  s.erase(std::find_if_not(s.rbegin(), s.rend(), issp).base(), s.end());
+  return s;
+}
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> cells;
+  std::string cell;
+  std::stringstream ss(line);
+  while (std::getline(ss, cell, ',')) cells.push_back(trim(cell));
+  if (!line.empty() && line.back() == ',') cells.emplace_back();
+  return cells;
+}
+
+// A CSV file with a header row; columns are looked up by name.
+class CsvTable {
+ public:
+  CsvTable(const std::string& file, const std::vector<std::string>& required) : file_(file) {
+    std::ifstream in(file);
+    if (!in) file_error(file, "cannot be read");
+    std::string line;
+    if (!std::getline(in, line)) file_error(file, "is empty (expected a header row)");
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    header_ = split(line);
+    for (std::size_t i = 0; i < header_.size(); ++i) column_[header_[i]] = i;
+    for (const auto& name : required)
+      if (!column_.count(name)) {
+        std::string have;
+        for (const auto& h : header_) have += (have.empty() ? "" : ",") + h;
+        line_error(file, 1, "the header has no column '" + name + "' (header: " + have + ")");
+      }
+    std::size_t number = 1;
+    while (std::getline(in, line)) {
+      ++number;
+      if (!line.empty() && line.back() == '\r') line.pop_back();
+      if (trim(line).empty()) continue;
+      auto cells = split(line);
+      if (cells.size() != header_.size())
+        line_error(file, number, "has " + std::to_string(cells.size()) + " columns, the header has " +
+                                     std::to_string(header_.size()));
+      rows_.push_back(std::move(cells));
+      lines_.push_back(number);
+    }
+  }
+
+  std::size_t size() const { return rows_.size(); }
+  bool has(const std::string& name) const { return column_.count(name) > 0; }
+  std::size_t line(std::size_t row) const { return lines_[row]; }
+  const std::string& text(std::size_t row, const std::string& name) const { return rows_[row][column_.at(name)]; }
+
+  double number(std::size_t row, const std::string& name) const {
+    const std::string& s = text(row, name);
+    double v = 0.0;
+    const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+    if (ec != std::errc() || end != s.data() + s.size() || s.empty())
+      line_error(file_, lines_[row], "column '" + name + "' = '" + s + "' is not a number");
+    if (!std::isfinite(v)) line_error(file_, lines_[row], "column '" + name + "' = '" + s + "' is not finite");
+    return v;
+  }
+  double non_negative(std::size_t row, const std::string& name) const {
+    const double v = number(row, name);
+    if (v < 0.0) line_error(file_, lines_[row], "column '" + name + "' = " + text(row, name) + " must be >= 0");
+    return v;
+  }
+  long integer(std::size_t row, const std::string& name) const {
+    const double v = number(row, name);
+    if (v != std::floor(v) || std::abs(v) > 9.0e15)
+      line_error(file_, lines_[row], "column '" + name + "' = " + text(row, name) + " must be an integer");
+    return static_cast<long>(v);
+  }
+  const std::string& file() const { return file_; }
+
+ private:
+  std::string file_;
+  std::vector<std::string> header_;
+  std::map<std::string, std::size_t> column_;
+  std::vector<std::vector<std::string>> rows_;
+  std::vector<std::size_t> lines_;
+};
+
+void require_non_decreasing_time(const CsvTable& table, std::size_t row, double t, double& previous) {
+  if (t < previous)
+    line_error(table.file(), table.line(row),
+               "t = " + table.text(row, "t") + " is earlier than the previous row (rows must be in time order)");
+  previous = t;
+}
+
+double json_number(const nlohmann::json& j, const std::vector<std::string>& keys, const std::string& file, bool required) {
+  const nlohmann::json* node = &j;
+  std::string path;
+  for (const auto& k : keys) {
+    path += (path.empty() ? "" : ".") + k;
+    if (!node->is_object() || !node->contains(k)) {
+      if (required) file_error(file, "has no key \"" + path + "\"");
+      return std::numeric_limits<double>::quiet_NaN();
+    }
+    node = &node->at(k);
+  }
+  if (node->is_null()) {
+    if (required) file_error(file, "\"" + path + "\" is null, a number is required");
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  if (!node->is_number()) file_error(file, "\"" + path + "\" must be a number");
+  return node->get<double>();
+}
+
+std::array<double, 2> json_window(const nlohmann::json& j, const std::string& key, const std::string& file) {
+  if (!j.contains("windows") || !j.at("windows").contains(key)) file_error(file, "has no key \"windows." + key + "\"");
+  const auto& w = j.at("windows").at(key);
+  if (!w.is_array() || w.size() != 2 || !w[0].is_number() || !w[1].is_number())
+    file_error(file, "\"windows." + key + "\" must be [t0, t1]");
+  std::array<double, 2> out{w[0].get<double>(), w[1].get<double>()};
+  if (!(out[1] > out[0])) file_error(file, "\"windows." + key + "\" must have t1 > t0");
+  return out;
+}
+
+}  // namespace
+
+double VelocityHistogram::total_count() const {
+  double s = 0.0;
+  for (double c : count) s += c;
+  return s;
+}
+
+double VelocityHistogram::normalisation_count() const {
+  for (std::size_t i = 0; i < count.size(); ++i)
+    if (count[i] > 0.0 && pdf[i] > 0.0) return count[i] / (pdf[i] * (v_hi[i] - v_lo[i]));
+  return total_count();
+}
+
+const VelocityHistogram* RunFolder::collision_histogram(const std::string& c) const {
+  for (const auto& h : collision_pdf)
+    if (h.collision_class == c) return &h;
+  return nullptr;
+}
+const VelocityHistogram* RunFolder::breakage_histogram(const std::string& c) const {
+  for (const auto& h : breakage_pdf)
+    if (h.collision_class == c) return &h;
+  return nullptr;
+}
+std::string RunFolder::name() const {
+  fs::path p(path);
+  if (p.filename().empty()) p = p.parent_path();
+  return p.filename().string();
+}
+
+RunInfo read_run_json(const std::string& file) {
+  std::ifstream in(file);
+  if (!in) file_error(file, "cannot be read (every run folder must have run.json)");
+  RunInfo r;
+  try {
+    in >> r.record;
+  } catch (const nlohmann::json::exception& e) {
+    file_error(file, std::string("is not valid JSON (") + e.what() + ")");
+  }
+  const auto& j = r.record;
+  if (!j.is_object()) file_error(file, "must hold a JSON object");
+  r.particle_count = json_number(j, {"particles", "count"}, file, true);
+  r.radius = json_number(j, {"particles", "radius"}, file, true);
+  r.density = json_number(j, {"particles", "density"}, file, true);
+  r.surface_energy = json_number(j, {"particles", "surface_energy"}, file, true);
+  r.viscosity = json_number(j, {"flow", "viscosity"}, file, true);
+  r.box_length = json_number(j, {"flow", "box_length"}, file, false);
+  r.pdf_window = json_window(j, "pdf", file);
+  r.size_window = json_window(j, "size", file);
+  r.stokes = json_number(j, {"derived", "stokes"}, file, true);
+  r.adhesion = json_number(j, {"derived", "adhesion"}, file, true);
+  r.impact_adhesion = json_number(j, {"derived", "impact_adhesion"}, file, true);
+  r.mean_impact_velocity = json_number(j, {"derived", "mean_impact_velocity"}, file, true);
+  r.kolmogorov_time = json_number(j, {"derived", "kolmogorov_time"}, file, true);
+  r.shear_rate = json_number(j, {"derived", "shear_rate"}, file, false);
+  r.u_rms = json_number(j, {"derived", "u_rms"}, file, true);
+  r.dissipation = json_number(j, {"derived", "dissipation"}, file, false);
+  r.gamma0_11 = json_number(j, {"derived", "gamma0_11"}, file, false);
+  r.gamma11_measured = json_number(j, {"derived", "gamma11_measured"}, file, false);
+  r.gamma11_over_gamma0 = json_number(j, {"derived", "gamma11_over_gamma0"}, file, false);
+  r.singlet_density_pdf_window = json_number(j, {"derived", "singlet_density_mean_pdf_window"}, file, false);
+  r.volume = json_number(j, {"derived", "volume"}, file, false);
+  if (std::isnan(r.volume) && r.box_length > 0.0) r.volume = r.box_length * r.box_length * r.box_length;
+  if (std::isnan(r.shear_rate)) r.shear_rate = 1.0 / r.kolmogorov_time;
+  r.total_collisions = json_number(j, {"totals", "N_C"}, file, true);
+  r.total_sticks = json_number(j, {"totals", "N_S"}, file, true);
+  r.total_rebounds = json_number(j, {"totals", "N_R"}, file, true);
+  r.total_breakages = json_number(j, {"totals", "N_B"}, file, true);
+  r.total_breakages_collision = json_number(j, {"totals", "N_B_collision"}, file, false);
+  r.total_breakages_shear = json_number(j, {"totals", "N_B_shear"}, file, false);
+  r.completed = j.value("completed", false);
+  r.t_end = json_number(j, {"t_end"}, file, false);
+  r.version = j.contains("version") && j.at("version").is_string() ? j.at("version").get<std::string>() : "";
+  for (auto [name, value] : {std::pair{"particles.radius", r.radius}, {"particles.density", r.density},
+                             {"derived.kolmogorov_time", r.kolmogorov_time}, {"derived.u_rms", r.u_rms}})
+    if (!(value > 0.0)) file_error(file, std::string("\"") + name + "\" must be > 0");
+  return r;
+}
+
+std::vector<CountSample> read_counts_csv(const std::string& file) {
+  CsvTable t(file, {"t", "N_C", "N_S", "N_R", "N_B", "N_B_collision", "N_B_shear"});
+  std::vector<CountSample> out;
+  double previous = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    CountSample s;
+    s.t = t.number(i, "t");
+    require_non_decreasing_time(t, i, s.t, previous);
+    s.collisions = t.non_negative(i, "N_C");
+    s.sticks = t.non_negative(i, "N_S");
+    s.rebounds = t.non_negative(i, "N_R");
+    s.breakages = t.non_negative(i, "N_B");
+    s.breakages_collision = t.non_negative(i, "N_B_collision");
+    s.breakages_shear = t.non_negative(i, "N_B_shear");
+    if (!out.empty()) {
+      const auto& p = out.back();
+      if (s.collisions < p.collisions || s.sticks < p.sticks || s.rebounds < p.rebounds || s.breakages < p.breakages)
+        line_error(file, t.line(i), "counts are cumulative and must not decrease");
+    }
+    out.push_back(s);
+  }
+  return out;
+}
+
+std::vector<VelocityHistogram> read_velocity_pdf_csv(const std::string& file) {
+  CsvTable t(file, {"class", "v_lo", "v_hi", "count", "pdf"});
+  std::vector<VelocityHistogram> out;
+  std::map<std::string, std::size_t> index;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    const std::string klass = t.text(i, "class");
+    if (klass.empty()) line_error(file, t.line(i), "column 'class' is empty");
+    auto it = index.find(klass);
+    if (it == index.end()) {
+      it = index.emplace(klass, out.size()).first;
+      out.push_back({});
+      out.back().collision_class = klass;
+    }
+    auto& h = out[it->second];
+    const double lo = t.non_negative(i, "v_lo"), hi = t.number(i, "v_hi");
+    if (!(hi > lo)) line_error(file, t.line(i), "v_hi must be > v_lo");
+    if (!h.v_hi.empty() && std::abs(lo - h.v_hi.back()) > 1e-9 * std::max(1.0, std::abs(lo)))
+      line_error(file, t.line(i), "bins of class '" + klass + "' must be contiguous and increasing (v_lo = " +
+                                      t.text(i, "v_lo") + " does not continue the previous bin)");
+    const double c = t.non_negative(i, "count");
+    if (c != std::floor(c)) line_error(file, t.line(i), "column 'count' = " + t.text(i, "count") + " must be an integer");
+    h.v_lo.push_back(lo);
+    h.v_hi.push_back(hi);
+    h.count.push_back(c);
+    h.pdf.push_back(t.non_negative(i, "pdf"));
+  }
+  return out;
+}
+
+std::vector<CollisionEvent> read_events_csv(const std::string& file) {
+  CsvTable t(file, {"t", "id_i", "id_j", "size_i", "size_j", "v_n", "outcome", "contact_duration", "Q"});
+  std::vector<CollisionEvent> out;
+  out.reserve(t.size());
+  double previous = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    CollisionEvent e;
+    e.t = t.number(i, "t");
+    require_non_decreasing_time(t, i, e.t, previous);
+    e.id_i = t.integer(i, "id_i");
+    e.id_j = t.integer(i, "id_j");
+    e.size_i = t.integer(i, "size_i");
+    e.size_j = t.integer(i, "size_j");
+    if (e.size_i < 1 || e.size_j < 1) line_error(file, t.line(i), "sizes must be >= 1");
+    e.v_n = t.non_negative(i, "v_n");
+    const std::string& o = t.text(i, "outcome");
+    if (o == "stick") e.outcome = CollisionOutcome::stick;
+    else if (o == "rebound") e.outcome = CollisionOutcome::rebound;
+    else if (o == "pending") e.outcome = CollisionOutcome::pending;
+    else line_error(file, t.line(i), "outcome '" + o + "' is unknown (stick, rebound or pending)");
+    e.contact_duration = t.number(i, "contact_duration");
+    e.q = t.number(i, "Q");
+    out.push_back(e);
+  }
+  return out;
+}
+
+std::vector<BreakageEvent> read_breakages_csv(const std::string& file) {
+  CsvTable t(file, {"t", "id_i", "id_j", "size_before", "size_fragment_1", "size_fragment_2", "mechanism", "v_n_trigger",
+                    "size_hitter", "bond_age", "Q"});
+  std::vector<BreakageEvent> out;
+  double previous = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    BreakageEvent b;
+    b.t = t.number(i, "t");
+    require_non_decreasing_time(t, i, b.t, previous);
+    b.id_i = t.integer(i, "id_i");
+    b.id_j = t.integer(i, "id_j");
+    b.size_before = t.integer(i, "size_before");
+    b.fragment_1 = t.integer(i, "size_fragment_1");
+    b.fragment_2 = t.integer(i, "size_fragment_2");
+    if (b.size_before < 2 || b.fragment_1 < 1 || b.fragment_2 < 1 || b.fragment_1 + b.fragment_2 != b.size_before)
+      line_error(file, t.line(i), "sizes must satisfy size_fragment_1 + size_fragment_2 = size_before >= 2");
+    const std::string& m = t.text(i, "mechanism");
+    if (m == "collision") b.mechanism = BreakageMechanism::collision;
+    else if (m == "shear") b.mechanism = BreakageMechanism::shear;
+    else line_error(file, t.line(i), "mechanism '" + m + "' is unknown (collision or shear)");
+    b.v_n_trigger = t.number(i, "v_n_trigger");
+    b.size_hitter = t.integer(i, "size_hitter");
+    b.bond_age = t.number(i, "bond_age");
+    b.q = t.number(i, "Q");
+    out.push_back(b);
+  }
+  return out;
+}
+
+std::vector<SizeSample> read_agglomerates_csv(const std::string& file) {
+  CsvTable t(file, {"t", "A", "N"});
+  std::vector<SizeSample> out;
+  double previous = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    SizeSample s;
+    s.t = t.number(i, "t");
+    require_non_decreasing_time(t, i, s.t, previous);
+    s.size = t.integer(i, "A");
+    if (s.size < 1) line_error(file, t.line(i), "A must be >= 1");
+    s.number = t.non_negative(i, "N");
+    out.push_back(s);
+  }
+  return out;
+}
+
+std::vector<SizeBreakageRow> read_breakage_by_size_csv(const std::string& file) {
+  CsvTable t(file, {"A", "N_mean", "N_breakages", "N_breakages_collision", "f_br"});
+  std::vector<SizeBreakageRow> out;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    SizeBreakageRow r;
+    r.size = t.integer(i, "A");
+    if (r.size < 1) line_error(file, t.line(i), "A must be >= 1");
+    if (!out.empty() && r.size <= out.back().size) line_error(file, t.line(i), "sizes A must increase");
+    r.mean_number = t.non_negative(i, "N_mean");
+    r.breakages = t.non_negative(i, "N_breakages");
+    r.breakages_collision = t.non_negative(i, "N_breakages_collision");
+    if (r.breakages_collision > r.breakages)
+      line_error(file, t.line(i), "N_breakages_collision must not exceed N_breakages");
+    r.rate = t.non_negative(i, "f_br");
+    out.push_back(r);
+  }
+  return out;
+}
+
+std::vector<FlowStatisticsRow> read_flow_stats_csv(const std::string& file) {
+  CsvTable t(file, {"t", "E", "epsilon", "u_rms", "Re_lambda", "eta", "tau_k", "T_e", "kmax_eta"});
+  std::vector<FlowStatisticsRow> out;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    FlowStatisticsRow r;
+    r.t = t.number(i, "t");
+    r.energy = t.number(i, "E");
+    r.dissipation = t.number(i, "epsilon");
+    r.u_rms = t.number(i, "u_rms");
+    r.re_lambda = t.number(i, "Re_lambda");
+    r.eta = t.number(i, "eta");
+    r.tau_k = t.number(i, "tau_k");
+    r.t_e = t.number(i, "T_e");
+    r.kmax_eta = t.number(i, "kmax_eta");
+    out.push_back(r);
+  }
+  return out;
+}
+
+RunFolder read_run_folder(const std::string& path, const RunFolderReadOptions& options) {
+  const fs::path dir(path);
+  if (!fs::is_directory(dir)) throw std::invalid_argument("run folder '" + path + "' does not exist or is not a folder");
+  RunFolder run;
+  run.path = path;
+  auto file = [&](const char* name) { return (dir / name).string(); };
+  auto required = [&](const char* name) {
+    if (!fs::is_regular_file(dir / name))
+      throw std::invalid_argument("run folder '" + path + "' has no " + name + " (is it a complete `agglo dnsdem` run?)");
+    return file(name);
+  };
+  run.info = read_run_json(required("run.json"));
+  run.counts = read_counts_csv(required("counts.csv"));
+  run.collision_pdf = read_velocity_pdf_csv(required("pdf_collision.csv"));
+  run.breakage_pdf = read_velocity_pdf_csv(required("pdf_breakage.csv"));
+  auto present = [&](const char* name) { return fs::is_regular_file(dir / name); };
+  if (options.events && present("events.csv")) run.events = read_events_csv(file("events.csv"));
+  if (present("breakages.csv")) run.breakages = read_breakages_csv(file("breakages.csv"));
+  if (present("agglomerates.csv")) run.agglomerates = read_agglomerates_csv(file("agglomerates.csv"));
+  if (present("breakage_by_size.csv")) run.breakage_by_size = read_breakage_by_size_csv(file("breakage_by_size.csv"));
+  if (present("flow_stats.csv")) run.flow_statistics = read_flow_stats_csv(file("flow_stats.csv"));
+  return run;
+}
+
+double mean_number_in_window(const std::vector<SizeSample>& samples, long size, double t0, double t1,
+                             std::size_t* samples_used) {
+  std::set<double> times;
+  double sum = 0.0;
+  for (const auto& s : samples) {
+    if (s.t < t0 || s.t > t1) continue;
+    times.insert(s.t);
+    if (s.size == size) sum += s.number;
+  }
+  if (samples_used) *samples_used = times.size();
+  return times.empty() ? 0.0 : sum / static_cast<double>(times.size());
+}
+
+}  // namespace agglo::model

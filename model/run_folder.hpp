@@ -1,0 +1,138 @@
+#pragma once
+// A DNS-DEM run folder written by `agglo dnsdem` (DESIGN.md §6; exact formats pinned in the
+// project's run-folder format note), read into plain structures for `agglo calibrate` and
+// `agglo validate`. All values dimensionless (L0 = 1 mm, U0 = 10 m/s, T0 = 1e-4 s, M0 = 1e-9 kg).
+//
+// Files: run.json, counts.csv, pdf_collision.csv and pdf_breakage.csv are required; events.csv,
+// breakages.csv, agglomerates.csv, breakage_by_size.csv and flow_stats.csv are read when present
+// (their absence is recorded, not an error: a short run has no size window, for instance).
+// Every problem throws std::invalid_argument naming the file, the line (1 = the header) and what
+// is wrong: a missing column, a cell that is not a number, an unknown outcome, a non-monotone time.
+// Columns are found by name, so extra columns are allowed.
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace agglo::model {
+
+struct RunInfo {
+  nlohmann::json record;  // run.json as read
+  // particles
+  double particle_count = 0.0, radius = 0.0, density = 0.0, surface_energy = 0.0;
+  // flow
+  double viscosity = 0.0, box_length = 0.0;
+  // statistics windows [t0, t1]
+  std::array<double, 2> pdf_window{0.0, 0.0}, size_window{0.0, 0.0};
+  // derived (run.json "derived"; NaN when the run did not write a key)
+  double stokes = 0.0, adhesion = 0.0, impact_adhesion = 0.0, mean_impact_velocity = 0.0;
+  double kolmogorov_time = 0.0, shear_rate = 0.0, u_rms = 0.0, dissipation = 0.0;
+  double gamma0_11 = 0.0, gamma11_measured = 0.0, gamma11_over_gamma0 = 0.0;
+  double singlet_density_pdf_window = 0.0, volume = 0.0;
+  // totals
+  double total_collisions = 0.0, total_sticks = 0.0, total_rebounds = 0.0, total_breakages = 0.0;
+  double total_breakages_collision = 0.0, total_breakages_shear = 0.0;
+  bool completed = false;
+  double t_end = 0.0;
+  std::string version;
+};
+
+enum class CollisionOutcome { stick, rebound, pending };
+enum class BreakageMechanism { collision, shear };
+
+struct CollisionEvent {
+  double t = 0.0;
+  long id_i = 0, id_j = 0;
+  long size_i = 0, size_j = 0;
+  double v_n = 0.0;
+  CollisionOutcome outcome = CollisionOutcome::pending;
+  double contact_duration = -1.0;
+  double q = 0.0;
+};
+
+struct BreakageEvent {
+  double t = 0.0;
+  long id_i = 0, id_j = 0;
+  long size_before = 0, fragment_1 = 0, fragment_2 = 0;
+  BreakageMechanism mechanism = BreakageMechanism::collision;
+  double v_n_trigger = -1.0;
+  long size_hitter = -1;
+  double bond_age = 0.0;
+  double q = 0.0;
+};
+
+struct CountSample {
+  double t = 0.0;
+  double collisions = 0, sticks = 0, rebounds = 0, breakages = 0, breakages_collision = 0, breakages_shear = 0;
+};
+
+// One class of a v_n histogram (pdf_collision.csv / pdf_breakage.csv).
+struct VelocityHistogram {
+  std::string collision_class;
+  std::vector<double> v_lo, v_hi, count, pdf;
+  double total_count() const;  // sum of the bin counts
+  // The class total the pdf column was normalised with (count / (pdf * width) of any non-empty
+  // bin; equals total_count() unless events fell outside the bins). 0 for an empty class.
+  double normalisation_count() const;
+};
+
+struct SizeSample {
+  double t = 0.0;
+  long size = 0;
+  double number = 0.0;
+};
+
+struct SizeBreakageRow {
+  long size = 0;
+  double mean_number = 0.0, breakages = 0.0, breakages_collision = 0.0, rate = 0.0;
+};
+
+struct FlowStatisticsRow {
+  double t = 0.0, energy = 0.0, dissipation = 0.0, u_rms = 0.0, re_lambda = 0.0, eta = 0.0, tau_k = 0.0, t_e = 0.0,
+         kmax_eta = 0.0;
+};
+
+struct RunFolder {
+  std::string path;
+  RunInfo info;
+  std::vector<CountSample> counts;
+  std::vector<VelocityHistogram> collision_pdf, breakage_pdf;
+  std::optional<std::vector<CollisionEvent>> events;
+  std::optional<std::vector<BreakageEvent>> breakages;
+  std::optional<std::vector<SizeSample>> agglomerates;
+  std::optional<std::vector<SizeBreakageRow>> breakage_by_size;
+  std::optional<std::vector<FlowStatisticsRow>> flow_statistics;
+
+  // The histogram of one class; nullptr if the file has no such class.
+  const VelocityHistogram* collision_histogram(const std::string& collision_class) const;
+  const VelocityHistogram* breakage_histogram(const std::string& collision_class) const;
+  // A short label for messages: the folder name.
+  std::string name() const;
+};
+
+struct RunFolderReadOptions {
+  bool events = true;  // events.csv can be large; calibrate reads it for v_n statistics
+};
+
+// Throws std::invalid_argument naming the folder or the file, line and problem.
+RunFolder read_run_folder(const std::string& path, const RunFolderReadOptions& options = {});
+
+// The individual readers (exposed for tests and tools).
+RunInfo read_run_json(const std::string& file);
+std::vector<CountSample> read_counts_csv(const std::string& file);
+std::vector<VelocityHistogram> read_velocity_pdf_csv(const std::string& file);
+std::vector<CollisionEvent> read_events_csv(const std::string& file);
+std::vector<BreakageEvent> read_breakages_csv(const std::string& file);
+std::vector<SizeSample> read_agglomerates_csv(const std::string& file);
+std::vector<SizeBreakageRow> read_breakage_by_size_csv(const std::string& file);
+std::vector<FlowStatisticsRow> read_flow_stats_csv(const std::string& file);
+
+// Time average of N(A) over the samples with t in [t0, t1] (a size absent from a sample counts as
+// 0 there); 0 if no sample falls in the window. `samples_used` receives the number of sample times.
+double mean_number_in_window(const std::vector<SizeSample>& samples, long size, double t0, double t1,
+                             std::size_t* samples_used = nullptr);
+
+}  // namespace agglo::model

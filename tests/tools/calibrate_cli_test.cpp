@@ -1,0 +1,201 @@
+// `agglo calibrate` end to end on synthetic run folders drawn from KNOWN laws
+// (tools/validation_synthetic.hpp: Rayleigh P_C, the paper's psi(v_n; Ad), p_S(Ad_n), f_br(2) and
+// zeta laws): the fit must give the paper's constants back within its reported uncertainty; the
+// file must be readable by `agglo predict --calibration`; bad input exits 2 naming the problem.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "model/calibration.hpp"
+#include "run_program.hpp"
+#include "tools/validation_synthetic.hpp"
+
+using agglo::test::fresh_directory;
+using agglo::test::run_agglo;
+
+namespace {
+
+nlohmann::json read_json(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  nlohmann::json j;
+  in >> j;
+  return j;
+}
+
+// Five runs at the paper's Ad range (all < 13, where eq_slopad_fitting holds), three Stokes numbers.
+struct Campaign {
+  std::filesystem::path root;
+  std::vector<std::string> runs;
+};
+
+const Campaign& campaign() {
+  static const Campaign c = [] {
+    Campaign k;
+    k.root = fresh_directory("calibrate_campaign");
+    const double ad[] = {0.64, 1.3, 2.6, 6.4, 9.6};
+    const double st[] = {2.9, 5.8, 12.0, 5.8, 2.9};
+    for (int i = 0; i < 5; ++i) {
+      agglo::tools::SyntheticRunSpec spec;
+      spec.adhesion = ad[i];
+      spec.stokes = st[i];
+      spec.singlet_doublet_collisions = 30000;
+      spec.seed = 100 + static_cast<unsigned>(i);
+      const auto dir = k.root / ("run_" + std::to_string(i));
+      agglo::tools::write_synthetic_run(dir, spec);
+      k.runs.push_back(dir.string());
+    }
+    return k;
+  }();
+  return c;
+}
+
+double value(const nlohmann::json& cal, const char* block, const char* key) { return cal.at(block).at(key).get<double>(); }
+double sigma(const nlohmann::json& cal, const char* block, const char* key) {
+  return cal.at("uncertainty").at(block).at(key).get<double>();
+}
+
+// |fitted - truth| within 3 sigma (a 3-sigma band fails 0.3 % of the time for a correct fit; the
+// seeds are fixed, so the test is deterministic) and the uncertainty itself is informative.
+void expect_recovered(const nlohmann::json& cal, const char* block, const char* key, double truth, double max_relative_sigma) {
+  const double v = value(cal, block, key), s = sigma(cal, block, key);
+  EXPECT_GT(s, 0.0) << block << "." << key;
+  EXPECT_LT(s, max_relative_sigma * std::abs(truth)) << block << "." << key << " = " << v << " +- " << s;
+  EXPECT_NEAR(v, truth, 3.0 * s) << block << "." << key << " = " << v << " +- " << s << " (truth " << truth << ")";
+  std::cout << "[ recovered ] " << block << "." << key << " = " << v << " +- " << s << " (truth " << truth
+            << ", pull " << (v - truth) / s << ")\n";
+}
+
+}  // namespace
+
+TEST(CalibrateCli, RecoversThePaperLawsFromSyntheticRuns) {
+  const auto& c = campaign();
+  const auto out = c.root / "calibration.json";
+  auto args = std::vector<std::string>{"calibrate"};
+  const auto r = run_agglo("calibrate", c.runs[0], c.runs[1], c.runs[2], c.runs[3], c.runs[4], "--out", out.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto cal = read_json(out);
+  EXPECT_EQ(cal["format"], "agglo-calibration");
+  EXPECT_EQ(cal["format_version"], 1);
+  EXPECT_TRUE(cal.contains("version"));
+  EXPECT_EQ(cal["runs"].size(), 5u);
+  for (const char* block : {"transfer_function", "doublet_breakage", "size_breakage", "sticking_probability",
+                            "collision_kernel", "mean_impact_velocity"})
+    EXPECT_TRUE(cal.contains(block)) << block << "\n" << r.output;
+
+  expect_recovered(cal, "transfer_function", "slope_coefficient", 2.1, 0.2);
+  expect_recovered(cal, "transfer_function", "slope_reference_adhesion", 13.0, 0.2);
+  expect_recovered(cal, "transfer_function", "onset_prefactor", 7.4e-4, 0.5);
+  expect_recovered(cal, "doublet_breakage", "prefactor", 86.0, 0.2);
+  expect_recovered(cal, "doublet_breakage", "exponent", 0.12, 0.3);
+  expect_recovered(cal, "size_breakage", "zeta_prefactor", 0.012, 0.2);
+  expect_recovered(cal, "size_breakage", "zeta_exponent", -0.81, 0.2);
+  EXPECT_NEAR(value(cal, "size_breakage", "intercept"), 0.0, 3.0 * sigma(cal, "size_breakage", "intercept") + 1e-12);
+
+  // p_S anchors: each measured point on the truth's p_S(Ad_n) within 3 sigma.
+  const auto truth = agglo::model::StickingProbability::paper_default();
+  const auto& anchors = cal["sticking_probability"]["anchors"];
+  ASSERT_GE(anchors.size(), 2u);
+  for (std::size_t i = 0; i < anchors.size(); ++i) {
+    const double adn = anchors[i][0].get<double>(), p = anchors[i][1].get<double>();
+    const double s = cal["uncertainty"]["sticking_probability"]["anchors"][i][1].get<double>();
+    EXPECT_NEAR(p, truth(adn), 3.0 * s + 2e-3) << "anchor at Ad_n = " << adn;
+  }
+  // Stokes tables: the paper's Gamma(1,1)/Gamma_0 and vbar_n/u' come back at every St.
+  const auto paper = agglo::model::Calibration::paper();
+  const auto& st = cal["collision_kernel"]["stokes"];
+  ASSERT_EQ(st.size(), 3u);
+  for (std::size_t i = 0; i < st.size(); ++i) {
+    EXPECT_NEAR(cal["collision_kernel"]["gamma11_over_gamma0"][i].get<double>(), paper.kernel_ratio(st[i].get<double>()), 1e-9);
+    const double v = cal["mean_impact_velocity"]["vbar_over_urms"][i].get<double>();
+    const double s = cal["uncertainty"]["mean_impact_velocity"]["vbar_over_urms"][i].get<double>();
+    EXPECT_NEAR(v, paper.mean_impact_velocity(st[i].get<double>()), 3.0 * s) << "St = " << st[i];
+  }
+  EXPECT_NE(r.output.find("fitted blocks:"), std::string::npos);
+  EXPECT_NE(r.output.find("left to the paper's values: none"), std::string::npos) << r.output;
+  // The library reads it with nothing defaulted.
+  const auto read = agglo::model::Calibration::read(out.string());
+  EXPECT_TRUE(read.defaulted.empty());
+}
+
+TEST(CalibrateCli, RoundTripThroughPredict) {
+  const auto& c = campaign();
+  const auto out = c.root / "roundtrip.json";
+  ASSERT_EQ(run_agglo("calibrate", c.runs[0], c.runs[3], c.runs[4], "--out", out.string(), "--quiet").status, 0);
+  const auto cal = read_json(out);
+  const auto dir = c.root / "predict";
+  const auto r = run_agglo("predict", "--calibration", out.string(), "--stokes", "5.8", "--adhesion", "1.3", "--t-end", "1",
+                           "--max-size", "64", "--quiet", "--out", dir.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto s = read_json(dir / "summary.json");
+  const auto& used = s["calibration"];
+  for (const char* key : {"slope_coefficient", "slope_reference_adhesion", "onset_prefactor"})
+    EXPECT_DOUBLE_EQ(used["transfer_function"][key].get<double>(), cal["transfer_function"][key].get<double>()) << key;
+  EXPECT_DOUBLE_EQ(used["doublet_breakage"]["prefactor"].get<double>(), cal["doublet_breakage"]["prefactor"].get<double>());
+  EXPECT_DOUBLE_EQ(used["size_breakage"]["zeta_exponent"].get<double>(), cal["size_breakage"]["zeta_exponent"].get<double>());
+}
+
+TEST(CalibrateCli, OneRunLeavesTheAdLawsToThePaper) {
+  const auto& c = campaign();
+  const auto out = c.root / "single.json";
+  const auto r = run_agglo("calibrate", c.runs[1], "--out", out.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto cal = read_json(out);
+  for (const char* block : {"transfer_function", "doublet_breakage", "size_breakage", "sticking_probability",
+                            "collision_kernel", "mean_impact_velocity"})
+    EXPECT_FALSE(cal.contains(block)) << block;
+  EXPECT_NE(r.output.find("transfer_function: psi(v_n) was fitted at 1 adhesion number(s)"), std::string::npos) << r.output;
+  // The per-run psi fit is still reported, and the library defaults every block.
+  ASSERT_EQ(cal["measurements"]["transfer_function"].size(), 1u);
+  EXPECT_GT(cal["measurements"]["transfer_function"][0]["slope"]["value"].get<double>(), 0.0);
+  const auto read = agglo::model::Calibration::read(out.string());
+  EXPECT_EQ(read.defaulted.size(), 6u);
+}
+
+TEST(CalibrateCli, BadInputExitsTwoNamingIt) {
+  const auto& c = campaign();
+  const auto dir = c.root / "bad";
+  std::filesystem::create_directories(dir);
+  {
+    const auto r = run_agglo("calibrate", (dir / "missing").string(), "--out", (dir / "x.json").string());
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.output.find("missing' does not exist"), std::string::npos) << r.output;
+  }
+  {
+    const auto r = run_agglo("calibrate", "--out", (dir / "x.json").string());
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.output.find("at least one run folder"), std::string::npos) << r.output;
+  }
+  {  // too few events: a run with 100 singlet-doublet collisions at Ad = 9.6 has about 10 breakages
+    agglo::tools::SyntheticRunSpec spec;
+    spec.adhesion = 9.6;
+    spec.singlet_doublet_collisions = 100;
+    spec.seed = 7;
+    agglo::tools::write_synthetic_run(dir / "sparse", spec);
+    const auto r = run_agglo("calibrate", c.runs[0], (dir / "sparse").string(), "--out", (dir / "x.json").string());
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_NE(r.output.find("sparse"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("breakages in the pdf window [15, 25]"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("needs at least 20"), std::string::npos) << r.output;
+    EXPECT_FALSE(std::filesystem::exists(dir / "x.json"));
+    // --skip-sparse leaves it out and says so.
+    const auto s = run_agglo("calibrate", c.runs[0], c.runs[3], (dir / "sparse").string(), "--skip-sparse", "--out",
+                             (dir / "x.json").string());
+    EXPECT_EQ(s.status, 0) << s.output;
+    EXPECT_NE(s.output.find("left out of that fit (--skip-sparse)"), std::string::npos) << s.output;
+  }
+  {  // malformed CSV: the reader names file, line and column
+    std::filesystem::copy(c.runs[2], dir / "broken", std::filesystem::copy_options::recursive);
+    std::ofstream(dir / "broken" / "counts.csv", std::ios::app) << "41,abc,1,1,1,1,0\n";
+    const auto r = run_agglo("calibrate", (dir / "broken").string(), "--out", (dir / "x.json").string());
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.output.find("counts.csv, line 43: column 'N_C' = 'abc' is not a number"), std::string::npos) << r.output;
+  }
+  {  // a folder without run.json
+    std::filesystem::create_directories(dir / "empty");
+    const auto r = run_agglo("calibrate", (dir / "empty").string(), "--out", (dir / "x.json").string());
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.output.find("has no run.json"), std::string::npos) << r.output;
+  }
+}
