@@ -7,6 +7,11 @@ function(agglo_module_tests module)
   endif()
   add_executable(${module}_tests ${sources})
   target_link_libraries(${module}_tests PRIVATE ${ARGN} GTest::gtest GTest::gtest_main agglo_warnings)
+  # GCC 12 reports a false -Wrestrict inside libstdc++ for `"literal" + std::string` at -O2
+  # (GCC bug 105329); it is not in our code.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    target_compile_options(${module}_tests PRIVATE -Wno-restrict)
+  endif()
   target_compile_definitions(${module}_tests PRIVATE
     AGGLO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     AGGLO_BINARY="$<TARGET_FILE:agglo>")

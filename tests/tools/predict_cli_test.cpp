@@ -118,19 +118,11 @@ class PredictBadInput : public ::testing::TestWithParam<BadOption> {};
 
 TEST_P(PredictBadInput, ExitsWithStatus2NamingTheOption) {
   const auto& p = GetParam();
-  std::string command = agglo::test::shell_quote(AGGLO_BINARY) + " predict --quiet --out " +
-                        agglo::test::shell_quote(fresh_directory("predict_bad").string());
-  for (const auto& a : p.args) command += " " + agglo::test::shell_quote(a);
-  FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  std::string output;
-  char buffer[4096];
-  std::size_t n;
-  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) output.append(buffer, n);
-  const int raw = ::pclose(pipe);
-  ASSERT_TRUE(WIFEXITED(raw));
-  EXPECT_EQ(WEXITSTATUS(raw), 2) << output;
-  EXPECT_NE(output.find(p.must_mention), std::string::npos) << "message does not name " << p.must_mention << ": " << output;
+  std::vector<std::string> args{"predict", "--quiet", "--out", fresh_directory("predict_bad").string()};
+  args.insert(args.end(), p.args.begin(), p.args.end());
+  const auto r = agglo::test::run_agglo_arguments(args);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find(p.must_mention), std::string::npos) << "message does not name " << p.must_mention << ": " << r.output;
 }
 
 INSTANTIATE_TEST_SUITE_P(

@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <unistd.h>
+#include <vector>
 
 namespace agglo::test {
 
@@ -20,11 +22,13 @@ inline std::string shell_quote(const std::string& s) {
   return q + "'";
 }
 
-// args are shell-quoted one by one.
-template <class... Args>
-ProgramResult run_agglo(const Args&... args) {
+// Runs agglo with the arguments, each shell-quoted.
+inline ProgramResult run_agglo_arguments(const std::vector<std::string>& args) {
   std::string command = shell_quote(AGGLO_BINARY);
-  ((command += " " + shell_quote(std::string(args))), ...);
+  for (const auto& a : args) {
+    command += ' ';
+    command += shell_quote(a);
+  }
   command += " 2>&1";
   ProgramResult result;
   FILE* pipe = ::popen(command.c_str(), "r");
@@ -35,6 +39,11 @@ ProgramResult run_agglo(const Args&... args) {
   const int raw = ::pclose(pipe);
   result.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
   return result;
+}
+
+template <class... Args>
+ProgramResult run_agglo(const Args&... args) {
+  return run_agglo_arguments({std::string(args)...});
 }
 
 inline std::filesystem::path fresh_directory(const std::string& name) {
