@@ -183,6 +183,13 @@ TEST(CollideCli, EveryBadValueExitsWithStatusTwoNamingTheOption) {
     EXPECT_EQ(r.status, 2) << joined << "\n" << r.output;
     EXPECT_NE(r.output.find(option), std::string::npos) << joined << " -> " << r.output;
   }
+  // --out naming an existing file.
+  const auto file = fresh_directory("collide_out_is_a_file");
+  { std::ofstream(file.string()) << "x"; }
+  const auto r = run_collide({"--speed", "1", "--out", file.string()});
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("--out"), std::string::npos) << r.output;
+  std::filesystem::remove(file);
   std::filesystem::remove_all(dir);
 }
 
