@@ -500,6 +500,13 @@ void System::advance() {
   const std::size_t n = size();
   const double dt = parameters_.time_steps.particle;
   const int substeps = parameters_.time_steps.substeps();
+  if (n == 0) {
+    time_ += dt;
+    ++step_;
+    impulse_duration_ += dt;
+    events_.decide(time_);
+    return;
+  }
   refresh_fluid_forces();
   if (!contact_forces_valid_) initialise_contact_forces();
 

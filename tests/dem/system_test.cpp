@@ -245,6 +245,17 @@ TEST(SystemCoupling, MeanFluidForceIsTheImpulseActuallyApplied) {
   EXPECT_EQ(dem.impulse_duration(), 0.0);
 }
 
+TEST(SystemSetUp, EmptyAndSingleParticleSystemsAdvance) {
+  System empty(no_fluid(0.1));
+  empty.advance();
+  EXPECT_DOUBLE_EQ(empty.time(), empty.parameters().time_steps.particle);
+  System one(no_fluid(0.1));
+  one.add_particle(Vec3(0.999, 0.5, 0.5), Vec3(1.0, 0, 0), Vec3::Zero(), kRadius, kDensity);
+  one.advance_to(0.01);
+  EXPECT_NEAR(one.particles().position[0].x(), 0.009, 1e-12);  // crossed the periodic boundary
+  EXPECT_EQ(one.agglomerates().count(), 1u);
+}
+
 TEST(SystemSetUp, RejectsBadInput) {
   System dem(no_fluid(0.1));
   dem.add_particle(Vec3(0.1, 0.1, 0.1), Vec3::Zero(), Vec3::Zero(), kRadius, kDensity);
