@@ -109,6 +109,33 @@ TEST(PredictCli, AdhesionOutsideTheFitIsAClearError) {
   EXPECT_EQ(ok.status, 0) << ok.output;
 }
 
+TEST(PredictCli, InitialFileAndAlternativeSolversAgree) {
+  const auto dir = fresh_directory("predict_initial");
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream f(dir / "initial.csv");
+    f << "A,n\n1,100\n2,20\n5,4\n";
+  }
+  auto final_of = [&](const std::string& name, std::vector<std::string> extra) {
+    std::vector<std::string> args{"predict", "--initial", (dir / "initial.csv").string(), "--t-end", "20", "--max-size", "512",
+                                  "--rtol", "1e-8", "--breakage", "empirical", "--shear-breakage", "on", "--quiet",
+                                  "--out", (dir / name).string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const auto r = agglo::test::run_agglo_arguments(args);
+    EXPECT_EQ(r.status, 0) << r.output;
+    return read_json(dir / name / "summary.json");
+  };
+  const auto a = final_of("fft", {});
+  const auto b = final_of("direct", {"--aggregation", "direct"});
+  const auto c = final_of("rk8pd", {"--scheme", "rk8pd"});
+  // M1 = 100 + 40 + 20 = 160 primary particles per volume, conserved.
+  EXPECT_NEAR(a["final"]["m1"].get<double>() + a["final"]["lost_mass"].get<double>(), 160.0, 1e-9);
+  EXPECT_NEAR(a["final"]["m0"].get<double>(), b["final"]["m0"].get<double>(), 1e-9);
+  EXPECT_NEAR(a["final"]["m0"].get<double>(), c["final"]["m0"].get<double>(), 1e-6);
+  EXPECT_GT(a["initial"]["breakage_rate"].get<double>(), 0.0);
+  std::filesystem::remove_all(dir);
+}
+
 struct BadOption {
   std::vector<std::string> args;
   std::string must_mention;
