@@ -1,0 +1,38 @@
+#pragma once
+// Model-against-DNS-DEM checks of `agglo validate` (issue 6 item 2) on run folders of
+// `agglo dnsdem`, and the data of the report's figures (paper figures fig_nevent1 ... fig_vortex).
+//
+// Checks (tolerances are absolute numbers built from the measurement's 1-sigma and a stated
+// model tolerance: tol = max(3 sigma, r |reference|)):
+//  * Psi = int P_C psi dv (eq_Psi) with the measured P_C and the run's own fitted psi, against the
+//    measured breakage fraction N_B/N_C of singlet-doublet collisions (r = 0.15): the fit's consistency;
+//  * the same with psi from the calibrated Ad laws and from the paper's laws (r = 0.25; fig_psi b);
+//  * eq_col_bdl2 f_br(2) = n(1) S_12 Psi Gamma(1,1) with the run's Psi and Gamma(1,1) against the
+//    measured doublet breakage rate (r = 0.25; fig_fbrcompare a), S_12 = (R_g(1)+R_g(2))^2/(2 r_p)^2;
+//  * the population-balance prediction (model/prediction.hpp, calibrated, the run's St, Ad, n0,
+//    measured vbar_n and Gamma(1,1)/Gamma_0, monodisperse start) against N(1), N(2) and N_B at the
+//    last sample of the run (r = 0.3);
+//  * f_br(2) ∝ r_p^2 and ∝ n(1) (fig_rpnpscaling) from runs at the same St and Ad that vary them:
+//    fitted log-log exponent against 2 and 1 (tol = max(3 sigma, 0.3));
+//  * the fitted constants against the paper's (2.1, 13, 7.4e-4, 86, 0.12, 0.012, -0.81; r = 0.3),
+//    the regime boundaries 1.5 and 35 when the runs bracket them (r = 0.3), and
+//    Gamma(1,1)/Gamma_0 = 7.0, 10.2, 11.1, 11.0 at St = 1.4, 2.9, 5.8, 12 (r = 0.15).
+#include <nlohmann/json.hpp>
+
+#include <vector>
+
+#include "model/fitting_calibration.hpp"
+#include "model/run_folder.hpp"
+#include "tools/validation_checks.hpp"
+
+namespace agglo::tools {
+
+struct RunChecksOutput {
+  nlohmann::json figure_data;  // input of validation/report/make_figures.py
+  nlohmann::json calibration;  // the calibration fitted from the runs (or null)
+  std::vector<std::string> notes;
+};
+
+RunChecksOutput check_runs(CheckTable& table, const std::vector<model::RunFolder>& runs, const model::CalibrationOptions& options);
+
+}  // namespace agglo::tools

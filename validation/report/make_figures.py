@@ -1,0 +1,299 @@
+#!/usr/bin/python3
+"""Figures of the agglo validation report, mirroring the paper's figures 3-11 (Chen & Li, JFM:
+fig_nevent1 ... fig_vortex) plus the population-balance comparison.
+
+Usage: /usr/bin/python3 make_figures.py figure_data.json OUT_DIR
+
+figure_data.json is written by `agglo validate` (tools/validation_runs.cpp). Every figure is made
+only when the runs provide its data; the list of figures made, with captions, goes to
+OUT_DIR/figures.json ([{"file": ..., "caption": ...}]), which `agglo validate` embeds in
+report.html. Needs matplotlib (Debian: python3-matplotlib); uses the non-interactive Agg backend.
+"""
+import json
+import math
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+MARKERS = {1.4: "s", 2.9: "o", 5.8: "^", 12.0: "v"}
+
+
+def marker(st):
+    best = min(MARKERS, key=lambda s: abs(math.log(st / s)))
+    return MARKERS[best] if abs(math.log(st / best)) < 0.1 else "D"
+
+
+def save(fig, out, name, caption, made):
+    path = os.path.join(out, name)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    made.append({"file": name, "caption": caption})
+
+
+def law_slope(laws, ad):
+    return [-laws["slope_coefficient"] * math.log(a / laws["slope_reference"]) for a in ad]
+
+
+def main():
+    data_file, out = sys.argv[1], sys.argv[2]
+    with open(data_file) as f:
+        data = json.load(f)
+    runs = data.get("runs", [])
+    psi = data.get("psi", [])
+    laws = data.get("laws", {})
+    paper, fitted = laws.get("paper", {}), laws.get("fitted", {})
+    made = []
+
+    # fig_nevent1: event counts in time for (up to) three runs spanning Ad_n
+    with_counts = sorted([r for r in runs if r["counts"]["t"]], key=lambda r: r["impact_adhesion"])
+    if with_counts:
+        pick = [with_counts[0], with_counts[len(with_counts) // 2], with_counts[-1]]
+        pick = [p for i, p in enumerate(pick) if p not in pick[:i]]
+        fig, axes = plt.subplots(1, len(pick), figsize=(4.2 * len(pick), 3.4), squeeze=False)
+        for ax, r in zip(axes[0], pick):
+            c = r["counts"]
+            for key, col in (("N_C", "k"), ("N_S", "tab:blue"), ("N_R", "tab:red"), ("N_B", "tab:purple")):
+                ax.plot(c["t"], c[key], color=col, label=key)
+            ax.set_title(f"St = {r['stokes']:.3g}, Ad_n = {r['impact_adhesion']:.3g}")
+            ax.set_xlabel("t (T0)")
+            ax.legend(fontsize=8)
+        axes[0][0].set_ylabel("cumulative events")
+        save(fig, out, "fig_nevent1.png", "Event counts N_C, N_S, N_R, N_B in time (paper fig_nevent1).", made)
+
+    # fig_nevent2: event fractions versus Ad_n
+    frac = [r for r in runs if r["N_C"] > 0]
+    if frac:
+        fig, ax = plt.subplots(figsize=(5.5, 3.8))
+        for r in frac:
+            m = marker(r["stokes"])
+            ax.plot(r["impact_adhesion"], r["N_S"] / r["N_C"], m, color="tab:blue", mfc="none")
+            ax.plot(r["impact_adhesion"], r["N_R"] / r["N_C"], m, color="tab:red", mfc="none")
+            ax.plot(r["impact_adhesion"], r["N_B"] / r["N_C"], m, color="tab:purple", mfc="none")
+        for b in (1.5, 35.0):
+            ax.axvline(b, ls="--", color="grey", lw=0.8)
+        ax.set_xscale("log")
+        ax.set_xlabel("Ad_n")
+        ax.set_ylabel("N_S/N_C (blue), N_R/N_C (red), N_B/N_C (purple)")
+        save(fig, out, "fig_nevent2.png",
+             "Event fractions versus Ad_n; dashed: the paper's regime boundaries 1.5 and 35 (paper fig_nevent2).", made)
+
+    # fig_pdf_vn: P_C and P_B of singlet-doublet collisions
+    pdf_runs = [r for r in runs if r["pdf_collision"]["v"]]
+    if pdf_runs:
+        fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
+        for r in pdf_runs:
+            lab = f"St {r['stokes']:.3g}, Ad {r['adhesion']:.3g}"
+            pc = r["pdf_collision"]
+            axes[0].plot(pc["v"], pc["pdf"], marker(r["stokes"]) + "-", ms=3, label=lab)
+            pb = r["pdf_breakage"]
+            if pb["v"] and sum(pb["count"]) > 0:
+                axes[1].plot(pb["v"], pb["pdf"], marker(r["stokes"]) + "-", ms=3, label=lab)
+        axes[0].set_title("P_C(v_n), singlet-doublet collisions")
+        axes[1].set_title("P_B(v_n), collisions breaking a doublet")
+        for ax in axes:
+            ax.set_xlabel("v_n (U0)")
+            ax.legend(fontsize=7)
+        save(fig, out, "fig_pdf_vn.png", "Normal impact velocity PDFs over the pdf window (paper fig_pdf_vn).", made)
+
+    # fig_transformation: psi(v_n) collapse and the fitted parameters versus Ad
+    fitted_psi = [g for g in psi if "slope" in g]
+    if psi:
+        fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+        for g in psi:
+            lab = f"St {g['stokes']:.3g}, Ad {g['adhesion']:.3g}"
+            line = axes[0].errorbar(g["v"], g["psi"], yerr=g["sigma"], fmt=marker(g["stokes"]), ms=3, mfc="none",
+                                    lw=0.6, label=lab)
+            if "slope" in g:
+                v1, s = g["vc1"], g["slope"]
+                axes[0].plot([v1, v1 + 1.0 / s], [0, 1], "--", color=line[0].get_color(), lw=1)
+        axes[0].set_xlabel("v_n (U0)")
+        axes[0].set_ylabel("psi(v_n)")
+        axes[0].set_ylim(-0.05, 1.1)
+        axes[0].legend(fontsize=7)
+        if fitted_psi:
+            ad = [g["adhesion"] for g in fitted_psi]
+            grid = [min(ad) * (max(ad) / min(ad) * 1.2) ** (i / 50) * 0.9 for i in range(51)]
+            for g in fitted_psi:
+                axes[1].plot(g["adhesion"], g["slope"], marker(g["stokes"]), mfc="none", color="k")
+                axes[2].plot(g["adhesion"], g["vc1"], marker(g["stokes"]), mfc="none", color="k")
+            grid_slope = [a for a in grid if a < paper["slope_reference"]]
+            axes[1].plot(grid_slope, law_slope(paper, grid_slope), "--", color="grey", label="paper: -2.1 ln(Ad/13)")
+            axes[2].plot(grid, [paper["onset_prefactor"] * a * a for a in grid], "--", color="grey",
+                         label="paper: 7.4e-4 Ad^2")
+            if "slope_coefficient" in fitted:
+                grid_f = [a for a in grid if a < fitted["slope_reference"]]
+                axes[1].plot(grid_f, law_slope(fitted, grid_f), "-", color="tab:blue",
+                             label=f"fit: -{fitted['slope_coefficient']:.3g} ln(Ad/{fitted['slope_reference']:.3g})")
+            if "onset_prefactor" in fitted:
+                axes[2].plot(grid, [fitted["onset_prefactor"] * a * a for a in grid], "-", color="tab:blue",
+                             label=f"fit: {fitted['onset_prefactor']:.3g} Ad^2")
+            axes[1].set_xscale("log")
+            axes[1].set_xlabel("Ad")
+            axes[1].set_ylabel("(v_C2 - v_C1)^-1")
+            axes[2].set_xlabel("Ad")
+            axes[2].set_ylabel("v_C1")
+            axes[1].legend(fontsize=7)
+            axes[2].legend(fontsize=7)
+        save(fig, out, "fig_transformation.png",
+             "psi(v_n) = Psi P_B/P_C with binomial errors and the piecewise-linear fits (a); the slope and v_C1 "
+             "versus Ad with the paper's and the fitted laws (b, c) (paper fig_transformation).", made)
+
+        # fig_psi: breakage fraction versus Ad
+        fig, ax = plt.subplots(figsize=(5.5, 3.8))
+        for g in psi:
+            m = marker(g["stokes"])
+            ax.errorbar(g["adhesion"], g["Psi"], yerr=g["Psi_sigma"], fmt=m, color="k", mfc="none")
+            if "Psi_fit" in g:
+                ax.plot(g["adhesion"], g["Psi_fit"], m, color="tab:green")
+            if "Psi_calibrated" in g:
+                ax.plot(g["adhesion"], g["Psi_calibrated"], m, color="tab:blue")
+            if "Psi_paper" in g:
+                ax.plot(g["adhesion"], g["Psi_paper"], m, color="tab:orange")
+        ax.set_xscale("log")
+        ax.set_xlabel("Ad")
+        ax.set_ylabel("Psi")
+        ax.set_title("black: measured; green: own psi fit; blue: calibrated laws; orange: paper laws", fontsize=8)
+        save(fig, out, "fig_psi.png", "Breakage fraction Psi of singlet-doublet collisions versus Ad: measured "
+             "and int P_C psi (eq_Psi) with the measured P_C (paper fig_psi b).", made)
+
+    # fig_fbrcompare: normalised doublet breakage rate versus Ad_n
+    fb = [r for r in runs if "doublet" in r]
+    if fb:
+        fig, ax = plt.subplots(figsize=(5.5, 3.8))
+        for r in fb:
+            ax.errorbar(r["impact_adhesion"], r["doublet"]["normalised"], yerr=r["doublet"]["sigma"],
+                        fmt=marker(r["stokes"]), color="k", mfc="none")
+        x = [r["impact_adhesion"] for r in fb]
+        grid = [min(x) + (max(x) - min(x)) * i / 50 for i in range(51)]
+        ax.plot(grid, [paper["doublet_prefactor"] * math.exp(-paper["doublet_exponent"] * a) for a in grid], "--",
+                color="grey", label="paper: 86 exp(-0.12 Ad_n)")
+        if "doublet_prefactor" in fitted:
+            ax.plot(grid, [fitted["doublet_prefactor"] * math.exp(-fitted["doublet_exponent"] * a) for a in grid], "-",
+                    color="tab:blue",
+                    label=f"fit: {fitted['doublet_prefactor']:.3g} exp(-{fitted['doublet_exponent']:.3g} Ad_n)")
+        ax.set_yscale("log")
+        ax.set_xlabel("Ad_n")
+        ax.set_ylabel("f_br(2) tau_k / (r_p^3 n(1))")
+        ax.legend(fontsize=8)
+        save(fig, out, "fig_fbrcompare.png", "Normalised doublet breakage rate versus Ad_n (paper fig_fbrcompare b, "
+             "eq_fbr_vs_adn).", made)
+
+        # fig_rpnpscaling: only when runs vary r_p or n(1)
+        radii = sorted({round(r["radius"], 6) for r in fb})
+        dens = sorted({round(r["doublet"]["singlet_density"], 3) for r in fb})
+        if len(radii) > 1 or len(dens) > 1:
+            fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
+            ref_r = min(fb, key=lambda r: abs(r["radius"] - 0.01))
+            for r in fb:
+                axes[0].plot(r["radius"] / ref_r["radius"], r["doublet"]["rate"] / ref_r["doublet"]["rate"],
+                             marker(r["stokes"]), color="k", mfc="none")
+            nmax = max(fb, key=lambda r: r["doublet"]["singlet_density"])
+            for r in fb:
+                axes[1].plot(r["doublet"]["singlet_density"] / nmax["doublet"]["singlet_density"],
+                             r["doublet"]["rate"] / nmax["doublet"]["rate"], marker(r["stokes"]), color="k", mfc="none")
+            g = [0.5 + i * 0.02 for i in range(76)]
+            axes[0].plot(g, [x * x for x in g], "--", color="grey", label="slope 2")
+            axes[1].plot(g, g, "--", color="grey", label="slope 1")
+            for ax, lab in zip(axes, ("r_p / r_p,0", "n(1) / n_m(1)")):
+                ax.set_xscale("log")
+                ax.set_yscale("log")
+                ax.set_xlabel(lab)
+                ax.set_ylabel("f_br(2) scaled")
+                ax.legend(fontsize=8)
+            save(fig, out, "fig_rpnpscaling.png", "Doublet breakage rate versus particle radius and singlet number "
+                 "density (paper fig_rpnpscaling).", made)
+
+    # fig_sizeeffect: N(A), N_br(A), f_br(A)/G and zeta(Ad_n)
+    sz = [r for r in runs if "size" in r and r["size"]["A"]]
+    if sz:
+        fig, axes = plt.subplots(1, 4, figsize=(16, 3.6))
+        for r in sz:
+            s = r["size"]
+            lab = f"St {r['stokes']:.3g}, Ad_n {r['impact_adhesion']:.3g}"
+            axes[0].semilogy(s["A"], [max(v, 1e-3) for v in s["N_mean"]], marker(r["stokes"]) + "-", ms=3, label=lab)
+            axes[1].semilogy(s["A"], [max(v, 0.5) for v in s["N_breakages"]], marker(r["stokes"]) + "-", ms=3)
+            keep = [i for i, n in enumerate(s["N_breakages"]) if n > s.get("min_breakages", 20) and s["A"][i] >= 2]
+            line = axes[2].plot([s["A"][i] for i in keep], [s["f_over_G"][i] for i in keep], marker(r["stokes"]), mfc="none")
+            if "fit" in s and keep:
+                a = [s["A"][i] for i in keep]
+                axes[2].plot(a, [s["fit"]["zeta"] * x + s["fit"]["chi"] for x in a], "--", color=line[0].get_color())
+                axes[3].errorbar(r["impact_adhesion"], s["fit"]["zeta"], yerr=s["fit"]["zeta_sigma"], fmt=marker(r["stokes"]),
+                                 color="k", mfc="none")
+        axes[0].set_ylabel("N_mean(A)")
+        axes[1].set_ylabel("N_breakages(A)")
+        axes[2].set_ylabel("f_br(A)/G (sizes with > 20 breakages)")
+        for ax in axes[:3]:
+            ax.set_xlabel("A")
+        axes[0].legend(fontsize=7)
+        zs = [r["impact_adhesion"] for r in sz if "fit" in r["size"]]
+        if zs:
+            grid = [min(zs) * (max(zs) / min(zs) * 1.5) ** (i / 50) * 0.8 for i in range(51)]
+            axes[3].plot(grid, [paper["zeta_prefactor"] * a ** paper["zeta_exponent"] for a in grid], "--", color="grey",
+                         label="paper: 0.012 Ad_n^-0.81")
+            if "zeta_prefactor" in fitted:
+                axes[3].plot(grid, [fitted["zeta_prefactor"] * a ** fitted["zeta_exponent"] for a in grid], "-",
+                             color="tab:blue",
+                             label=f"fit: {fitted['zeta_prefactor']:.3g} Ad_n^{fitted['zeta_exponent']:.3g}")
+            axes[3].set_xscale("log")
+            axes[3].set_yscale("log")
+            axes[3].legend(fontsize=7)
+        axes[3].set_xlabel("Ad_n")
+        axes[3].set_ylabel("zeta")
+        save(fig, out, "fig_sizeeffect.png", "Size window: N(A), breakages by size, f_br(A)/G with the linear fits "
+             "of eq_fbr_vs_A, and zeta versus Ad_n (paper fig_sizeeffect).", made)
+
+    # fig_vortex: Q at singlet-doublet collisions and at doublet breakages
+    qc = [r for r in runs if r.get("Q_collision")]
+    qb = [r for r in runs if r.get("Q_breakage")]
+    if qc or qb:
+        fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+        for r in qc:
+            axes[0].errorbar(r["stokes"], r["Q_collision"]["mean"], yerr=r["Q_collision"]["sigma"], fmt=marker(r["stokes"]),
+                             color="k", mfc="none")
+        for r in qb:
+            axes[1].errorbar(r["stokes"], r["Q_breakage"]["mean"], yerr=r["Q_breakage"]["sigma"], fmt=marker(r["stokes"]),
+                             color="k", mfc="none")
+            axes[2].errorbar(r["adhesion"], r["Q_breakage"]["mean"], yerr=r["Q_breakage"]["sigma"], fmt=marker(r["stokes"]),
+                             color="k", mfc="none")
+        axes[0].set_title("<Q> at singlet-doublet collisions")
+        axes[1].set_title("<Q> at doublet breakages")
+        axes[2].set_title("<Q> at doublet breakages")
+        axes[0].set_xlabel("St")
+        axes[1].set_xlabel("St")
+        axes[2].set_xlabel("Ad")
+        for ax in axes:
+            ax.axhline(0, color="grey", lw=0.6)
+        save(fig, out, "fig_vortex.png", "Mean second invariant Q (tau_k-normalised) sampled at collisions and at "
+             "breakages (paper fig_vortex b-d).", made)
+
+    # population balance against the DNS-DEM time series
+    pred = data.get("prediction", [])
+    if pred:
+        fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+        for p in pred:
+            line = axes[0].plot(p["t"], p["N1_dns"], "o", ms=3, mfc="none", label=p["name"])
+            col = line[0].get_color()
+            axes[0].plot(p["t"], p["N1_model"], "-", color=col)
+            axes[1].plot(p["t"], p["N2_dns"], "o", ms=3, mfc="none", color=col)
+            axes[1].plot(p["t"], p["N2_model"], "-", color=col)
+            axes[2].plot(p["t"], p["NB_dns"], "o", ms=3, mfc="none", color=col)
+            axes[2].plot(p["t"], p["NB_model"], "-", color=col)
+        for ax, lab in zip(axes, ("N(1)", "N(2)", "N_B (cumulative)")):
+            ax.set_xlabel("t (T0)")
+            ax.set_ylabel(lab)
+        axes[0].legend(fontsize=7)
+        save(fig, out, "fig_prediction.png", "Population-balance prediction (lines) against the DNS-DEM (points): "
+             "singlets, doublets and cumulative breakages.", made)
+
+    with open(os.path.join(out, "figures.json"), "w") as f:
+        json.dump(made, f, indent=1)
+    print(f"made {len(made)} figures in {out}")
+
+
+if __name__ == "__main__":
+    main()
