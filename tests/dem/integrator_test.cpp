@@ -117,5 +117,53 @@ TEST(MultipleTimeSteps, FastParticleCrossingAnotherIsCaught) {
   EXPECT_GT(dem.particles().velocity[1].x(), 5.0);
 }
 
+// A bounces off a heavy B and, within the same particle step, runs into C, which sat behind A and
+// was left out of the collision cluster by the free-flight prediction (A was moving away from it).
+struct Rebound3 {
+  Vec3 va, vb, vc;
+  std::size_t redo_passes = 0;
+  std::uint64_t collisions = 0;
+  Vec3 momentum0, momentum1;
+};
+
+Rebound3 rebound_into_third(double dt_particle) {
+  SystemParameters p;
+  p.box_length = 1.0;
+  p.fluid_forces = {};
+  p.contact.surface_energy = 0.0;
+  p.contact.restitution = 0.9;
+  p.time_steps.particle = dt_particle;
+  System dem(p);
+  const double r = 0.01;
+  dem.add_particle(Vec3(0.5, 0.5, 0.5), Vec3(1.0, 0, 0), Vec3::Zero(), r, 50);            // A
+  dem.add_particle(Vec3(0.5 + 2 * r + 5e-4, 0.5, 0.5), Vec3::Zero(), Vec3::Zero(), r, 5000);  // B, heavy
+  dem.add_particle(Vec3(0.5 - 2 * r - 3e-4, 0.5, 0.5), Vec3::Zero(), Vec3::Zero(), r, 50);  // C
+  Rebound3 out;
+  out.momentum0 = dem.particles().linear_momentum();
+  dem.advance();
+  out.redo_passes = dem.last_step().redo_passes;
+  dem.advance_to(5e-3);
+  out.va = dem.particles().velocity[0];
+  out.vb = dem.particles().velocity[1];
+  out.vc = dem.particles().velocity[2];
+  out.collisions = dem.events().counters().collisions;
+  out.momentum1 = dem.particles().linear_momentum();
+  return out;
+}
+
+TEST(MultipleTimeSteps, ParticleDeflectedIntoAThirdOneWithinAStepIsRedone) {
+  const Rebound3 coarse = rebound_into_third(5e-3);  // everything happens inside the first step
+  EXPECT_GE(coarse.redo_passes, 1u);
+  EXPECT_EQ(coarse.collisions, 2u);  // A-B, then A-C
+  EXPECT_LT(coarse.vc.x(), -0.5);    // C was hit
+  EXPECT_NEAR((coarse.momentum1 - coarse.momentum0).norm(), 0.0, 1e-15);
+  const Rebound3 fine = rebound_into_third(6.25e-6);  // every step with dt_C: nothing to redo
+  EXPECT_EQ(fine.redo_passes, 0u);
+  EXPECT_EQ(fine.collisions, 2u);
+  EXPECT_NEAR((coarse.va - fine.va).norm(), 0.0, 1e-9);
+  EXPECT_NEAR((coarse.vb - fine.vb).norm(), 0.0, 1e-9);
+  EXPECT_NEAR((coarse.vc - fine.vc).norm(), 0.0, 1e-9);
+}
+
 }  // namespace
 }  // namespace agglo::dem
