@@ -162,7 +162,7 @@ const AdditiveTableau& ark436l2sa_tableau();
 
 class PopulationBalanceSolver {
  public:
-  explicit PopulationBalanceSolver(PopulationBalanceProblem problem, FftPlanning planning = FftPlanning::measure);
+  explicit PopulationBalanceSolver(PopulationBalanceProblem problem, FftPlanning planning = FftPlanning::estimate);
   ~PopulationBalanceSolver();
   PopulationBalanceSolver(PopulationBalanceSolver&&) noexcept;
   PopulationBalanceSolver& operator=(PopulationBalanceSolver&&) noexcept;
