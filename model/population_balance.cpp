@@ -436,8 +436,16 @@ void validate_state(const PopulationState& state, std::size_t max_size, double t
     reject("PopulationState.n length", static_cast<double>(state.n.size()),
            "must be max_size+1 = " + std::to_string(max_size + 1));
   }
+  double largest = 0.0;
   for (std::size_t k = 0; k <= max_size; ++k) {
     if (!std::isfinite(state.n[k])) reject("PopulationState.n[" + std::to_string(k) + "]", state.n[k], "must be finite");
+    largest = std::max(largest, std::abs(state.n[k]));
+  }
+  // Round-off negatives of a previous run (bounded by its atol) are accepted on restart.
+  for (std::size_t k = 1; k <= max_size; ++k) {
+    if (state.n[k] < -1e-6 * largest) {
+      reject("PopulationState.n[" + std::to_string(k) + "]", state.n[k], "number densities must be non-negative");
+    }
   }
   if (!std::isfinite(state.time)) reject("PopulationState.time", state.time, "must be finite");
   if (!std::isfinite(state.lost_mass)) reject("PopulationState.lost_mass", state.lost_mass, "must be finite");

@@ -187,7 +187,8 @@ class PopulationBalanceSolver {
   PopulationRates rates(std::span<const double> n, AggregationMethod method = AggregationMethod::fft);
 
   // Advances state from state.time to t_end. on_output is called at every output time in
-  // [state.time, t_end] (ascending; the state is exactly at that time). Throws
+  // [state.time, t_end] (ascending; the state is exactly at that time; times outside are skipped,
+  // so a restart can pass the full output grid). n_k < -1e-6 max|n| is rejected. Throws
   // std::invalid_argument for bad options or state, std::runtime_error if max_steps is exceeded
   // or the step size underflows.
   IntegrationStatistics integrate(PopulationState& state, double t_end, const IntegratorOptions& options = {},

@@ -525,6 +525,9 @@ TEST(Validation, BadProblemsAndOptionsAreRejectedByName) {
   expect_message([&] { solver.integrate(state, -1.0); }, "t_end");
   PopulationState wrong{0.0, std::vector<double>(4, 0.0), 0.0};
   expect_message([&] { solver.integrate(wrong, 1.0); }, "PopulationState.n length");
+  PopulationState negative{0.0, monodisperse_distribution(max_size, 1.0), 0.0};
+  negative.n[3] = -0.5;
+  expect_message([&] { solver.integrate(negative, 1.0); }, "PopulationState.n[3]");
 }
 
 TEST(Tableau, Ark436SatisfiesOrderConditionsIncludingCoupling) {
