@@ -1,6 +1,7 @@
 #include "model/fitting_transfer_function.hpp"
 
 #include <algorithm>
+#include <iterator>
 #include <cmath>
 #include <set>
 #include <sstream>
@@ -59,14 +60,31 @@ TransferFunctionFit fit_transfer_function(const std::vector<TransferFunctionBin>
     throw std::invalid_argument(m.str());
   }
 
+  // Weights from the binomial variance of the MODEL psi (iteratively reweighted least squares, as
+  // for a binomial GLM): weights from the measured psi would favour bins that fluctuated towards 0
+  // or 1 and bias the line. The first pass uses the measured psi.
   auto fit_on = [&](const std::vector<std::size_t>& set) {
-    std::vector<double> x, y, w;
+    std::vector<double> x, y, w(set.size());
     for (std::size_t i : set) {
       x.push_back(bins[i].v);
       y.push_back(bins[i].psi);
-      w.push_back(1.0 / (bins[i].sigma * bins[i].sigma));
     }
-    return fit_line(x, y, w, options.scaling, "transfer function psi(v_n) linear part");
+    for (std::size_t k = 0; k < set.size(); ++k) w[k] = 1.0 / (bins[set[k]].sigma * bins[set[k]].sigma);
+    LinearFit f = fit_line(x, y, w, options.scaling, "transfer function psi(v_n) linear part");
+    for (int pass = 0; pass < 20; ++pass) {
+      for (std::size_t k = 0; k < set.size(); ++k) {
+        const double n = bins[set[k]].collisions;
+        const double p = std::clamp(f(x[k]), 0.0, 1.0);
+        const double var = (p * n + 1.0) * (n - p * n + 1.0) / ((n + 2.0) * (n + 2.0) * (n + 3.0));
+        w[k] = 1.0 / var;
+      }
+      const LinearFit g = fit_line(x, y, w, options.scaling, "transfer function psi(v_n) linear part");
+      const bool settled = std::abs(g.slope - f.slope) <= 1e-10 * std::abs(f.slope) &&
+                           std::abs(g.intercept - f.intercept) <= 1e-10 * (std::abs(f.intercept) + std::abs(f.slope));
+      f = g;
+      if (settled) break;
+    }
+    return f;
   };
 
   TransferFunctionFit result;
@@ -97,7 +115,16 @@ TransferFunctionFit fit_transfer_function(const std::vector<TransferFunctionBin>
       result.converged = true;
       break;
     }
-    if (!seen.insert(next).second) break;  // cycle
+    if (!seen.insert(next).second) {
+      // A bin at an edge flips in and out: fit on the bins both sets agree on.
+      std::vector<std::size_t> common;
+      std::set_intersection(current.begin(), current.end(), next.begin(), next.end(), std::back_inserter(common));
+      if (common.size() >= 2) {
+        result.line = fit_on(common);
+        result.linear_bins = common;
+      }
+      break;
+    }
     current = std::move(next);
   }
   result.slope = result.line.slope_estimate();
