@@ -277,6 +277,34 @@ void check_startup(const DnsDemConfig& c, const PairInteraction& pair) {
 // ---------------------------------------------------------------------------------------------
 // set-up
 
+ContactParameters contact_parameters(const DnsDemConfig& c) {
+  ContactParameters p;
+  p.young_modulus = c.young;
+  p.poisson_ratio = c.poisson;
+  p.surface_energy = c.surface_energy;
+  p.restitution = c.restitution;
+  p.friction_coefficient = c.friction;
+  p.critical_rolling_angle = c.rolling_angle;
+  p.lubrication = c.lubrication;
+  p.fluid_viscosity = c.viscosity;  // mu = rho_f nu, rho_f = 1
+  return p;
+}
+
+void check_seeding(const DnsDemConfig& c, const PairInteraction& pair) {
+  // Random sequential addition of equal spheres jams at a volume fraction of about 0.38 (Widom
+  // 1966; Talbot & Schaaf); well before that the rejection sampling takes forever. Refuse early.
+  const double gap = pair.interaction_gap(c.radius, c.radius);
+  const double exclusion_radius = c.radius + 0.5 * gap;
+  const double fraction = static_cast<double>(c.particles) * sphere_volume(exclusion_radius) /
+                          std::pow(flow::SpectralGrid::length(), 3);
+  if (fraction > 0.3) {
+    std::ostringstream a;
+    a << "the seeds cannot be placed without overlap: their exclusion volume fraction " << fraction
+      << " exceeds 0.3 (random sequential addition jams near 0.38)";
+    reject("particles", c.particles, a.str());
+  }
+}
+
 void DnsDemRun::log(const std::string& message) const {
   if (log_) log_(message);
 }
@@ -289,14 +317,7 @@ void DnsDemRun::build(const Log& log) {
   sp.fluid = FluidProperties{config_.viscosity, 1.0};
   sp.fluid_forces = config_.fluid_forces;
   sp.volume_fraction_sampling_factor = config_.volume_fraction_sampling;
-  sp.contact.young_modulus = config_.young;
-  sp.contact.poisson_ratio = config_.poisson;
-  sp.contact.surface_energy = config_.surface_energy;
-  sp.contact.restitution = config_.restitution;
-  sp.contact.friction_coefficient = config_.friction;
-  sp.contact.critical_rolling_angle = config_.rolling_angle;
-  sp.contact.lubrication = config_.lubrication;
-  sp.contact.fluid_viscosity = sp.fluid.dynamic_viscosity();
+  sp.contact = contact_parameters(config_);
   sp.events.critical_contact_time = config_.tau_c;
   sp.events.collision_window = config_.collision_window;
   sp.threads = config_.threads;
@@ -308,6 +329,12 @@ void DnsDemRun::build(const Log& log) {
 std::unique_ptr<DnsDemRun> DnsDemRun::start(DnsDemConfig config, const Log& log) {
   config.resolve();
   config.validate();
+  {
+    // Settings that cannot work are refused before any flow is computed.
+    const PairInteraction pair(contact_parameters(config));
+    if (config.flow_field.empty()) check_startup(config, pair);
+    check_seeding(config, pair);
+  }
   std::unique_ptr<DnsDemRun> run(new DnsDemRun());
   flow::GridOptions grid;
   grid.threads = config.threads;
@@ -407,7 +434,7 @@ std::unique_ptr<DnsDemRun> DnsDemRun::start(DnsDemConfig config, const Log& log)
     m << "particles: " << seeds.size() << " spheres, r_p = " << config.radius << ", rho_p = " << config.density
       << ", gamma = " << config.surface_energy << ", volume fraction "
       << seeds.size() * sphere_volume(config.radius) / box.volume();
-    log(m.str());
+    run->log(m.str());
   }
   return run;
 }

@@ -114,6 +114,10 @@ struct DnsDemConfig {
   static DnsDemConfig from_json(const nlohmann::json& j);
 };
 
+// The contact parameters of the configuration (dem/contact.hpp).
+ContactParameters contact_parameters(const DnsDemConfig& config);
+// Refuses a particle number whose random placement cannot succeed (names --particles).
+void check_seeding(const DnsDemConfig& config, const PairInteraction& pair);
 // The start-up checks that need the assembled pair law (dt_C resolution, particle size against
 // the grid spacing, dt_F / dt_P); throw std::invalid_argument naming the option.
 void check_startup(const DnsDemConfig& config, const PairInteraction& pair);

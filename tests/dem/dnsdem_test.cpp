@@ -1,0 +1,222 @@
+// The coupled DNS-DEM run (dem/dnsdem.hpp): start-up checks, momentum of fluid plus particles,
+// event bookkeeping on a small colliding case, and bit-identical restart.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <iostream>
+#include <random>
+#include <set>
+#include <tuple>
+
+#include "dem/dnsdem.hpp"
+
+using namespace agglo;
+using agglo::dem::DnsDemConfig;
+using agglo::dem::DnsDemRun;
+using agglo::dem::Vec3;
+
+namespace {
+// A 16^3 box, spun up briefly, with large heavy particles that collide often.
+DnsDemConfig tiny(std::uint64_t particles) {
+  DnsDemConfig c;
+  c.grid = 16;
+  c.viscosity = 0.01;
+  c.spin_up = 2.0;
+  c.particles = particles;
+  c.radius = 0.03;
+  c.stokes = 2.0;
+  c.adhesion = 2.0;
+  c.young = 1e8;  // rebounds of these larger spheres last << tau_C
+  c.t_end = 0.1;
+  c.output_interval = 0.05;
+  c.checkpoint_interval = 0.05;
+  c.pdf_window = {0.0, 10.0};
+  c.size_window = {0.0, 10.0};
+  c.max_impact_speed = 0.5;
+  return c;
+}
+
+std::string message_of(const DnsDemConfig& c) {
+  try {
+    DnsDemRun::start(c);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::filesystem::path scratch(const std::string& name) {
+  const auto d = std::filesystem::temp_directory_path() / ("agglo_dnsdem_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(d);
+  return d;
+}
+}  // namespace
+
+TEST(DnsDemConfig, RejectsSettingsThatCannotWorkNamingTheOption) {
+  DnsDemConfig c = tiny(10);
+  c.dt_fluid = 0.0051;
+  EXPECT_NE(message_of(c).find("--dt-fluid"), std::string::npos);
+  c = tiny(10);
+  c.dt_collision = 7e-6;  // dt_P / dt_C not an integer
+  EXPECT_NE(message_of(c).find("--dt-collision"), std::string::npos);
+  c = tiny(10);
+  c.dt_collision = 2.5e-4;  // integer ratio, but does not resolve the contact
+  EXPECT_NE(message_of(c).find("--dt-collision"), std::string::npos) << message_of(c);
+  c = tiny(10);
+  c.radius = 0.2;  // 2 r_p > dx = 0.39 on 16^3
+  EXPECT_NE(message_of(c).find("--radius"), std::string::npos);
+  c = tiny(1000000);  // volume fraction ~ 0.45: random sequential addition cannot place them
+  c.radius = 0.06;
+  EXPECT_NE(message_of(c).find("--particles"), std::string::npos);
+  c = tiny(10);
+  c.output_interval = 0.0123;
+  EXPECT_NE(message_of(c).find("--output-interval"), std::string::npos);
+  c = tiny(10);
+  c.flow_field = "/nonexistent/field.h5";
+  EXPECT_NE(message_of(c).find("--flow-field"), std::string::npos);
+  c = tiny(10);
+  c.pdf_window = {5.0, 1.0};
+  EXPECT_NE(message_of(c).find("--pdf-window"), std::string::npos);
+  // The configuration survives its JSON form unchanged (it is the checkpoint's record).
+  c = tiny(10);
+  c.resolve();
+  const auto again = DnsDemConfig::from_json(c.to_json());
+  EXPECT_EQ(again.to_json(), c.to_json());
+}
+
+TEST(DnsDemRun, MomentumOfFluidPlusParticles) {
+  // Forcing off, two-way coupling on. The solver holds the fluid's k = 0 mode at zero (a mean
+  // pressure gradient balances the mean of the body force), so the statement that holds is:
+  //   fluid momentum = 0 exactly, and  P_particles(t) - P_particles(0) = impulse of that mean
+  //   pressure gradient = -(integral of the spread body force) = sum of fluid impulses on particles,
+  // i.e. fluid + particles + mean pressure gradient conserve momentum to round-off.
+  DnsDemConfig c = tiny(600);
+  c.forcing = "none";
+  c.initial_velocity = "rest";  // particles start out of equilibrium: large exchange of momentum
+  c.t_end = 0.1;
+  auto run = DnsDemRun::start(c);
+  const Vec3 p0 = run->particle_momentum();
+  EXPECT_EQ(run->fluid_momentum(), Vec3::Zero());
+  double exchanged = 0.0;
+  while (!run->finished()) {
+    run->step();
+    EXPECT_EQ(run->fluid_momentum(), Vec3::Zero());
+    exchanged = std::max(exchanged, run->mean_pressure_impulse().norm());
+  }
+  const Vec3 dp = run->particle_momentum() - p0;
+  EXPECT_GT(exchanged, 1e-8);
+  EXPECT_LT((dp - run->mean_pressure_impulse()).norm(), 1e-10 * exchanged + 1e-18) << dp.transpose();
+  EXPECT_EQ(run->dem().size(), 600u);
+}
+
+// Turns particles 2k, 2k+1 (k < pairs) into bonded doublets at the equilibrium distance, formed at
+// t = -1 (older than tau_C), skipping partners that would overlap a third particle, and gives every
+// body a random velocity of rms `speed` per component (a granular-gas start: many impacts at once).
+std::size_t make_doublets(DnsDemRun& run, std::size_t pairs, double speed) {
+  dem::System& dem = run.dem();
+  dem::SystemState state = dem.state();
+  auto& p = state.particles;
+  const double d = dem::equilibrium_centre_distance(dem.pair_interaction(), p.radius[0], p.radius[0]);
+  const double reach = 2.0 * p.radius[0] + dem.pair_interaction().interaction_gap(p.radius[0], p.radius[0]);
+  std::vector<std::pair<std::size_t, std::size_t>> bonded;
+  for (std::size_t k = 0; k < pairs; ++k) {
+    const std::size_t a = 2 * k, b = 2 * k + 1;
+    const Vec3 x = dem.box().wrap(Vec3(p.position[a] + Vec3(d, 0.0, 0.0)));
+    bool free = true;
+    for (std::size_t q = 0; q < p.size() && free; ++q) {
+      if (q != a && q != b && dem.box().separation(x, p.position[q]).norm() < reach) free = false;
+    }
+    if (!free) continue;
+    p.position[b] = x;
+    p.velocity[b] = p.velocity[a];
+    p.angular_velocity[b] = Vec3::Zero();
+    p.angular_velocity[a] = Vec3::Zero();
+    bonded.emplace_back(a, b);
+  }
+  std::mt19937_64 rng(99);
+  std::normal_distribution<double> normal(0.0, speed);
+  for (std::size_t q = 0; q < p.size(); ++q) p.velocity[q] += Vec3(normal(rng), normal(rng), normal(rng));
+  for (const auto& [a, b] : bonded) p.velocity[b] = p.velocity[a];
+  dem.restore(state);
+  for (const auto& [a, b] : bonded) dem.add_bond(a, b, -1.0);
+  return bonded.size();
+}
+
+TEST(DnsDemRun, SmallCaseEventsAreConsistent) {
+  DnsDemConfig c = tiny(4000);
+  c.stokes = 4.0;
+  c.adhesion = 6.0;
+  c.t_end = 0.3;
+  auto run = DnsDemRun::start(c);
+  EXPECT_GT(make_doublets(*run, 300, 0.3), 270u);
+  // Every bond ever seen at a fluid-step boundary: (i, j, formed_at).
+  std::set<std::tuple<std::uint32_t, std::uint32_t, double>> bonds;
+  while (!run->finished()) {
+    run->step();
+    for (const auto& b : run->dem().bonds()) bonds.emplace(b.i, b.j, run->dem().history(b.i, b.j)->formed_at);
+  }
+  const auto& ev = run->dem().events();
+  const auto& n = ev.counters();
+  EXPECT_EQ(ev.check_consistency(), "");
+  EXPECT_EQ(n.collisions, n.sticking + n.rebounds + ev.undecided());  // N_C = N_S + N_R for decided collisions
+  EXPECT_EQ(n.breakages, n.collision_breakages + n.shear_breakages);
+  EXPECT_GT(n.collisions, 20u);
+  EXPECT_GT(n.sticking, 0u);
+  EXPECT_GT(n.rebounds, 0u);
+  EXPECT_GT(n.breakages, 0u);
+  EXPECT_EQ(run->dem().size(), 4000u);  // particle count conserved
+  std::cout << "small case: N_C " << n.collisions << ", N_S " << n.sticking << ", N_R " << n.rebounds << ", N_B "
+            << n.breakages << " (collision " << n.collision_breakages << ", shear " << n.shear_breakages << ")\n";
+  const auto& stats = run->statistics();
+  ASSERT_EQ(stats.breakage_trigger.size(), ev.breakages().size());
+  for (std::size_t k = 0; k < ev.breakages().size(); ++k) {
+    const auto& b = ev.breakages()[k];
+    // The broken bond existed (seen at a step boundary with the same formation time) and was
+    // older than tau_C.
+    EXPECT_TRUE(bonds.count({b.particle_i, b.particle_j, b.bond_formed_at})) << "breakage " << k;
+    EXPECT_GE(b.time - b.bond_formed_at, c.tau_c * (1 - 1e-9));
+    if (b.mechanism == dem::BreakageMechanism::collision) {
+      ASSERT_GE(stats.breakage_trigger[k], 0) << "collision-induced breakage without its collision";
+      const auto& hit = ev.collisions()[static_cast<std::size_t>(stats.breakage_trigger[k])];
+      EXPECT_EQ(hit.time, b.last_hit_time);
+      EXPECT_LE(hit.time, b.time);
+      EXPECT_GE(stats.breakage_hitter_size[k], 1);
+    }
+    EXPECT_TRUE(std::isfinite(b.q));
+  }
+  for (const auto& e : ev.collisions()) EXPECT_TRUE(std::isfinite(e.q));
+  const auto s = run->summary();
+  EXPECT_TRUE(s["completed"].get<bool>());
+  EXPECT_GT(s["derived"]["impact_adhesion"].get<double>(), 0.0);
+  EXPECT_GT(s["derived"]["gamma11_over_gamma0"].get<double>(), 0.0);
+}
+
+TEST(DnsDemRun, RestartIsBitIdentical) {
+  DnsDemConfig c = tiny(3000);
+  c.t_end = 0.15;
+  auto straight = DnsDemRun::start(c);
+  while (!straight->finished()) straight->step();
+
+  DnsDemConfig first = c;
+  first.t_end = 0.075;
+  auto head = DnsDemRun::start(first);
+  while (!head->finished()) head->step();
+  const auto dir = scratch("restart");
+  const auto file = head->write_checkpoint(dir, "{\"record\": 1}");
+  EXPECT_EQ(DnsDemRun::latest_checkpoint(dir), file);
+  EXPECT_EQ(DnsDemRun::stored_record(file), "{\"record\": 1}");
+  auto tail = DnsDemRun::restore(file, 0.15, std::nullopt);
+  EXPECT_EQ(tail->dem().state(), head->dem().state());
+  while (!tail->finished()) tail->step();
+
+  EXPECT_GT(straight->dem().events().counters().collisions, 0u);
+  EXPECT_GT(straight->dem().contact_count() + straight->dem().events().counters().rebounds, 0u);
+  EXPECT_EQ(tail->dem().state(), straight->dem().state());  // particles, contacts, events: bitwise
+  EXPECT_EQ(tail->dem().events().counters(), straight->dem().events().counters());
+  EXPECT_EQ(tail->statistics(), straight->statistics());
+  for (int k = 0; k < 3; ++k)
+    EXPECT_TRUE(tail->flow().velocity_hat()[k] == straight->flow().velocity_hat()[k]) << "component " << k;
+  EXPECT_EQ(tail->mean_pressure_impulse(), straight->mean_pressure_impulse());
+  std::filesystem::remove_all(dir);
+}
