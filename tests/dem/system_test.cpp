@@ -161,8 +161,10 @@ TEST(SystemEvents, DoubletAtRestInStillFluidStaysBonded) {
   EXPECT_NEAR(dem.history(0, 1)->overlap, 2.0 / 3.0 * std::cbrt(6.0) * s.critical_overlap, 1e-6 * s.critical_overlap);
 }
 
-System random_gas(int threads, double surface_energy, bool with_fluid, std::size_t n = 400, double length = 0.3) {
+System random_gas(int threads, double surface_energy, bool with_fluid, std::size_t n = 400, double length = 0.3,
+                  double skin_factor = 2.0) {
   SystemParameters p;
+  p.neighbor_skin_factor = skin_factor;
   p.box_length = length;
   p.threads = threads;
   p.contact.surface_energy = surface_energy;
@@ -202,6 +204,20 @@ TEST(SystemReproducibility, ResultsDoNotDependOnTheThreadCount) {
   }
   EXPECT_GT(one.events().counters().collisions, 0u);
   EXPECT_TRUE(one.state() == two.state());
+}
+
+TEST(SystemReproducibility, TheNeighbourSkinIsOnlyACache) {
+  System thin = random_gas(1, 0.3, true, 400, 0.3, 0.3);
+  System thick = random_gas(1, 0.3, true, 400, 0.3, 5.0);
+  std::size_t rebuilds_thin = 0, rebuilds_thick = 0;
+  for (int k = 0; k < 60; ++k) {
+    thin.advance();
+    thick.advance();
+    rebuilds_thin += thin.last_step().neighbor_rebuilds;
+    rebuilds_thick += thick.last_step().neighbor_rebuilds;
+  }
+  EXPECT_GT(rebuilds_thin, rebuilds_thick);
+  EXPECT_TRUE(thin.state() == thick.state());
 }
 
 TEST(SystemCheckpoint, StateRoundTripContinuesBitIdentically) {
