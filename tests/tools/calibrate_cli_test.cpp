@@ -28,6 +28,10 @@ nlohmann::json read_json(const std::filesystem::path& p) {
 struct Campaign {
   std::filesystem::path root;
   std::vector<std::string> runs;
+  ~Campaign() {
+    std::error_code ignored;
+    if (!root.empty()) std::filesystem::remove_all(root, ignored);
+  }
 };
 
 const Campaign& campaign() {
@@ -72,7 +76,6 @@ void expect_recovered(const nlohmann::json& cal, const char* block, const char* 
 TEST(CalibrateCli, RecoversThePaperLawsFromSyntheticRuns) {
   const auto& c = campaign();
   const auto out = c.root / "calibration.json";
-  auto args = std::vector<std::string>{"calibrate"};
   const auto r = run_agglo("calibrate", c.runs[0], c.runs[1], c.runs[2], c.runs[3], c.runs[4], "--out", out.string());
   ASSERT_EQ(r.status, 0) << r.output;
   const auto cal = read_json(out);

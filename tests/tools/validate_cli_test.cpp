@@ -1,0 +1,140 @@
+// `agglo validate` end to end: the quick solver checks pass and produce summary.json with the exact
+// check schema and a self-contained report.html; checks that cannot be made are listed as not run;
+// --runs on run folders validates them (and a failing check gives a non-zero exit status); bad
+// options exit 2.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "run_program.hpp"
+#include "tools/validation_synthetic.hpp"
+
+using agglo::test::fresh_directory;
+using agglo::test::run_agglo;
+
+namespace {
+nlohmann::json read_json(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  nlohmann::json j;
+  in >> j;
+  return j;
+}
+std::string read_text(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void expect_exact_schema(const nlohmann::json& s) {
+  ASSERT_TRUE(s.contains("checks"));
+  ASSERT_TRUE(s["checks"].is_array());
+  ASSERT_FALSE(s["checks"].empty());
+  const std::set<std::string> keys{"name", "measured", "reference", "tolerance", "source", "pass"};
+  for (const auto& c : s["checks"]) {
+    std::set<std::string> have;
+    for (const auto& [k, v] : c.items()) have.insert(k);
+    EXPECT_EQ(have, keys) << c.dump();
+    EXPECT_TRUE(c["name"].is_string());
+    EXPECT_TRUE(c["source"].is_string());
+    EXPECT_TRUE(c["pass"].is_boolean());
+    EXPECT_TRUE(c["measured"].is_number() || c["measured"].is_null());
+    EXPECT_TRUE(c["reference"].is_number());
+    EXPECT_TRUE(c["tolerance"].is_number());
+  }
+}
+}  // namespace
+
+TEST(ValidateCli, QuickSolverChecksWriteSummaryAndReport) {
+  const auto dir = fresh_directory("validate_quick");
+  const auto r = run_agglo("validate", "--quick", "--no-dnsdem", "--out", dir.string(), "--source-dir", AGGLO_SOURCE_DIR);
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto s = read_json(dir / "summary.json");
+  expect_exact_schema(s);
+  EXPECT_EQ(s["failed"].get<int>(), 0);
+  std::set<std::string> names;
+  for (const auto& c : s["checks"]) names.insert(c["name"].get<std::string>());
+  auto has_prefix = [&](const std::string& p) {
+    return std::any_of(names.begin(), names.end(), [&](const std::string& n) { return n.rfind(p, 0) == 0; });
+  };
+  for (const char* p : {"constant kernel", "additive kernel", "product kernel", "random scission", "Blatz-Tobolsky",
+                        "FFT vs direct", "calibration recovers slope coefficient", "Taylor-Green", "restitution",
+                        "critical sticking velocity"})
+    EXPECT_TRUE(has_prefix(p)) << p;
+  // the model-vs-DNS-DEM checks are listed as not run, never as passed
+  ASSERT_FALSE(s["not_run"].empty());
+  for (const auto& n : s["not_run"]) EXPECT_EQ(n["reason"].get<std::string>().rfind("not run: ", 0), 0u) << n.dump();
+  const auto html = read_text(dir / "report.html");
+  EXPECT_NE(html.find("<table>"), std::string::npos);
+  EXPECT_NE(html.find("constant kernel"), std::string::npos);
+  EXPECT_NE(html.find("not run"), std::string::npos);
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
+  std::filesystem::remove_all(dir);
+}
+
+TEST(ValidateCli, RunFoldersGiveFiguresAndModelChecks) {
+  const auto dir = fresh_directory("validate_runs");
+  std::vector<std::string> runs;
+  const double ad[] = {1.3, 6.4};
+  for (int i = 0; i < 2; ++i) {
+    agglo::tools::SyntheticRunSpec spec;
+    spec.adhesion = ad[i];
+    spec.stokes = i == 0 ? 2.9 : 5.8;
+    spec.singlet_doublet_collisions = 8000;
+    spec.seed = 50 + static_cast<unsigned>(i);
+    runs.push_back((dir / ("run_" + std::to_string(i))).string());
+    agglo::tools::write_synthetic_run(runs.back(), spec);
+  }
+  const auto out = dir / "report";
+  const auto r = run_agglo("validate", "--quick", "--runs", runs[0], runs[1], "--out", out.string(), "--source-dir",
+                           AGGLO_SOURCE_DIR);
+  const auto s = read_json(out / "summary.json");
+  expect_exact_schema(s);
+  // The synthetic folders draw f_br(2) from eq_fbr_vs_adn independently of Gamma(1,1) and their doublet
+  // numbers are held constant in time, so eq_col_bdl2 and the time series cannot agree with them: those
+  // checks must fail, and with them the exit status.
+  EXPECT_EQ(r.status, 1) << r.output;
+  bool psi_check = false, bdl2_failed = false, prediction = false;
+  for (const auto& c : s["checks"]) {
+    const auto n = c["name"].get<std::string>();
+    if (n.find("Psi = int P_C psi (run's own psi fit)") != std::string::npos) {
+      psi_check = true;
+      EXPECT_TRUE(c["pass"].get<bool>()) << c.dump();
+    }
+    if (n.find("eq_col_bdl2") != std::string::npos && !c["pass"].get<bool>()) bdl2_failed = true;
+    if (n.find("population balance vs DNS-DEM") != std::string::npos) prediction = true;
+  }
+  EXPECT_TRUE(psi_check);
+  EXPECT_TRUE(bdl2_failed);
+  EXPECT_TRUE(prediction);
+  EXPECT_TRUE(std::filesystem::exists(out / "calibration.json"));
+  EXPECT_TRUE(std::filesystem::exists(out / "figure_data.json"));
+  if (std::filesystem::exists("/usr/bin/python3")) {  // matplotlib is a set-up requirement (.ci/bootstrap)
+    for (const char* f : {"fig_nevent1.png", "fig_nevent2.png", "fig_pdf_vn.png", "fig_transformation.png", "fig_psi.png",
+                          "fig_fbrcompare.png", "fig_sizeeffect.png", "fig_vortex.png"})
+      EXPECT_TRUE(std::filesystem::exists(out / f)) << f << "\n" << read_text(out / "figures.log");
+    EXPECT_NE(read_text(out / "report.html").find("data:image/png;base64,"), std::string::npos);
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(ValidateCli, BadOptionsExitTwo) {
+  const auto dir = fresh_directory("validate_bad");
+  auto r = run_agglo("validate", "--quick");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("--out is required"), std::string::npos) << r.output;
+  r = run_agglo("validate", "--quick", "--full", "--out", dir.string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("--quick and --full"), std::string::npos) << r.output;
+  r = run_agglo("validate", "--runs", "/nonexistent/run", "--out", dir.string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("'/nonexistent/run' does not exist"), std::string::npos) << r.output;
+  r = run_agglo("validate", "--out", dir.string(), "--source-dir", "/nonexistent");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("--source-dir"), std::string::npos) << r.output;
+  std::filesystem::remove_all(dir);
+}
