@@ -156,7 +156,8 @@ void NavierStokesSolver::clean(SpectralVector& v) const {
   }
   // The kz = 0 plane must be Hermitian (û(−k) = conj û(k)) for the field to be real; average the
   // pairs so that a field given with an inconsistent plane becomes the nearest real one.
-  for (int kzp : {0}) {
+  {
+    const int kzp = 0;
     for (int i = 0; i < n; ++i) {
       const int im = (n - i) % n;
       for (int j = 0; j < n; ++j) {
@@ -439,32 +440,36 @@ double NavierStokesSolver::forcing_coefficient(const SpectralVector& v, double e
   return alpha;
 }
 
-// G = P·(N̂·s) on retained modes (s the FFT normalisation), plus α û on the forced band. The
-// caller passes a functor that receives (index, E = decay factor, G components) per retained mode
-// and writes the zero elsewhere, so the AB2 update and the IF-RK2 stages share one loop body.
+// G = P·(N̂·s) on retained modes (s the FFT normalisation), plus α û on the forced band (added to
+// N̂ beforehand). The functor receives (index, E = decay factor, G components) per retained mode;
+// `zero(index)` is called for k = 0 only. Truncated modes are skipped: û, G^{n−1} and the RK2 stage
+// are zero there by construction (every state is truncated on entry), so only the ≈ 30 % of the
+// stored modes that the 2/3 rule keeps are read and written — this sweep is memory-bound.
 namespace {
 template <class ModeUpdate>
 void for_each_rhs(const SpectralGrid& g, const std::vector<double>& kxy, const std::vector<std::uint8_t>& keep_xy,
                   const std::vector<std::uint8_t>& keep_z, const std::vector<double>& dxy,
                   const std::vector<double>& dz, SpectralVector& nl, ModeUpdate&& update) {
   const int n = g.n();
-  const int h = g.half();
   const double s = g.normalisation();
   const bool cubic = g.dealiasing() == Dealiasing::cubic;
   const double n2 = static_cast<double>(n) * n;
+  int kz_end = 0;  // keep_z is a prefix: kz < N/3
+  while (kz_end < g.half() && keep_z[kz_end]) ++kz_end;
   for (int i = 0; i < n; ++i) {
+    if (!keep_xy[i]) continue;
     const double kx = kxy[i];
     for (int j = 0; j < n; ++j) {
+      if (!keep_xy[j]) continue;
       const double ky = kxy[j];
       const std::size_t row = g.spectral_index(i, j, 0);
       const double exy = dxy[i] * dxy[j];
-      const bool row_kept = keep_xy[i] && keep_xy[j];
-      for (int kz = 0; kz < h; ++kz) {
+      for (int kz = 0; kz < kz_end; ++kz) {
         const std::size_t idx = row + kz;
         const double kzd = kz;
         const double k2 = kx * kx + ky * ky + kzd * kzd;
-        const bool keep = cubic ? (row_kept && keep_z[kz]) : (9.0 * k2 < n2 && row_kept && keep_z[kz]);
-        if (!keep || k2 == 0.0) {
+        if (!cubic && !(9.0 * k2 < n2)) continue;
+        if (k2 == 0.0) {
           update.zero(idx);
           continue;
         }
