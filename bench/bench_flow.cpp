@@ -5,6 +5,8 @@
 // temporary folder spares replanning between runs.
 #include <benchmark/benchmark.h>
 
+#include <time.h>
+
 #include <chrono>
 #include <filesystem>
 #include <map>
@@ -77,6 +79,46 @@ void BM_Step(benchmark::State& state) {
   if (found != nine_fft_seconds().end()) state.counters["step_over_9fft"] = per_step / found->second;
 }
 
+// Single thread, interleaved: each iteration times the 9 transforms and one step back to back with
+// the thread's CPU clock, so the ratio survives a loaded machine (the wall-clock figures above do
+// not when other jobs share the cores).
+double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+void BM_StepOver9FftInterleaved(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  fl::ForcingParameters forcing;
+  forcing.scheme = fl::ForcingScheme::constant_energy;
+  fl::NavierStokesSolver solver(options(n, 1), {0.001, 0.005}, forcing);
+  fl::set_random_field(solver, {0.1176, 2.0, 1});
+  solver.step();
+  const fl::SpectralGrid& g = solver.grid();
+  std::array<fl::SpectralArray, 6> spectral;
+  std::array<fl::RealArray, 6> real;
+  for (auto& r : real) r = g.make_real();
+  std::array<fl::SpectralArray, 3> out{g.make_spectral(), g.make_spectral(), g.make_spectral()};
+  double fft = 0.0, step = 0.0;
+  for (auto _ : state) {
+    for (int c = 0; c < 6; ++c) spectral[c] = solver.velocity_hat()[c % 3];
+    const double t0 = thread_cpu_seconds();
+    for (int c = 0; c < 6; ++c) g.inverse(spectral[c], real[c]);
+    for (int c = 0; c < 3; ++c) g.forward(real[c], out[c]);
+    const double t1 = thread_cpu_seconds();
+    solver.step();
+    const double t2 = thread_cpu_seconds();
+    fft += t1 - t0;
+    step += t2 - t1;
+    benchmark::DoNotOptimize(out[0].data());
+  }
+  const double iterations = static_cast<double>(state.iterations());
+  state.counters["cpu_ms_per_9fft"] = 1e3 * fft / iterations;
+  state.counters["cpu_ms_per_step"] = 1e3 * step / iterations;
+  state.counters["step_over_9fft"] = step / fft;
+}
+
 void BM_SampleParticles(benchmark::State& state) {
   // u, ω and ∇u at 40 000 points (the paper's particle count), 4-point Lagrange.
   const int n = static_cast<int>(state.range(0));
@@ -99,6 +141,7 @@ void BM_SampleParticles(benchmark::State& state) {
 // Order matters: each BM_Step reads the 9-FFT time its BM_NineTransforms stored.
 BENCHMARK(BM_NineTransforms)->Args({64, 1})->Args({128, 1})->Args({64, 2})->Args({128, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Step)->Args({64, 1})->Args({128, 1})->Args({64, 2})->Args({128, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StepOver9FftInterleaved)->Arg(64)->Arg(128)->Unit(benchmark::kMillisecond)->Iterations(20);
 BENCHMARK(BM_SampleParticles)->Arg(128)->Unit(benchmark::kMillisecond);
 
 }  // namespace
