@@ -259,6 +259,17 @@ RunChecksOutput check_runs(CheckTable& table, const std::vector<m::RunFolder>& r
       in.mean_impact_velocity = info.mean_impact_velocity;
       if (info.gamma11_over_gamma0 > 0.0) in.kernel_ratio = info.gamma11_over_gamma0;
       in.calibration = cal;
+      // The run's own collision statistics where the runs could not calibrate them: its measured
+      // sticking fraction (p_S needs runs at two Ad_n) and its singlet-doublet P_C(v_n).
+      std::string inputs = "calibrated p_S(Ad_n)";
+      if (std::find(rep.fitted.begin(), rep.fitted.end(), "sticking_probability") == rep.fitted.end() && r.collisions > 0.0) {
+        in.sticking_probability = r.sticks / r.collisions;
+        inputs = "the run's N_S/N_C = " + fmt(*in.sticking_probability) + " as p_S";
+      }
+      if (run.collision_histogram("singlet-doublet") && run.collision_histogram("singlet-doublet")->total_count() > 0.0) {
+        in.impact_velocity_file = run.path + "/pdf_collision.csv";
+        inputs += ", the run's singlet-doublet P_C(v_n)";
+      }
       const double n0 = info.particle_count / info.volume;
       in.primary_number_density = n0;
       const auto setup = m::build_prediction(in);
@@ -311,8 +322,9 @@ RunChecksOutput check_runs(CheckTable& table, const std::vector<m::RunFolder>& r
       const double n1 = m::mean_number_in_window(*run.agglomerates, 1, t_last, t_last);
       const double n2 = m::mean_number_in_window(*run.agglomerates, 2, t_last, t_last);
       const double nb = nb_dns.back().get<double>();
-      const std::string src = "model/prediction.hpp (calibrated, run's vbar_n and Gamma(1,1)/Gamma_0, monodisperse start); " +
-                              tol_text(0.3) + ", sigma = sqrt(N)";
+      const std::string src = "model/prediction.hpp (calibration from the runs, " + inputs +
+                              ", the run's vbar_n and Gamma(1,1)/Gamma_0, monodisperse start); " + tol_text(0.3) +
+                              ", sigma = sqrt(N)";
       table.add(kModel, "N(1) at t = " + fmt(t_last) + ", " + name, n1_last, n1, tol(std::sqrt(n1), 0.3, n1), src);
       table.add(kModel, "N(2) at t = " + fmt(t_last) + ", " + name, n2_last, n2, tol(std::sqrt(n2), 0.3, n2), src);
       table.add(kModel, "N_B at t = " + fmt(t_last) + ", " + name, nb_model, nb, tol(std::sqrt(nb), 0.3, nb), src);
