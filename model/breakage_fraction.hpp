@@ -1,10 +1,11 @@
 #pragma once
 // Breakage fraction Psi = int_0^inf P_C(v_n) psi(v_n) dv_n   (paper eq_Psi).
 //
-// Integrating by parts with the piecewise-linear psi (eq_psi_fitting) gives the equivalent form
-//   Psi = slope * int_{v_C1}^{v_C2} S(v) dv,   S = survival function of P_C,
-// which is what the analytic path evaluates (GSL adaptive Gauss-Kronrod, QAGS). Tabulated
-// histograms are integrated exactly bin by bin. Dimensionless (a probability).
+// The analytic path integrates P_C psi over the ramp [v_C1, v_C2] with GSL's adaptive
+// Gauss-Kronrod (QAGS) and adds the survival function S(v_C2) for the plateau psi = 1. Tabulated
+// histograms are integrated exactly bin by bin. Integrating by parts gives the equivalent
+//   Psi = slope * int_{v_C1}^{v_C2} S(v) dv,
+// which the tests use as an independent closed form. Dimensionless (a probability).
 #include "model/impact_velocity.hpp"
 #include "model/transfer_function.hpp"
 

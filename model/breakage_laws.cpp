@@ -50,6 +50,11 @@ double shear_to_collision_breakage_ratio(double phi, double alpha, double ad_sh,
   return std::exp(-0.25 * alpha * ad_sh + k * adn) / phi;
 }
 
+double log10_shear_to_collision_breakage_ratio(double phi, double alpha, double ad_sh, double adn, double k) {
+  if (!(phi > 0.0)) throw std::invalid_argument("volume fraction must be > 0 for the breakage-mechanism ratio");
+  return (-0.25 * alpha * ad_sh + k * adn - std::log(phi)) / std::log(10.0);
+}
+
 double linear_breakage_rate(std::size_t size, double scale) {
   return size < 2 ? 0.0 : scale * static_cast<double>(size - 1);
 }

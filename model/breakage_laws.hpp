@@ -52,6 +52,10 @@ double shear_bond_number(double surface_energy, double radius, double viscosity,
 //   f_sh/f_co ~ phi^-1 exp(-0.25 alpha Ad_sh) / exp(-0.12 Ad_n).
 double shear_to_collision_breakage_ratio(double volume_fraction, double alpha, double shear_adhesion,
                                          double impact_adhesion, double collision_exponent = 0.12);
+// log10 of the same ratio, which stays finite where the ratio itself under- or overflows
+// (Ad_sh is in the thousands for the paper's particles).
+double log10_shear_to_collision_breakage_ratio(double volume_fraction, double alpha, double shear_adhesion,
+                                               double impact_adhesion, double collision_exponent = 0.12);
 
 // Verification law (DESIGN.md §5, --breakage linear): f_br(k) = s (k - 1).
 double linear_breakage_rate(std::size_t size, double scale);

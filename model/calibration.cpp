@@ -28,10 +28,11 @@ std::vector<double> numbers(const nlohmann::json& block, const char* key, const 
 }  // namespace
 
 Calibration Calibration::from_json(const nlohmann::json& j, const std::string& origin) {
-  if (!j.is_object() || j.value("format", "") != "agglo-calibration")
+  if (!j.is_object() || !j.contains("format") || !j.at("format").is_string() || j.at("format").get<std::string>() != "agglo-calibration")
     throw std::invalid_argument(origin + ": not an agglo calibration (expected \"format\": \"agglo-calibration\")");
-  if (j.value("format_version", 0) != 1)
-    throw std::invalid_argument(origin + ": unsupported format_version (this agglo reads 1)");
+  if (!j.contains("format_version") || !j.at("format_version").is_number_integer() || j.at("format_version").get<int>() != 1)
+    throw std::invalid_argument(origin + ": format_version must be the integer 1 (the version this agglo reads)");
+  if (j.contains("source") && !j.at("source").is_string()) throw std::invalid_argument(origin + ": source must be a string");
   Calibration c;
   c.source = origin + (j.contains("source") ? " (" + j.at("source").get<std::string>() + ")" : "");
   try {
@@ -52,6 +53,8 @@ Calibration Calibration::from_json(const nlohmann::json& j, const std::string& o
       const std::string w = origin + ": doublet_breakage";
       c.doublet_breakage.prefactor = number(b, "prefactor", c.doublet_breakage.prefactor, w);
       c.doublet_breakage.exponent = number(b, "exponent", c.doublet_breakage.exponent, w);
+      if (!(c.doublet_breakage.prefactor > 0.0) || !(c.doublet_breakage.exponent >= 0.0))
+        throw std::invalid_argument(w + ": prefactor must be > 0 and exponent >= 0");
     } else {
       c.defaulted.push_back("doublet_breakage");
     }
@@ -61,12 +64,17 @@ Calibration Calibration::from_json(const nlohmann::json& j, const std::string& o
       c.size_breakage.zeta_prefactor = number(b, "zeta_prefactor", c.size_breakage.zeta_prefactor, w);
       c.size_breakage.zeta_exponent = number(b, "zeta_exponent", c.size_breakage.zeta_exponent, w);
       c.size_breakage.intercept = number(b, "intercept", c.size_breakage.intercept, w);
+      if (!(c.size_breakage.zeta_prefactor > 0.0)) throw std::invalid_argument(w + ": zeta_prefactor must be > 0");
     } else {
       c.defaulted.push_back("size_breakage");
     }
     if (j.contains("sticking_probability")) {
       std::vector<std::pair<double, double>> anchors;
-      for (const auto& a : j.at("sticking_probability").at("anchors")) anchors.emplace_back(a.at(0).get<double>(), a.at(1).get<double>());
+      for (const auto& a : j.at("sticking_probability").at("anchors")) {
+        if (!a.is_array() || a.size() != 2 || !a.at(0).is_number() || !a.at(1).is_number())
+          throw std::invalid_argument(origin + ": sticking_probability.anchors must be [[Ad_n, p_S], ...] pairs of numbers");
+        anchors.emplace_back(a.at(0).get<double>(), a.at(1).get<double>());
+      }
       c.sticking = StickingProbability(anchors);
     } else {
       c.defaulted.push_back("sticking_probability");
@@ -83,6 +91,7 @@ Calibration Calibration::from_json(const nlohmann::json& j, const std::string& o
       const std::string w = origin + ": mean_impact_velocity";
       const auto st = numbers(b, "stokes", w);
       const auto v = numbers(b, "vbar_over_urms", w);
+      if (v.empty()) throw std::invalid_argument(w + ".vbar_over_urms must not be empty");
       c.mean_impact_velocity = StokesTable(st, v, number(b, "value_at_zero", v.front(), w));
     } else {
       c.defaulted.push_back("mean_impact_velocity");

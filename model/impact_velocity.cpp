@@ -1,6 +1,7 @@
 #include "model/impact_velocity.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <map>

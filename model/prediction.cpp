@@ -24,6 +24,13 @@ std::string number(double x) {
 void require_probability(const char* what, double p) {
   if (!(p >= 0.0 && p <= 1.0)) throw std::invalid_argument(std::string(what) + " = " + number(p) + " is not allowed: must lie in [0, 1]");
 }
+TabulatedImpactVelocity read_histogram(const std::string& path, const std::string& klass) {
+  try {
+    return TabulatedImpactVelocity::read_csv(path, klass);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("--impact-pdf-file: ") + e.what());
+  }
+}
 }  // namespace
 
 double empirical_doublet_breakage_fraction(const DoubletBreakageLaw& law, double adn, double radius, double tau_k,
@@ -60,8 +67,16 @@ PredictionSetup build_prediction(const PredictionInputs& in) {
   // The impact-velocity PDF: a measured histogram fixes vbar_n too.
   std::unique_ptr<ImpactVelocityDistribution> pc;
   if (!in.impact_velocity_file.empty()) {
-    auto table = std::make_unique<TabulatedImpactVelocity>(TabulatedImpactVelocity::read_csv(in.impact_velocity_file, "singlet-doublet"));
-    if (!in.mean_impact_velocity) s.mean_impact_velocity = table->rms();
+    // P_C of singlet-doublet collisions enters Psi; vbar_n of Ad_n is over all collisions (eq_adn).
+    auto table = std::make_unique<TabulatedImpactVelocity>(read_histogram(in.impact_velocity_file, "singlet-doublet"));
+    if (!in.mean_impact_velocity) {
+      try {
+        s.mean_impact_velocity = read_histogram(in.impact_velocity_file, "all").rms();
+      } catch (const std::invalid_argument&) {
+        s.mean_impact_velocity = table->rms();
+        s.warnings.push_back("--impact-pdf-file has no class 'all': vbar_n taken from its singlet-doublet collisions");
+      }
+    }
     pc = std::move(table);
     s.impact_velocity_model = "tabulated:" + in.impact_velocity_file;
   } else {
@@ -150,10 +165,32 @@ PredictionSetup build_prediction(const PredictionInputs& in) {
   s.shear_adhesion = shear_adhesion_number(p, in.flow.viscosity, g_eff);
   s.volume_fraction = in.primary_number_density * 4.0 / 3.0 * std::numbers::pi * p.radius * p.radius * p.radius;
   if (s.volume_fraction > 0.0)
-    s.mechanism_ratio = shear_to_collision_breakage_ratio(s.volume_fraction, s.shear_alpha, s.shear_adhesion, s.impact_adhesion,
-                                                          cal.doublet_breakage.exponent);
+    s.mechanism_ratio_log10 = log10_shear_to_collision_breakage_ratio(s.volume_fraction, s.shear_alpha, s.shear_adhesion,
+                                                                      s.impact_adhesion, cal.doublet_breakage.exponent);
   if (in.shear_breakage)
     for (std::size_t k = 2; k <= n_max; ++k) s.problem.fixed_breakage_rate[k] += s.shear_breakage_rate;
+
+  // Where the calibrated laws stop meaning anything, say so.
+  const double radius_over_eta = p.radius / kolmogorov_length(in.flow);
+  if (radius_over_eta > 1.0)
+    s.warnings.push_back("r_p/eta = " + number(radius_over_eta) + " > 1: the kernel and breakage laws hold for particles smaller "
+                         "than or comparable to the Kolmogorov length (paper Sec. 3.3)");
+  if (!in.sticking_probability) {
+    const auto& anchors = cal.sticking.anchors();
+    if (s.impact_adhesion < anchors.front().first || s.impact_adhesion > anchors.back().first)
+      s.warnings.push_back("Ad_n = " + number(s.impact_adhesion) + " is outside the anchors [" + number(anchors.front().first) + ", " +
+                           number(anchors.back().first) + "] of p_S(Ad_n): extrapolated");
+  }
+  if (s.sticking_probability + s.breakage_fraction > 1.0)
+    s.warnings.push_back("p_S + Psi = " + number(s.sticking_probability + s.breakage_fraction) +
+                         " > 1: more than every collision would stick or break");
+  if (in.breakage == "empirical" && in.primary_number_density > 0.0) {
+    constexpr double paper_density = 40000.0 / (8.0 * std::numbers::pi * std::numbers::pi * std::numbers::pi);
+    const double ratio = in.primary_number_density / paper_density;
+    if (ratio > 1.5 || ratio < 1.0 / 1.5)
+      s.warnings.push_back("--breakage empirical: eq_fbr_vs_A was measured at about 161 primary particles per L0^3, this run has " +
+                           number(in.primary_number_density) + "; the doublet law scales with n(1), the size law does not");
+  }
 
   const bool any_breakage = s.problem.collision_breakage_fraction > 0.0 || !s.problem.collision_breakage_fraction_by_size.empty() ||
                             std::any_of(s.problem.fixed_breakage_rate.begin(), s.problem.fixed_breakage_rate.end(), [](double f) { return f > 0.0; });

@@ -66,7 +66,7 @@ struct PredictionSetup {
   double shear_bond_number = 0;                // N of eq_fbr_sh
   double shear_breakage_rate = 0;              // f_sh (1/T0)
   double shear_alpha = 0;
-  double mechanism_ratio = 0;                  // f_sh/f_co (eq_fbr_ratio); 0 if not defined
+  std::optional<double> mechanism_ratio_log10;  // log10 f_sh/f_co (eq_fbr_ratio); unset without particles
   std::vector<std::string> warnings;           // inputs outside the calibrated range, etc.
 };
 

@@ -1,5 +1,7 @@
 // `agglo predict`: Smoluchowski population-balance prediction of the agglomerate size
 // distribution n(A,t) with collision-induced breakage (DESIGN.md §4, §5).
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -51,12 +53,12 @@ struct UnitSystem {
 po::options_description predict_options() {
   po::options_description flow("Flow (defaults: the paper's Table 1; units per --units)");
   flow.add_options()
-      ("viscosity", po::value<double>()->default_value(0.001), "kinematic viscosity nu [L0 U0 | m^2/s]")
-      ("dissipation", po::value<double>()->default_value(0.0105), "dissipation rate epsilon [U0^3/L0 | m^2/s^3]")
-      ("u-rms", po::value<double>()->default_value(0.28), "rms velocity fluctuation u' [U0 | m/s]");
+      ("viscosity", po::value<double>(), "kinematic viscosity nu [L0 U0 | m^2/s]; default 0.001 = 1e-5 m^2/s")
+      ("dissipation", po::value<double>(), "dissipation rate epsilon [U0^3/L0 | m^2/s^3]; default 0.0105 = 1.05e4 m^2/s^3")
+      ("u-rms", po::value<double>(), "rms velocity fluctuation u' [U0 | m/s]; default 0.28 = 2.8 m/s");
   po::options_description particles("Particles (give --density or --stokes, --surface-energy or --adhesion)");
   particles.add_options()
-      ("radius", po::value<double>()->default_value(0.01), "primary-particle radius r_p [L0 | m]")
+      ("radius", po::value<double>(), "primary-particle radius r_p [L0 | m]; default 0.01 = 10 um")
       ("density", po::value<double>(), "particle density rho_p [kg/m^3 in both systems]")
       ("surface-energy", po::value<double>(), "surface energy gamma [M0/T0^2 = 0.1 J/m^2 | J/m^2]")
       ("stokes", po::value<double>(), "Stokes number St = tau_p/tau_k (default 5.8 if no --density)")
@@ -66,7 +68,7 @@ po::options_description predict_options() {
   po::options_description model("Model");
   model.add_options()
       ("kernel", po::value<std::string>()->default_value("turbulent"), "collision kernel: turbulent|constant|additive|product")
-      ("kernel-scale", po::value<double>()->default_value(1.0), "K of the verification kernels K, K(i+j), K i j [L0^3/T0 | m^3/s]")
+      ("kernel-scale", po::value<double>(), "K of the verification kernels K, K(i+j), K i j [L0^3/T0 | m^3/s]; default 1 L0^3/T0")
       ("kernel-ratio", po::value<double>(), "Gamma(1,1)/Gamma_0 (default: calibration table at St)")
       ("mean-impact-velocity", po::value<double>(), "vbar_n = sqrt(<v_n^2>) [U0 | m/s] (default: calibration table at St)")
       ("impact-pdf", po::value<std::string>()->default_value("rayleigh"), "shape of P_C(v_n): rayleigh|gamma2|exponential")
@@ -74,19 +76,19 @@ po::options_description predict_options() {
       ("sticking-probability", po::value<double>(), "override p_S(Ad_n), in [0,1]")
       ("breakage-fraction", po::value<double>(), "override Psi = int P_C psi dv_n, in [0,1]")
       ("breakage", po::value<std::string>()->default_value("collision"), "breakage law: none|collision|empirical|linear")
-      ("breakage-scale", po::value<double>()->default_value(0.0), "s of the linear law f_br(k) = s (k-1) [1/T0 | 1/s]")
+      ("breakage-scale", po::value<double>(), "s of the linear law f_br(k) = s (k-1) [1/T0 | 1/s]; required with --breakage linear")
       ("shear-breakage", po::value<std::string>()->default_value("off"), "add shear-induced breakage eq_fbr_sh: on|off")
       ("effective-shear-rate", po::value<double>(), "G_eff of eq_fbr_sh [1/T0 | 1/s] (default 1/tau_k)")
       ("fragments", po::value<std::string>()->default_value("uniform"), "fragment distribution: uniform|halves|erosion|monomers")
       ("calibration", po::value<std::string>(), "calibration.json from `agglo calibrate` (default: the paper's fits)");
   po::options_description run("Run");
   run.add_options()
-      ("n0", po::value<double>()->default_value(40000.0 / std::pow(2.0 * std::numbers::pi, 3)),
-       "initial number density of primary particles, monodisperse [1/L0^3 | 1/m^3] (default: 40 000 in (2 pi)^3)")
+      ("n0", po::value<double>(),
+       "initial number density of primary particles, monodisperse [1/L0^3 | 1/m^3]; default 40 000 in (2 pi)^3 = 161.3 (1.613e11 1/m^3)")
       ("initial", po::value<std::string>(), "initial distribution file (CSV with header A,n) instead of --n0")
       ("max-size", po::value<long>()->default_value(1024), "largest agglomerate size N tracked (2 ... 10^6)")
-      ("t-end", po::value<double>()->default_value(40.0), "end time [T0 | s]")
-      ("output-interval", po::value<double>()->default_value(1.0), "time between outputs [T0 | s]")
+      ("t-end", po::value<double>(), "end time [T0 | s]; default 40 = 4e-3 s")
+      ("output-interval", po::value<double>(), "time between outputs [T0 | s]; default 1 = 1e-4 s (at most 100 000 outputs)")
       ("rtol", po::value<double>()->default_value(1e-6), "relative tolerance of the time integration")
       ("atol", po::value<double>(), "absolute tolerance [1/L0^3 | 1/m^3] (default: rtol 1e-4 max n(0))")
       ("aggregation", po::value<std::string>()->default_value("fft"), "aggregation sum: fft|direct")
@@ -106,6 +108,7 @@ std::vector<double> read_initial_distribution(const std::string& path, std::size
   std::getline(in, line);
   if (line.rfind("A,n", 0) != 0) throw UsageError("--initial = " + path + ": the first line must be the header A,n");
   std::vector<double> n(max_size + 1, 0.0);
+  std::vector<bool> seen(max_size + 1, false);
   int row = 1;
   while (std::getline(in, line)) {
     ++row;
@@ -113,13 +116,18 @@ std::vector<double> read_initial_distribution(const std::string& path, std::size
     std::istringstream ss(line);
     double a = 0, value = 0;
     char comma = 0;
-    if (!(ss >> a >> comma >> value) || comma != ',')
-      throw UsageError("--initial = " + path + ", line " + std::to_string(row) + ": expected 'A,n'");
+    std::string rest;
+    if (!(ss >> a >> comma >> value) || comma != ',' || (ss >> rest))
+      throw UsageError("--initial = " + path + ", line " + std::to_string(row) + ": expected exactly 'A,n'");
     if (a < 1 || a != std::floor(a) || a > static_cast<double>(max_size))
       throw UsageError("--initial = " + path + ", line " + std::to_string(row) + ": size A = " + std::to_string(a) +
                        " must be a whole number in [1, --max-size]");
     if (!(value >= 0.0) || !std::isfinite(value))
       throw UsageError("--initial = " + path + ", line " + std::to_string(row) + ": n must be finite and >= 0");
+    if (seen[static_cast<std::size_t>(a)])
+      throw UsageError("--initial = " + path + ", line " + std::to_string(row) + ": size A = " + std::to_string(static_cast<long>(a)) +
+                       " appears twice");
+    seen[static_cast<std::size_t>(a)] = true;
     n[static_cast<std::size_t>(a)] = value * number_density_factor;
   }
   double total = 0;
@@ -131,6 +139,12 @@ std::vector<double> read_initial_distribution(const std::string& path, std::size
 std::optional<double> optional_positive(const CommandLine& cl, const std::string& name, double factor) {
   if (!has(cl, name)) return std::nullopt;
   return require_positive(cl, name) * factor;
+}
+
+// A dimensional option: the given value converted to the paper's units, or the dimensionless
+// default (so `--units si` never reads a dimensionless default as an SI number).
+double positive_or_default(const CommandLine& cl, const std::string& name, double factor, double dimensionless_default) {
+  return has(cl, name) ? require_positive(cl, name) * factor : dimensionless_default;
 }
 
 std::string format_number(double x, int precision = 4) {
@@ -149,10 +163,11 @@ int run_predict(const std::vector<std::string>& args) {
   const UnitSystem u = UnitSystem::make(units_name);
 
   m::PredictionInputs in;
-  in.flow.viscosity = require_positive(cl, "viscosity") * u.viscosity;
-  in.flow.dissipation = require_positive(cl, "dissipation") * u.dissipation;
-  in.flow.u_rms = require_positive(cl, "u-rms") * u.velocity;
-  in.particles.radius = require_positive(cl, "radius") * u.length;
+  const m::FlowConditions paper_flow;
+  in.flow.viscosity = positive_or_default(cl, "viscosity", u.viscosity, paper_flow.viscosity);
+  in.flow.dissipation = positive_or_default(cl, "dissipation", u.dissipation, paper_flow.dissipation);
+  in.flow.u_rms = positive_or_default(cl, "u-rms", u.velocity, paper_flow.u_rms);
+  in.particles.radius = positive_or_default(cl, "radius", u.length, 0.01);
   if (has(cl, "density") && has(cl, "stokes")) throw UsageError("--density and --stokes both given: give one of them");
   if (has(cl, "surface-energy") && has(cl, "adhesion")) throw UsageError("--surface-energy and --adhesion both given: give one of them");
   in.particles.density = has(cl, "density") ? require_positive(cl, "density") * u.density
@@ -165,9 +180,14 @@ int run_predict(const std::vector<std::string>& args) {
   in.fractal_dimension = require_in_range(cl, "fractal-dimension", 1.0, 3.0);
   in.fractal_prefactor = require_positive(cl, "fractal-prefactor");
 
-  in.kernel = require_one_of(cl, "kernel", {"turbulent", "constant", "additive", "product"});
-  in.kernel_scale = require_positive(cl, "kernel-scale") * u.kernel;
+  in.kernel = require_one_of(cl, "kernel", m::kernel_keywords());
+  in.kernel_scale = positive_or_default(cl, "kernel-scale", u.kernel, 1.0);
   in.kernel_ratio = optional_positive(cl, "kernel-ratio", 1.0);
+  if (in.kernel == "turbulent" && has(cl, "kernel-scale"))
+    throw UsageError("--kernel-scale sets K of the verification kernels and is not used by --kernel turbulent "
+                     "(use --kernel-ratio to change Gamma(1,1)/Gamma_0)");
+  if (in.kernel != "turbulent" && has(cl, "kernel-ratio"))
+    throw UsageError("--kernel-ratio is used only by --kernel turbulent, not by --kernel " + in.kernel);
   in.mean_impact_velocity = optional_positive(cl, "mean-impact-velocity", u.velocity);
   in.impact_velocity_model = require_one_of(cl, "impact-pdf", m::impact_velocity_models());
   if (has(cl, "impact-pdf-file")) {
@@ -177,11 +197,17 @@ int run_predict(const std::vector<std::string>& args) {
   if (has(cl, "sticking-probability")) in.sticking_probability = require_in_range(cl, "sticking-probability", 0.0, 1.0);
   if (has(cl, "breakage-fraction")) in.breakage_fraction = require_in_range(cl, "breakage-fraction", 0.0, 1.0);
   in.breakage = require_one_of(cl, "breakage", {"none", "collision", "empirical", "linear"});
-  in.breakage_scale = require_non_negative(cl, "breakage-scale") * u.rate;
-  if (in.breakage == "linear" && !(in.breakage_scale > 0.0)) reject("breakage-scale", get<double>(cl, "breakage-scale"), "must be > 0 with --breakage linear");
+  if (in.breakage == "linear") {
+    if (!has(cl, "breakage-scale")) throw UsageError("--breakage linear needs --breakage-scale (s of f_br(k) = s (k-1))");
+    in.breakage_scale = require_positive(cl, "breakage-scale") * u.rate;
+  } else if (has(cl, "breakage-scale")) {
+    throw UsageError("--breakage-scale is used only by --breakage linear, not by --breakage " + in.breakage);
+  }
+  if (in.breakage != "collision" && has(cl, "breakage-fraction"))
+    throw UsageError("--breakage-fraction overrides Psi of --breakage collision and is not used by --breakage " + in.breakage);
   in.shear_breakage = require_one_of(cl, "shear-breakage", {"on", "off"}) == "on";
   in.effective_shear_rate = optional_positive(cl, "effective-shear-rate", u.rate);
-  in.fragments = require_one_of(cl, "fragments", {"uniform", "halves", "erosion", "monomers"});
+  in.fragments = require_one_of(cl, "fragments", m::fragment_keywords());
   if (has(cl, "calibration")) in.calibration = m::Calibration::read(get<std::string>(cl, "calibration"));
 
   const long max_size = get<long>(cl, "max-size");
@@ -190,16 +216,20 @@ int run_predict(const std::vector<std::string>& args) {
 
   std::vector<double> n_initial;
   if (has(cl, "initial")) {
-    if (!cl.values["n0"].defaulted()) throw UsageError("--n0 and --initial both given: give one of them");
+    if (has(cl, "n0")) throw UsageError("--n0 and --initial both given: give one of them");
     n_initial = read_initial_distribution(get<std::string>(cl, "initial"), in.max_size, u.number_density);
   } else {
-    n_initial = m::monodisperse_distribution(in.max_size, require_positive(cl, "n0") * u.number_density);
+    n_initial = m::monodisperse_distribution(in.max_size,
+                                             positive_or_default(cl, "n0", u.number_density, 40000.0 / std::pow(2.0 * std::numbers::pi, 3)));
   }
   in.primary_number_density = m::compute_moments(n_initial).m1;
 
-  const double t_end = require_positive(cl, "t-end") * u.time;
-  const double interval = require_positive(cl, "output-interval") * u.time;
-  if (interval > t_end) reject("output-interval", get<double>(cl, "output-interval"), "must not exceed --t-end");
+  const double t_end = positive_or_default(cl, "t-end", u.time, 40.0);
+  const double interval = positive_or_default(cl, "output-interval", u.time, std::min(1.0, t_end));
+  if (interval > t_end * (1 + 1e-12)) reject("output-interval", interval / u.time, "must not exceed --t-end");
+  constexpr double max_outputs = 1e5;
+  if (t_end / interval > max_outputs)
+    reject("output-interval", interval / u.time, "gives more than 100000 output times before --t-end; choose a larger interval");
   m::IntegratorOptions integrator;
   integrator.rtol = require_in_range(cl, "rtol", 1e-13, 0.1);
   if (has(cl, "atol")) integrator.atol = require_positive(cl, "atol") * u.number_density;
@@ -218,9 +248,12 @@ int run_predict(const std::vector<std::string>& args) {
   // Output in the unit system of the inputs.
   const double t_out = 1.0 / u.time, n_out = 1.0 / u.number_density, rate_out = 1.0 / u.rate;
 
-  AtomicFile sizes(out_dir / "size_distribution.csv"), moments(out_dir / "moments.csv"), rates_file(out_dir / "rates.csv");
+  AtomicFile sizes(out_dir / "size_distribution.csv"), moments(out_dir / "moments.csv"), rates_file(out_dir / "rates.csv"),
+      size_rates(out_dir / "breakage_rates.csv");
   sizes.stream() << "t,A,n\n";
-  moments.stream() << "t,M0,M1,M2,mean_size,lost_mass\n";
+  moments.stream() << "t,M0,M1,M2,mean_size,mass_mean_size,lost_mass\n";
+  size_rates.stream() << "t,A,f_br,collision_frequency\n";
+  size_rates.stream().precision(10);
   rates_file.stream() << "t,collision_rate,sticking_rate,breakage_rate,doublet_breakage_rate,singlet_density,lost_mass_rate\n";
   sizes.stream().precision(10);
   moments.stream().precision(15);
@@ -240,8 +273,10 @@ int run_predict(const std::vector<std::string>& args) {
       if (st.n[k] > 0.0) sizes.stream() << t << ',' << k << ',' << st.n[k] * n_out << '\n';
     const auto mo = m::compute_moments(st.n);
     moments.stream() << t << ',' << mo.m0 * n_out << ',' << mo.m1 * n_out << ',' << mo.m2 * n_out << ',' << mo.mean_size << ','
-                     << st.lost_mass * n_out << '\n';
+                     << mo.mass_mean_size << ',' << st.lost_mass * n_out << '\n';
     const auto r = solver.rates(st.n);
+    for (std::size_t k = 2; k < st.n.size(); ++k)
+      if (st.n[k] > 0.0) size_rates.stream() << t << ',' << k << ',' << r.breakage_rate[k] * rate_out << ',' << r.collision_frequency[k] * rate_out << '\n';
     rates_file.stream() << t << ',' << r.collision_rate * n_out * rate_out << ','
                         << r.collision_rate * setup.sticking_probability * n_out * rate_out << ','
                         << total_breakage(r) * n_out * rate_out << ',' << r.breakage_rate[2] * rate_out << ','
@@ -249,17 +284,19 @@ int run_predict(const std::vector<std::string>& args) {
   };
 
   std::vector<double> output_times;
-  for (double t = interval; t < t_end * (1 - 1e-12); t += interval) output_times.push_back(t);
+  for (std::size_t i = 1; static_cast<double>(i) * interval < t_end * (1 - 1e-12); ++i) output_times.push_back(static_cast<double>(i) * interval);
   output_times.push_back(t_end);
 
   install_interrupt_handlers();
+  const bool interactive = ::isatty(STDERR_FILENO) != 0;
   const auto wall_start = std::chrono::steady_clock::now();
   auto last_progress = wall_start;
   bool progress_shown = false;
   auto on_progress = [&](const m::IntegrationProgress& p) {
     if (stop_requested()) return false;
     const auto now = std::chrono::steady_clock::now();
-    if (!quiet && now - wall_start > std::chrono::seconds(2) && now - last_progress > std::chrono::milliseconds(500)) {
+    if (!quiet && interactive && p.accepted_steps >= 5 && now - wall_start > std::chrono::seconds(2) &&
+        now - last_progress > std::chrono::milliseconds(500)) {
       const double elapsed = std::chrono::duration<double>(now - wall_start).count();
       const double fraction = (p.time - p.start_time) / (p.end_time - p.start_time);
       const double eta = fraction > 0 ? elapsed * (1 - fraction) / fraction : 0.0;
@@ -279,8 +316,24 @@ int run_predict(const std::vector<std::string>& args) {
 
   const auto final_moments = m::compute_moments(state.n);
   nlohmann::json summary = run_record("predict", cl, std::nullopt);
-  summary["units"] = u.si ? "si (inputs and outputs in SI; internally the paper's scales L0 = 1 mm, U0 = 10 m/s, T0 = 1e-4 s, M0 = 1e-9 kg)"
-                          : "dimensionless (L0 = 1 mm, U0 = 10 m/s, T0 = 1e-4 s, M0 = 1e-9 kg)";
+  const std::string scales = "L0 = 1 mm, U0 = 10 m/s, T0 = 1e-4 s, M0 = 1e-9 kg";
+  summary["units"] = {{"inputs_and_csv", u.si ? "si" : "dimensionless"},
+                      {"summary_json", "dimensionless (" + scales + ")"},
+                      {"scales", scales}};
+  summary["resolved_inputs"] = {{"viscosity", in.flow.viscosity}, {"dissipation", in.flow.dissipation}, {"u_rms", in.flow.u_rms},
+                                {"radius", in.particles.radius}, {"density", in.particles.density},
+                                {"surface_energy", in.particles.surface_energy}, {"max_size", in.max_size},
+                                {"primary_number_density", in.primary_number_density}, {"t_end", t_end},
+                                {"output_interval", interval}, {"kernel", in.kernel}, {"kernel_scale", in.kernel_scale},
+                                {"breakage", in.breakage}, {"breakage_scale", in.breakage_scale},
+                                {"shear_breakage", in.shear_breakage}, {"fragments", in.fragments}};
+  const double lost_fraction = state.lost_mass / stats.initial_mass;
+  if (lost_fraction > 1e-3) {
+    std::ostringstream w;
+    w << "a fraction " << std::setprecision(3) << lost_fraction << " of the primary particles grew past --max-size = " << in.max_size
+      << " (counted in lost_mass): raise --max-size, or the kernel gels (sum kernels grow faster than linearly in size)";
+    setup.warnings.push_back(w.str());
+  }
   summary["completed"] = stats.completed;
   summary["interrupted"] = stats.stopped_by_callback;
   summary["derived"] = {
@@ -304,7 +357,8 @@ int run_predict(const std::vector<std::string>& args) {
       {"volume_fraction", setup.volume_fraction},
       {"shear_bond_number", setup.shear_bond_number},
       {"shear_breakage_rate", setup.shear_breakage_rate},
-      {"shear_to_collision_breakage_ratio", setup.mechanism_ratio},
+      {"log10_shear_to_collision_breakage_ratio",
+       setup.mechanism_ratio_log10 ? nlohmann::json(*setup.mechanism_ratio_log10) : nlohmann::json(nullptr)},
       {"particle_density", in.particles.density},
       {"surface_energy", in.particles.surface_energy},
   };
@@ -322,6 +376,7 @@ int run_predict(const std::vector<std::string>& args) {
                        {"max_mass_error", stats.max_mass_error}, {"atol", stats.atol}, {"wall_seconds", wall},
                        {"aggregation", get<std::string>(cl, "aggregation")}, {"scheme", get<std::string>(cl, "scheme")}};
   sizes.commit();
+  size_rates.commit();
   moments.commit();
   rates_file.commit();
   write_json_atomically(out_dir / "summary.json", summary);
@@ -330,7 +385,8 @@ int run_predict(const std::vector<std::string>& args) {
     const double f2_empirical = in.calibration.doublet_breakage.rate(setup.impact_adhesion, in.particles.radius, n_initial[1], setup.kolmogorov_time);
     std::cout << std::left;
     auto row = [](const std::string& name, const std::string& value) { std::cout << "  " << std::setw(48) << name << value << "\n"; };
-    std::cout << "agglo predict — " << (stats.completed ? "completed" : "INTERRUPTED") << " (" << summary["units"].get<std::string>() << ")\n";
+    std::cout << "agglo predict — " << (stats.completed ? "completed" : "INTERRUPTED") << " (CSV files "
+              << (u.si ? "in SI" : "dimensionless") << "; the paper's scales " << scales << ")\n";
     row("Stokes number St", format_number(setup.stokes));
     row("adhesion number Ad", format_number(setup.adhesion));
     row("impact adhesion number Ad_n", format_number(setup.impact_adhesion) + "  (vbar_n = " + format_number(setup.mean_impact_velocity) + " U0)");
@@ -344,14 +400,16 @@ int run_predict(const std::vector<std::string>& args) {
     row("initial sticking rate [1/(L0^3 T0)]", format_number(initial_rates.collision_rate * setup.sticking_probability));
     row("initial doublet breakage rate f_br(2) [1/T0]", format_number(initial_rates.breakage_rate[2]) +
                                                           "  (eq_fbr_vs_adn: " + format_number(f2_empirical) + ")");
-    if (setup.mechanism_ratio > 0)
-      row("shear/collision breakage ratio (eq_fbr_ratio)",
-          format_number(setup.mechanism_ratio) + (setup.mechanism_ratio < 1 ? "  -> collision-induced dominates" : "  -> shear-induced dominates"));
+    if (setup.mechanism_ratio_log10)
+      row("log10 shear/collision breakage (eq_fbr_ratio)",
+          format_number(*setup.mechanism_ratio_log10) +
+              (*setup.mechanism_ratio_log10 < 0 ? "  -> collision-induced dominates" : "  -> shear-induced dominates"));
     row("final mean size M1/M0 at t = " + format_number(state.time * t_out), format_number(final_moments.mean_size));
-    row("mass error |dM1|/M1 (lost to sizes > N)", format_number(stats.mass_error, 3) + "  (" + format_number(state.lost_mass / stats.initial_mass, 3) + ")");
+    row("M1 + lost conservation error", format_number(stats.mass_error, 3));
+    row("fraction of primaries grown past N", format_number(lost_fraction, 3));
     row("steps (rejected), wall time", std::to_string(stats.accepted_steps) + " (" + std::to_string(stats.rejected_steps) + "), " + format_number(wall, 3) + " s");
     for (const auto& w : setup.warnings) std::cout << "  warning: " << w << "\n";
-    std::cout << "  output: " << out_dir.string() << "/{size_distribution.csv, moments.csv, rates.csv, summary.json}\n";
+    std::cout << "  output: " << out_dir.string() << "/{size_distribution.csv, moments.csv, rates.csv, breakage_rates.csv, summary.json}\n";
   }
   return stats.completed ? 0 : 130;
 }

@@ -50,6 +50,10 @@ TEST(BreakageLaws, MechanismRatio) {
   const double r = shear_to_collision_breakage_ratio(1e-3, 1.8, 8.0, 10.0);
   EXPECT_NEAR(r, std::exp(-0.25 * 1.8 * 8.0 + 1.2) / 1e-3, 1e-9 * r);
   EXPECT_THROW(shear_to_collision_breakage_ratio(0.0, 1.8, 8.0, 10.0), std::invalid_argument);
+  EXPECT_NEAR(log10_shear_to_collision_breakage_ratio(1e-3, 1.8, 8.0, 10.0), std::log10(r), 1e-12);
+  // The paper's particles: Ad_sh ~ 1e4, the ratio underflows but its logarithm does not.
+  EXPECT_NEAR(log10_shear_to_collision_breakage_ratio(1e-3, 1.8, 12000.0, 7.3),
+              (-0.25 * 1.8 * 12000.0 + 0.12 * 7.3 + std::log(1e3)) / std::log(10.0), 1e-9);
 }
 
 TEST(BreakageLaws, LinearVerificationLaw) {

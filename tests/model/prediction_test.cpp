@@ -28,7 +28,7 @@ TEST(Prediction, TurbulentKernelReproducesThePapersSingletKernel) {
     // Gamma(i,j) = Gamma(1,1) (R_i + R_j)^2/(2 r_p)^2 with R_g(2) = r_p (2/1.3)^(1/1.8).
     const double r2 = std::pow(2.0 / 1.3, 1.0 / 1.8);
     EXPECT_NEAR(s.singlet_doublet_ratio, (1 + r2) * (1 + r2) / 4.0, 1e-12);
-    EXPECT_TRUE(s.warnings.empty());
+    for (const auto& w : s.warnings) EXPECT_EQ(w.find("St ="), std::string::npos) << w;  // inside the kernel table
   }
 }
 
@@ -38,6 +38,13 @@ TEST(Prediction, BreakageFractionIsTheIntegralOfTheTransferFunction) {
   const auto psi = TransferFunction::from_laws(6.4, SlopeLaw{}, OnsetVelocityLaw{});
   EXPECT_NEAR(s.breakage_fraction, breakage_fraction(RayleighImpactVelocity(s.mean_impact_velocity), psi).value, 1e-12);
   EXPECT_NEAR(s.problem.collision_breakage_fraction, s.breakage_fraction, 0.0);
+  // Independent closed form (Rayleigh P_C, vbar_n = 0.936 u'): Psi = s sigma sqrt(pi/2) [erf(b) - erf(a)].
+  const double sigma = 0.28 * std::sqrt(6.4 / 7.3) / std::sqrt(2.0);
+  const double slope = -2.1 * std::log(6.4 / 13.0), v1 = 7.4e-4 * 6.4 * 6.4, v2 = v1 + 1.0 / slope;
+  const double closed = slope * sigma * std::sqrt(M_PI / 2.0) *
+                        (std::erf(v2 / (sigma * std::sqrt(2.0))) - std::erf(v1 / (sigma * std::sqrt(2.0))));
+  EXPECT_NEAR(s.breakage_fraction, closed, 1e-10);
+  EXPECT_NEAR(s.breakage_fraction, 0.3006, 5e-4);
   EXPECT_NEAR(*s.vc1, 7.4e-4 * 6.4 * 6.4, 1e-15);
   // Ad_n/Ad = 7.3/6.4 at St = 5.8 and p_S(7.3) = 0.4 (fig_nevent1 b).
   EXPECT_NEAR(s.impact_adhesion, 7.3, 1e-9);
@@ -68,7 +75,8 @@ TEST(Prediction, ShearBreakageAndMechanismRatio) {
   in.shear_breakage = true;
   const auto s = build_prediction(in);
   // The paper: for its conditions f_sh/f_co << 1 (Sec. 4).
-  EXPECT_LT(s.mechanism_ratio, 1e-3);
+  ASSERT_TRUE(s.mechanism_ratio_log10.has_value());
+  EXPECT_LT(*s.mechanism_ratio_log10, -3.0);
   EXPECT_GT(s.shear_bond_number, 1.5);
   EXPECT_EQ(s.shear_alpha, 1.8);
   EXPECT_NEAR(s.problem.fixed_breakage_rate[2], s.shear_breakage_rate, 0.0);

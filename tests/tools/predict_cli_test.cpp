@@ -37,7 +37,8 @@ TEST(PredictCli, DefaultRunWritesEveryOutput) {
   EXPECT_LT(s["solver"]["mass_error"].get<double>(), 1e-10);
   EXPECT_GT(s["final"]["mean_size"].get<double>(), 1.0);
   EXPECT_TRUE(s.contains("version"));
-  EXPECT_TRUE(s["configuration"]["options"].contains("t-end"));
+  EXPECT_TRUE(s["configuration"]["options"].contains("kernel"));
+  EXPECT_NEAR(s["resolved_inputs"]["t_end"].get<double>(), 40.0, 0.0);
   EXPECT_NE(r.output.find("breakage fraction Psi"), std::string::npos);
   std::filesystem::remove_all(dir);
 }
@@ -52,7 +53,7 @@ TEST(PredictCli, ConstantKernelMatchesSmoluchowski) {
   std::ifstream in(dir / "moments.csv");
   std::string line;
   std::getline(in, line);
-  EXPECT_EQ(line, "t,M0,M1,M2,mean_size,lost_mass");
+  EXPECT_EQ(line, "t,M0,M1,M2,mean_size,mass_mean_size,lost_mass");
   int rows = 0;
   while (std::getline(in, line)) {
     std::stringstream ss(line);
@@ -95,6 +96,25 @@ TEST(PredictCli, SiUnitsGiveTheSamePhysics) {
   const auto sa = read_json(a / "summary.json"), sb = read_json(b / "summary.json");
   EXPECT_NEAR(sa["final"]["mean_size"].get<double>(), sb["final"]["mean_size"].get<double>(), 1e-6);
   EXPECT_NEAR(sa["derived"]["impact_adhesion"].get<double>(), sb["derived"]["impact_adhesion"].get<double>(), 1e-9);
+  // summary.json is dimensionless in both; the CSV files follow --units.
+  EXPECT_NEAR(sb["final"]["time"].get<double>(), 5.0, 1e-12);
+  std::ifstream moments(b / "moments.csv");
+  std::string line, last;
+  while (std::getline(moments, line)) last = line;
+  std::stringstream ss(last);
+  double t, m0, m1;
+  char c;
+  ss >> t >> c >> m0 >> c >> m1;
+  EXPECT_NEAR(t, 5e-4, 1e-15);
+  EXPECT_NEAR(m1, n0, 1e-9 * n0);  // primary particles per m^3
+
+  // --units si without physical inputs uses the paper's flow and particles, not their numbers read as SI.
+  const auto d = fresh_directory("predict_si_defaults");
+  ASSERT_EQ(run_agglo("predict", "--units", "si", "--quiet", "--out", d.string()).status, 0);
+  const auto sd = read_json(d / "summary.json");
+  EXPECT_NEAR(sd["derived"]["kolmogorov_time"].get<double>(), std::sqrt(0.001 / 0.0105), 1e-12);
+  EXPECT_GT(sd["final"]["mean_size"].get<double>(), 1.0);  // the 40 T0 default, not 40 s
+  std::filesystem::remove_all(d);
   std::filesystem::remove_all(a);
   std::filesystem::remove_all(b);
 }
@@ -152,6 +172,37 @@ TEST_P(PredictBadInput, ExitsWithStatus2NamingTheOption) {
   EXPECT_NE(r.output.find(p.must_mention), std::string::npos) << "message does not name " << p.must_mention << ": " << r.output;
 }
 
+TEST(PredictCli, MalformedFilesExitWith2NamingThem) {
+  const auto dir = fresh_directory("predict_malformed");
+  std::filesystem::create_directories(dir);
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir / name) << text;
+    return (dir / name).string();
+  };
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"--calibration", write("c1.json", "{\"format\": 5}")}, "c1.json"},
+      {{"--calibration", write("c2.json", "{\"format\": \"agglo-calibration\", \"format_version\": \"1\"}")}, "format_version"},
+      {{"--calibration", write("c3.json", "{\"format\": \"agglo-calibration\", \"format_version\": 1, "
+                                          "\"mean_impact_velocity\": {\"stokes\": [], \"vbar_over_urms\": []}}")}, "c3.json"},
+      {{"--calibration", write("c4.json", "{\"format\": \"agglo-calibration\", \"format_version\": 1, "
+                                          "\"doublet_breakage\": {\"prefactor\": -3}}")}, "prefactor"},
+      {{"--calibration", write("c5.json", "not json")}, "--calibration"},
+      {{"--initial", write("i1.csv", "A,n\n1,2,3\n")}, "--initial"},
+      {{"--initial", write("i2.csv", "A,n\n1,2\n1,3\n")}, "twice"},
+      {{"--initial", write("i3.csv", "size,count\n1,2\n")}, "--initial"},
+      {{"--impact-pdf-file", write("p1.csv", "v_lo,v_hi\n0,1\n")}, "--impact-pdf-file"},
+      {{"--t-end", "100", "--output-interval", "1e-4"}, "--output-interval"},
+  };
+  for (const auto& [args, mention] : cases) {
+    std::vector<std::string> all{"predict", "--quiet", "--out", (dir / "out").string()};
+    all.insert(all.end(), args.begin(), args.end());
+    const auto r = agglo::test::run_agglo_arguments(all);
+    EXPECT_EQ(r.status, 2) << args.back() << ": " << r.output;
+    EXPECT_NE(r.output.find(mention), std::string::npos) << "does not name " << mention << ": " << r.output;
+  }
+  std::filesystem::remove_all(dir);
+}
+
 INSTANTIATE_TEST_SUITE_P(
     EveryOption, PredictBadInput,
     ::testing::Values(
@@ -175,5 +226,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadOption{{"--max-size", "2.5"}, "max-size"}, BadOption{{"--t-end", "0"}, "--t-end"},
         BadOption{{"--output-interval", "-1"}, "--output-interval"}, BadOption{{"--t-end", "1", "--output-interval", "2"}, "--output-interval"},
         BadOption{{"--rtol", "2"}, "--rtol"}, BadOption{{"--atol", "0"}, "--atol"}, BadOption{{"--aggregation", "magic"}, "--aggregation"},
-        BadOption{{"--scheme", "euler"}, "--scheme"}, BadOption{{"--units", "imperial"}, "--units"},
+        BadOption{{"--scheme", "euler"}, "--scheme"}, BadOption{{"--kernel-scale", "2"}, "--kernel-scale"},
+        BadOption{{"--kernel", "constant", "--kernel-ratio", "3"}, "--kernel-ratio"},
+        BadOption{{"--breakage", "none", "--breakage-fraction", "0.1"}, "--breakage-fraction"}, BadOption{{"--units", "imperial"}, "--units"},
         BadOption{{"--no-such-option", "1"}, "no-such-option"}, BadOption{{"--config", "/no/such/file.ini"}, "--config"}));
