@@ -15,8 +15,12 @@
 // * vbar_n(St) = sqrt(<v_n^2>) at collision, in units of u'. The paper reports it at St = 5.8 only,
 //   through Ad_n/Ad = (u'/vbar_n)^2 = 7.3/6.4 (figure fig_nevent1 and the run list), i.e.
 //   vbar_n = 0.936 u'. The built-in model scales it to the other Stokes numbers with
-//   Gamma(1,1)/Gamma_0, i.e. assumes the contact RDF g is St-independent over 1.4 <= St <= 12, as the
-//   paper's identification <|w_r|> = vbar_n implies. `agglo calibrate` replaces it with measured values.
+//   Gamma(1,1)/Gamma_0, i.e. it assumes that the contact RDF g does not change with St over
+//   1.4 <= St <= 12. This is an assumption of ours, not a result of the paper; note that taking
+//   <|w_r|> = vbar_n literally (paper, below eq_gamma) gives g = Gamma(1,1)/(2 pi (2 r_p)^2 vbar_n)
+//   = 0.57 at St = 5.8, so vbar_n is better read as an impact-velocity scale than as <|w_r|>.
+//   Below St = 1.4 the table is an extrapolation (flagged as such by build_prediction); give
+//   --mean-impact-velocity there. `agglo calibrate` replaces the table with measured values.
 #include <string>
 #include <vector>
 
