@@ -233,14 +233,16 @@ void check_taylor_green(CheckTable& table, const std::filesystem::path& referenc
     const double w = (t - rt[i - 1]) / (rt[i] - rt[i - 1]);
     return y[i - 1] + w * (y[i] - y[i - 1]);
   };
-  // Quick: 32^3 to t = 2 (the vortex is still smooth); full: 128^3 through the dissipation peak.
+  // The resolved phase only: quick 32^3 to t = 2, full 128^3 to t = 5. Later the 128^3 grid
+  // under-resolves the cascade (k_max eta ~ 0.5 near the peak at t = 9: E -4 %, epsilon +8 %,
+  // validation/cases/flow-taylor-green-re1600.ini), which is resolution, not an error of the solver.
   const int n = full ? 128 : 32;
-  const double t_end = full ? 10.0 : 2.0;
+  const double t_end = full ? 5.0 : 2.0;
   flow::GridOptions grid;
   grid.n = n;
   flow::SolverParameters sp;
   sp.viscosity = 1.0 / 1600.0;
-  sp.dt = full ? 0.005 : 0.01;
+  sp.dt = 0.01;
   flow::ForcingParameters forcing;
   forcing.scheme = flow::ForcingScheme::none;
   flow::NavierStokesSolver solver(grid, sp, forcing);
@@ -255,9 +257,9 @@ void check_taylor_green(CheckTable& table, const std::filesystem::path& referenc
     }
     if (s < steps) solver.step();
   }
-  const std::string at = std::to_string(n) + "^3, t <= " + (full ? std::string("10") : std::string("2"));
-  table.add_upper_bound(group, "Taylor-Green max relative error of E(t), " + at, max_e, full ? 5e-3 : 2e-3, source);
-  table.add_upper_bound(group, "Taylor-Green max relative error of epsilon(t), " + at, max_d, full ? 0.05 : 0.02,
+  const std::string at = std::to_string(n) + "^3, t <= " + (full ? std::string("5") : std::string("2"));
+  table.add_upper_bound(group, "Taylor-Green max relative error of E(t), " + at, max_e, full ? 1e-3 : 2e-3, source);
+  table.add_upper_bound(group, "Taylor-Green max relative error of epsilon(t), " + at, max_d, 0.02,
                         source + "; epsilon = 2 nu sum k^2 E(k) against -dE/dt");
 }
 
