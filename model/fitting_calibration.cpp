@@ -73,10 +73,11 @@ double sigma_of_rms_from_events(const std::vector<CollisionEvent>& events, doubl
   return std::sqrt(std::max(0.0, m4 - m2 * m2) / n) / (2.0 * rms);
 }
 
-// Pool-adjacent-violators: the count-weighted non-decreasing sequence closest to p.
+// Pool-adjacent-violators on p = (N_S + 1/2)/(N_C + 1), the value written as the anchor, so that
+// the anchors come out strictly increasing.
 struct Pooled {
   double log_x_weighted = 0.0, sticks = 0.0, collisions = 0.0;
-  double p() const { return sticks / collisions; }
+  double p() const { return (sticks + 0.5) / (collisions + 1.0); }
 };
 std::vector<Pooled> pool_adjacent_violators(std::vector<Pooled> points) {
   std::vector<Pooled> out;
@@ -485,7 +486,7 @@ CalibrationReport calibrate_runs(const std::vector<RunFolder>& runs, const Calib
       nlohmann::json anchors = nlohmann::json::array(), sig = nlohmann::json::array(), measured = nlohmann::json::array();
       for (const auto& p : monotone) {
         const double ad = std::exp(p.log_x_weighted / p.collisions);
-        const double prob = (p.sticks + 0.5) / (p.collisions + 1.0);
+        const double prob = p.p();
         const double sigma = binomial_fraction(p.sticks, p.collisions).sigma;
         rep.sticking_anchors.emplace_back(ad, prob);
         rep.sticking_anchor_sigma.push_back(sigma);
