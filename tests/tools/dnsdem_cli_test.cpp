@@ -1,0 +1,160 @@
+// `agglo dnsdem` end to end: exit status 2 naming the option for settings that cannot work, the
+// run folder of the pinned format, restart that continues exactly, and SIGTERM -> checkpoint.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "run_program.hpp"
+
+using agglo::test::fresh_directory;
+using agglo::test::run_agglo;
+
+namespace {
+nlohmann::json read_json(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  nlohmann::json j;
+  in >> j;
+  return j;
+}
+std::string read_file(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+std::string first_line(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::string line;
+  std::getline(in, line);
+  return line;
+}
+
+// A tiny colliding case: 16^3, big heavy spheres, short spin-up.
+template <class... Extra>
+agglo::test::ProgramResult tiny_run(const std::filesystem::path& out, const std::string& t_end, const Extra&... extra) {
+  return run_agglo("dnsdem", "--out", out.string(), "--grid", "16", "--viscosity", "0.01", "--spin-up", "2",
+                   "--particles", "4000", "--radius", "0.03", "--stokes", "2", "--adhesion", "2", "--young", "1e8",
+                   "--max-impact-speed", "0.5", "--t-end", t_end, "--output-interval", "0.025",
+                   "--checkpoint-interval", "0.025", "--pdf-window", "0:1", "--size-window", "0:1", "--quiet", extra...);
+}
+}  // namespace
+
+TEST(DnsDemCli, SettingsThatCannotWorkExitWithStatus2NamingTheOption) {
+  const auto dir = fresh_directory("dnsdem_bad");
+  struct Case {
+    std::vector<std::string> args;
+    std::string option;
+  };
+  const std::vector<Case> cases = {
+      {{"--dt-fluid", "0.0051"}, "--dt-fluid"},
+      {{"--dt-collision", "0.00025"}, "--dt-collision"},
+      {{"--dt-collision", "0.000007"}, "--dt-collision"},
+      {{"--grid", "16", "--radius", "0.3"}, "--radius"},
+      {{"--radius", "-1"}, "--radius"},
+      {{"--particles", "3000000", "--radius", "0.05", "--grid", "16"}, "--particles"},
+      {{"--stokes", "2", "--density", "50"}, "--stokes"},
+      {{"--pdf-window", "25:15"}, "--pdf-window"},
+      {{"--flow-field", "/nonexistent.h5"}, "--flow-field"},
+      {{"--lubrication", "maybe"}, "--lubrication"},
+      {{"--no-such-option", "1"}, "no-such-option"},
+  };
+  for (const auto& c : cases) {
+    std::string command = "dnsdem --out " + dir.string();
+    for (const auto& a : c.args) command += " " + a;
+    agglo::test::ProgramResult r;
+    if (c.args.size() == 2) r = run_agglo("dnsdem", "--out", dir.string(), c.args[0], c.args[1]);
+    if (c.args.size() == 4) r = run_agglo("dnsdem", "--out", dir.string(), c.args[0], c.args[1], c.args[2], c.args[3]);
+    if (c.args.size() == 6)
+      r = run_agglo("dnsdem", "--out", dir.string(), c.args[0], c.args[1], c.args[2], c.args[3], c.args[4], c.args[5]);
+    EXPECT_EQ(r.status, 2) << command << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.option), std::string::npos) << command << "\n" << r.output;
+  }
+  const auto missing = run_agglo("dnsdem", "--grid", "16");
+  EXPECT_EQ(missing.status, 2);
+  EXPECT_NE(missing.output.find("--out"), std::string::npos);
+  const auto restart = run_agglo("dnsdem", "--restart", (dir / "nothing").string());
+  EXPECT_EQ(restart.status, 2) << restart.output;
+  EXPECT_NE(restart.output.find("--restart"), std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(DnsDemCli, RunFolderAndRestartThatContinuesExactly) {
+  const auto straight = fresh_directory("dnsdem_straight");
+  const auto split = fresh_directory("dnsdem_split");
+  const auto a = tiny_run(straight, "0.2");
+  ASSERT_EQ(a.status, 0) << a.output;
+  const auto b = tiny_run(split, "0.1");
+  ASSERT_EQ(b.status, 0) << b.output;
+  const auto c = run_agglo("dnsdem", "--restart", split.string(), "--t-end", "0.2", "--quiet");
+  ASSERT_EQ(c.status, 0) << c.output;
+
+  const std::map<std::string, std::string> headers = {
+      {"events.csv", "t,id_i,id_j,size_i,size_j,v_n,outcome,contact_duration,Q"},
+      {"breakages.csv",
+       "t,id_i,id_j,size_before,size_fragment_1,size_fragment_2,mechanism,v_n_trigger,size_hitter,bond_age,Q"},
+      {"counts.csv", "t,N_C,N_S,N_R,N_B,N_B_collision,N_B_shear"},
+      {"pdf_collision.csv", "class,v_lo,v_hi,count,pdf"},
+      {"pdf_breakage.csv", "class,v_lo,v_hi,count,pdf"},
+      {"agglomerates.csv", "t,A,N"},
+      {"breakage_by_size.csv", "A,N_mean,N_breakages,N_breakages_collision,f_br"},
+      {"flow_stats.csv", "t,E,epsilon,u_rms,Re_lambda,eta,tau_k,T_e,kmax_eta"}};
+  for (const auto& [file, header] : headers) {
+    EXPECT_EQ(first_line(straight / file), header) << file;
+    // The restarted run writes exactly what the straight run wrote.
+    EXPECT_EQ(read_file(split / file), read_file(straight / file)) << file;
+  }
+  EXPECT_TRUE(std::filesystem::exists(straight / "log.txt"));
+  EXPECT_TRUE(std::filesystem::exists(straight / "checkpoint" / "latest"));
+  for (const auto& e : std::filesystem::directory_iterator(straight))
+    EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << "temporary file left: " << e.path();
+
+  const auto j = read_json(straight / "run.json");
+  EXPECT_TRUE(j["completed"].get<bool>());
+  EXPECT_EQ(j["program"], "agglo");
+  EXPECT_EQ(j["seed"].get<unsigned long long>(), 12345ull);
+  EXPECT_EQ(j["particles"]["count"].get<int>(), 4000);
+  EXPECT_EQ(j["flow"]["grid"].get<int>(), 16);
+  EXPECT_DOUBLE_EQ(j["time_steps"]["collision"].get<double>(), 6.25e-6);
+  const auto& n = j["totals"];
+  EXPECT_EQ(n["N_C"].get<long>(), n["N_S"].get<long>() + n["N_R"].get<long>() + n["pending"].get<long>());
+  EXPECT_EQ(n["N_B"].get<long>(), n["N_B_collision"].get<long>() + n["N_B_shear"].get<long>());
+  EXPECT_GT(n["N_C"].get<long>(), 0);
+  EXPECT_GT(j["derived"]["gamma0_11"].get<double>(), 0.0);
+  EXPECT_NEAR(j["derived"]["volume"].get<double>(), 248.0502134423986, 1e-9);
+  EXPECT_EQ(j["consistency"], "");
+  const auto r = read_json(split / "run.json");
+  EXPECT_EQ(r["restarts"].size(), 1u);
+  EXPECT_EQ(r["totals"], j["totals"]);
+  // A finished folder is not a new run.
+  const auto again = tiny_run(straight, "0.2");
+  EXPECT_EQ(again.status, 2);
+  std::filesystem::remove_all(straight);
+  std::filesystem::remove_all(split);
+}
+
+TEST(DnsDemCli, SigtermWritesACheckpointAndExitsCleanly) {
+  const auto dir = fresh_directory("dnsdem_sigterm");
+  std::string command = "timeout --preserve-status -s TERM 4 " + agglo::test::shell_quote(AGGLO_BINARY) +
+                        " dnsdem --out " + agglo::test::shell_quote(dir.string()) +
+                        " --grid 16 --viscosity 0.01 --spin-up 0.5 --particles 2000 --radius 0.03 --young 1e8"
+                        " --max-impact-speed 0.5 --t-end 1000 --checkpoint-interval 100 --quiet > /dev/null 2>&1";
+  const int raw = std::system(command.c_str());
+  ASSERT_TRUE(WIFEXITED(raw));
+  EXPECT_EQ(WEXITSTATUS(raw), 0);
+  ASSERT_TRUE(std::filesystem::exists(dir / "checkpoint" / "latest"));
+  const auto j = read_json(dir / "run.json");
+  EXPECT_FALSE(j["completed"].get<bool>());
+  const double t = j["t"].get<double>();
+  EXPECT_GT(t, 0.0);
+  EXPECT_NE(read_file(dir / "log.txt").find("interrupted"), std::string::npos);
+  // And it continues from there.
+  std::ostringstream t_end;
+  t_end << t + 0.01;
+  const auto r = run_agglo("dnsdem", "--restart", dir.string(), "--t-end", t_end.str(), "--quiet");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(read_json(dir / "run.json")["completed"].get<bool>());
+  std::filesystem::remove_all(dir);
+}
