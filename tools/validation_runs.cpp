@@ -182,6 +182,8 @@ RunChecksOutput check_runs(CheckTable& table, const std::vector<m::RunFolder>& r
     }
     j["vc1"] = g.fit->vc1.value;
     j["slope"] = g.fit->slope.value;
+    j["vc1_sigma"] = g.fit->vc1.sigma;
+    j["slope_sigma"] = g.fit->slope.sigma;
     j["Psi_fit"] = g.fitted_breakage_fraction;
     const double psi_meas = g.breakage_fraction.value, sig = g.breakage_fraction.sigma;
     table.add(kModel, "Psi = int P_C psi (run's own psi fit) vs measured N_B/N_C, " + who, g.fitted_breakage_fraction, psi_meas,

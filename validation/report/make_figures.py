@@ -119,8 +119,10 @@ def main():
             ad = [g["adhesion"] for g in fitted_psi]
             grid = [min(ad) * (max(ad) / min(ad) * 1.2) ** (i / 50) * 0.9 for i in range(51)]
             for g in fitted_psi:
-                axes[1].plot(g["adhesion"], g["slope"], marker(g["stokes"]), mfc="none", color="k")
-                axes[2].plot(g["adhesion"], g["vc1"], marker(g["stokes"]), mfc="none", color="k")
+                axes[1].errorbar(g["adhesion"], g["slope"], yerr=g.get("slope_sigma", 0.0), fmt=marker(g["stokes"]),
+                                 mfc="none", color="k")
+                axes[2].errorbar(g["adhesion"], g["vc1"], yerr=g.get("vc1_sigma", 0.0), fmt=marker(g["stokes"]),
+                                 mfc="none", color="k")
             grid_slope = [a for a in grid if a < paper["slope_reference"]]
             axes[1].plot(grid_slope, law_slope(paper, grid_slope), "--", color="grey", label="paper: -2.1 ln(Ad/13)")
             axes[2].plot(grid, [paper["onset_prefactor"] * a * a for a in grid], "--", color="grey",
