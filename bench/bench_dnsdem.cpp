@@ -10,6 +10,8 @@
 // (neighbour lists, near-pair detection, collision sub-steps dt_C); "coupling" = packing the grid
 // fields and spreading the back-reaction; "statistics" = Q, triggers, agglomerates, flow
 // statistics; "output" = one checkpoint plus all run-folder files, per checkpoint interval (1).
+#include <sys/resource.h>
+
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -23,6 +25,11 @@
 using namespace agglo;
 
 namespace {
+double cpu_seconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -58,7 +65,11 @@ int main(int argc, char** argv) {
   std::cout << "start-up (flow field + seeding) " << seconds_since(t_start) << " s; grid " << c.grid << "^3, "
             << c.particles << " particles, " << c.threads << " threads, " << steps << " fluid steps from "
             << (c.flow_field.empty() ? "a random field" : c.flow_field) << "\n";
+  const double cpu0 = cpu_seconds();
+  const auto w0 = std::chrono::steady_clock::now();
   while (!run->finished()) run->step();
+  const double cpu_stepping = cpu_seconds() - cpu0;
+  const double wall_stepping = seconds_since(w0);
   const dem::DnsDemTiming t = run->timing();
   const double simulated = run->time();
 
@@ -116,6 +127,8 @@ int main(int argc, char** argv) {
   std::cout << "  statistics          " << t.statistics * per_unit << "\n";
   std::cout << "  output              " << output * per_unit << "  (one checkpoint + files per T0 = 1)\n";
   std::cout << "  total               " << total * per_unit << "\n";
+  std::cout << "  CPU seconds of all threads per unit time " << cpu_stepping * per_unit << " (wall " << wall_stepping * per_unit
+            << "; CPU/wall = " << cpu_stepping / wall_stepping << ": below the thread count on a shared machine)\n";
   std::cout << "projected t = 0..40: " << total * per_unit * 40.0 / 60.0 << " min (target < 60 min); events so far: N_C "
             << run->dem().events().counters().collisions << ", bonds " << run->dem().contact_count() << "\n";
   if (sink == 12345.678) std::cout << "";  // keep the transport loop
