@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -229,4 +230,10 @@ INSTANTIATE_TEST_SUITE_P(
         BadOption{{"--scheme", "euler"}, "--scheme"}, BadOption{{"--kernel-scale", "2"}, "--kernel-scale"},
         BadOption{{"--kernel", "constant", "--kernel-ratio", "3"}, "--kernel-ratio"},
         BadOption{{"--breakage", "none", "--breakage-fraction", "0.1"}, "--breakage-fraction"}, BadOption{{"--units", "imperial"}, "--units"},
-        BadOption{{"--no-such-option", "1"}, "no-such-option"}, BadOption{{"--config", "/no/such/file.ini"}, "--config"}));
+        BadOption{{"--no-such-option", "1"}, "no-such-option"}, BadOption{{"--config", "/no/such/file.ini"}, "--config"}),
+    [](const ::testing::TestParamInfo<BadOption>& info) {  // readable test names: index + the options
+      std::string name = std::to_string(info.index);
+      for (const auto& a : info.param.args)
+        for (char c : a) name += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+      return name;
+    });
