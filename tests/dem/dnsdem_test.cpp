@@ -220,3 +220,19 @@ TEST(DnsDemRun, RestartIsBitIdentical) {
   EXPECT_EQ(tail->mean_pressure_impulse(), straight->mean_pressure_impulse());
   std::filesystem::remove_all(dir);
 }
+
+TEST(DnsDemRun, BlownUpContactStopsWithADiagnosticNamingParticlesAndTime) {
+  DnsDemConfig c = tiny(400);
+  c.max_overlap = 1e-9;  // any real contact exceeds this "sane bound"
+  auto run = DnsDemRun::start(c);
+  ASSERT_GT(make_doublets(*run, 5, 0.0), 0u);
+  try {
+    run->step();
+    FAIL() << "the run went on";
+  } catch (const dem::DnsDemFailure& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("particles 0 and 1"), std::string::npos) << m;
+    EXPECT_NE(m.find("t = "), std::string::npos) << m;
+    EXPECT_NE(m.find("--max-overlap"), std::string::npos) << m;
+  }
+}
