@@ -29,6 +29,7 @@
 
 #include "dem/dnsdem.hpp"
 #include "flow/field_io.hpp"
+#include "flow/hdf5_handle.hpp"
 
 namespace agglo::dem {
 
@@ -36,38 +37,10 @@ namespace {
 constexpr const char* kFormat = "agglo-dnsdem-checkpoint";
 constexpr std::int64_t kVersion = 1;
 
-struct Handle {
-  hid_t id = -1;
-  herr_t (*close)(hid_t) = nullptr;
-  Handle(hid_t i, herr_t (*c)(hid_t)) : id(i), close(c) {}
-  Handle(const Handle&) = delete;
-  Handle& operator=(const Handle&) = delete;
-  ~Handle() {
-    if (id >= 0 && close != nullptr) close(id);
-  }
-  operator hid_t() const { return id; }
-};
-
-hid_t checked(hid_t id, const std::string& what) {
-  if (id < 0) throw std::runtime_error("checkpoint HDF5: " + what + " failed");
-  return id;
-}
-void check(herr_t status, const std::string& what) {
-  if (status < 0) throw std::runtime_error("checkpoint HDF5: " + what + " failed");
-}
-
-class QuietErrors {
- public:
-  QuietErrors() {
-    H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  }
-  ~QuietErrors() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
-
- private:
-  H5E_auto2_t func_ = nullptr;
-  void* data_ = nullptr;
-};
+using flow::hdf5::Handle;
+using flow::hdf5::check;
+using flow::hdf5::checked;
+using flow::hdf5::QuietErrors;
 
 template <class T>
 hid_t native_type();

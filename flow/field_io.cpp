@@ -1,4 +1,5 @@
 #include "flow/field_io.hpp"
+#include "flow/hdf5_handle.hpp"
 
 #include <hdf5.h>
 #include <unistd.h>
@@ -16,38 +17,10 @@ namespace {
 constexpr const char* kFormat = "agglo-flow-state";
 constexpr int kVersion = 1;
 
-struct Handle {
-  hid_t id = -1;
-  herr_t (*close)(hid_t) = nullptr;
-  Handle(hid_t i, herr_t (*c)(hid_t)) : id(i), close(c) {}
-  Handle(const Handle&) = delete;
-  Handle& operator=(const Handle&) = delete;
-  ~Handle() {
-    if (id >= 0 && close != nullptr) close(id);
-  }
-  operator hid_t() const { return id; }
-};
-
-void check(herr_t status, const std::string& what) {
-  if (status < 0) throw std::runtime_error("HDF5: " + what + " failed");
-}
-hid_t checked(hid_t id, const std::string& what) {
-  if (id < 0) throw std::runtime_error("HDF5: " + what + " failed");
-  return id;
-}
-
-class QuietErrors {  // HDF5 prints its own error stack by default; we report ours instead
- public:
-  QuietErrors() {
-    H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  }
-  ~QuietErrors() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
-
- private:
-  H5E_auto2_t func_ = nullptr;
-  void* data_ = nullptr;
-};
+using hdf5::Handle;
+using hdf5::check;
+using hdf5::checked;
+using hdf5::QuietErrors;
 
 void attr_double(hid_t obj, const char* name, double v) {
   Handle space(checked(H5Screate(H5S_SCALAR), "H5Screate"), H5Sclose);
