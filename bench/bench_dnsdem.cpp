@@ -21,6 +21,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 #include <string>
 
 #include "dem/dnsdem.hpp"
@@ -50,6 +51,7 @@ int main(int argc, char** argv) {
   c.threads = 2;
   int steps = 10;
   std::string restart;
+  std::optional<double> dt_bonded;
   for (int a = 1; a + 1 < argc; a += 2) {
     const std::string k = argv[a], v = argv[a + 1];
     if (k == "--grid") c.grid = std::stoi(v);
@@ -60,6 +62,7 @@ int main(int argc, char** argv) {
     else if (k == "--spin-up") c.spin_up = std::stod(v);
     else if (k == "--fluid-sampling") c.fluid_sampling = v;
     else if (k == "--restart") restart = v;
+    else if (k == "--dt-bonded") dt_bonded = std::stod(v);
     else {
       std::cerr << "unknown option " << k << "\n";
       return 2;
@@ -71,6 +74,7 @@ int main(int argc, char** argv) {
   std::unique_ptr<dem::DnsDemRun> run;
   if (restart.empty()) {
     c.t_end = steps * c.dt_fluid;
+    if (dt_bonded) c.dt_bonded = *dt_bonded;
     run = dem::DnsDemRun::start(c, [](const std::string& s) { std::cerr << s << "\n"; });
   } else {
     // A later state of a real run (its bonds and agglomerates), stepped without touching its folder.
@@ -80,22 +84,26 @@ int main(int argc, char** argv) {
                                                          ? checkpoint / "checkpoint"
                                                          : checkpoint);
     }
-    run = dem::DnsDemRun::restore(checkpoint, std::nullopt, c.threads, [](const std::string& s) { std::cerr << s << "\n"; });
+    run = dem::DnsDemRun::restore(checkpoint, dem::DnsDemRun::RestartChanges{std::nullopt, c.threads, dt_bonded, std::nullopt},
+                                  [](const std::string& s) { std::cerr << s << "\n"; });
     run->mutable_config().t_end = run->time() + steps * run->config().dt_fluid;
     c = run->config();
   }
   std::cout << "start-up " << seconds_since(t_start) << " s; grid " << c.grid << "^3, " << run->dem().size()
-            << " particles, " << c.threads << " threads, fluid sampling " << c.fluid_sampling << ", " << steps
+            << " particles, " << c.threads << " threads, fluid sampling " << c.fluid_sampling << ", dt_bonded "
+            << c.dt_bonded << ", " << steps
             << " fluid steps from "
             << (restart.empty() ? (c.flow_field.empty() ? std::string("a random field") : c.flow_field)
                                 : "t = " + std::to_string(run->time()) + " of " + restart)
             << " (bonds " << run->dem().contact_count() << ")\n";
   const dem::DnsDemTiming before = run->timing();
+  const auto work_before = run->dem().advance_timing();
   const double t_before = run->time();
   const double cpu0 = cpu_seconds();
   const auto w0 = std::chrono::steady_clock::now();
   while (!run->finished()) run->step();
   const double cpu_stepping = cpu_seconds() - cpu0;
+  const auto work = run->dem().advance_timing();
   const double wall_stepping = seconds_since(w0);
   dem::DnsDemTiming t = run->timing();
   t.flow -= before.flow;
@@ -141,6 +149,13 @@ int main(int argc, char** argv) {
   std::cout << "  total               " << total * per_unit << "\n";
   std::cout << "  CPU seconds of all threads per unit time " << cpu_stepping * per_unit << " (wall " << wall_stepping * per_unit
             << "; CPU/wall = " << cpu_stepping / wall_stepping << ": below the thread count on a shared machine)\n";
+  const double particle_steps = simulated / c.dt_particle;
+  const double cluster_members = static_cast<double>(work.cluster_particle_steps - work_before.cluster_particle_steps);
+  const double settled_members = static_cast<double>(work.settled_particle_steps - work_before.settled_particle_steps);
+  std::cout << "  cluster members per particle step " << cluster_members / particle_steps << ", of them settled (dt_B) "
+            << settled_members / particle_steps << "; settled clusters redone with dt_C "
+            << (work.settled_redone - work_before.settled_redone) / particle_steps << " per step; contacts "
+            << (cluster_members > 0.0 ? 1e9 * contacts / cluster_members : 0.0) << " ns wall per member and dt_P\n";
   std::cout << "projected t = 0..40: " << total * per_unit * 40.0 / 60.0 << " min (target < 60 min); events so far: N_C "
             << run->dem().events().counters().collisions << ", bonds " << run->dem().contact_count() << "\n";
   return 0;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <numbers>
 #include <sstream>
@@ -100,16 +101,34 @@ PairEvent PairInteraction::evaluate(const BodyKinematics& i, const BodyKinematic
     return PairEvent::none;
   }
 
-  // The scales depend on the pair's radii and the material only; a run evaluates the same few pairs
-  // of radii millions of times per unit time, and jkr_scales takes a cube root. One entry per thread.
-  thread_local JkrScales cached_jkr;
-  thread_local bool cached_jkr_valid = false;
-  if (!cached_jkr_valid || cached_jkr.reduced_radius != reduced || cached_jkr.effective_young != effective_young_ ||
-      cached_jkr.surface_energy != parameters_.surface_energy) {
-    cached_jkr = jkr_scales(reduced, effective_young_, parameters_.surface_energy);
-    cached_jkr_valid = true;
+  // The scales depend on the pair's radii, masses and the material only; a run evaluates the same
+  // few pairs millions of times per unit time, and jkr_scales takes a cube root. One entry per thread.
+  // With â = s² the damping coefficients are a constant times a power of s:
+  //   η_N = α √(2m* k_N) = α √(2m* (4/3) E a0) s,   η_R = α √(2m* k_R R) = α √(8 m* F_C R) s^{3/2}
+  // (normal_damping_coefficient and rolling_damping_coefficient with k_N = (4/3)E a0 s², k_R = 4F_C s³).
+  struct CachedPair {
+    bool valid = false;
+    double reduced = 0.0, mass = 0.0, young = 0.0, surface_energy = 0.0, alpha = 0.0;
+    JkrScales jkr;
+    double normal_damping_per_root = 0.0;
+    double rolling_damping_per_root = 0.0;
+  };
+  thread_local CachedPair cached;
+  const double mass = effective_mass(i.mass, j.mass);
+  if (!cached.valid || cached.reduced != reduced || cached.mass != mass || cached.young != effective_young_ ||
+      cached.surface_energy != parameters_.surface_energy || cached.alpha != alpha_) {
+    cached.jkr = jkr_scales(reduced, effective_young_, parameters_.surface_energy);
+    cached.reduced = reduced;
+    cached.mass = mass;
+    cached.young = effective_young_;
+    cached.surface_energy = parameters_.surface_energy;
+    cached.alpha = alpha_;
+    cached.normal_damping_per_root =
+        alpha_ * std::sqrt(2.0 * mass * (4.0 / 3.0) * effective_young_ * cached.jkr.equilibrium_radius);
+    cached.rolling_damping_per_root = alpha_ * std::sqrt(8.0 * mass * cached.jkr.pull_off_force * reduced);
+    cached.valid = true;
   }
-  const JkrScales& jkr = cached_jkr;
+  const JkrScales& jkr = cached.jkr;
   PairEvent event = PairEvent::none;
   if (!history.in_contact) {
     history = ContactHistory{};
@@ -133,12 +152,14 @@ PairEvent PairInteraction::evaluate(const BodyKinematics& i, const BodyKinematic
   }
   history.max_overlap = std::max(history.max_overlap, overlap);
 
-  const double mass = effective_mass(i.mass, j.mass);
-  const NormalElasticState elastic = jkr_elastic_state(jkr, overlap);
+  const NormalElasticState elastic = jkr_elastic_state(jkr, overlap, history.radius_ratio);
+  history.radius_ratio = elastic.radius_ratio;
   const double a = elastic.contact_radius;
+  const double root = elastic.radius_ratio_root;
 
   // Normal force (eq:dem_a), positive = repulsive; the damping resists the normal relative motion.
-  const double eta_n = normal_damping_coefficient(alpha_, mass, elastic.stiffness);
+  const double eta_n = jkr.adhesive() ? cached.normal_damping_per_root * root
+                                      : normal_damping_coefficient(alpha_, mass, elastic.stiffness);
   const double normal_force = elastic.force - eta_n * gap_rate;
   Vec3 force_on_i = -normal_force * n;
 
@@ -175,12 +196,11 @@ PairEvent PairInteraction::evaluate(const BodyKinematics& i, const BodyKinematic
   torque_j -= twist_torque * n;
 
   // Rolling (eq:dem_d, eqcrit_c): a couple about the axis n × ζ_R.
-  const double k_r = rolling_stiffness(jkr.pull_off_force, elastic.radius_ratio);
-  const double eta_r = rolling_damping_coefficient(alpha_, mass, k_r, reduced);
+  const double k_r = 4.0 * jkr.pull_off_force * root * root * root;  // rolling_stiffness, â^{3/2} = s³
+  const double eta_r = cached.rolling_damping_per_root * root * std::sqrt(root);
   SliderOutcome roll;
-  const Vec3 rolling_resistance = vector_spring_dashpot_slider(
-      history.rolling_spring, rolling_velocity, dt, k_r, eta_r,
-      rolling_limit(jkr.pull_off_force, elastic.radius_ratio, parameters_.critical_rolling_angle, reduced), roll);
+  const Vec3 rolling_resistance = vector_spring_dashpot_slider(history.rolling_spring, rolling_velocity, dt, k_r, eta_r,
+                                                               k_r * parameters_.critical_rolling_angle * reduced, roll);
   history.rolling = roll.slipping;
   const Vec3 rolling_torque = rolling_resistance.cross(n);
   torque_i += rolling_torque;
@@ -209,6 +229,31 @@ double PairInteraction::recommended_collision_time_step(double ri, double rj, do
   if (!std::isfinite(shortest))
     reject("maximum impact speed", max_impact_speed, "must be > 0 for a non-adhesive contact (nothing else sets the contact time)");
   return shortest / steps_per_contact;
+}
+
+double PairInteraction::recommended_bonded_time_step(double ri, double rj, double mi, double mj, double inertia_i,
+                                                     double inertia_j, double steps_per_period) const {
+  require_positive("mass of body i", mi);
+  require_positive("mass of body j", mj);
+  require_positive("moment of inertia of body i", inertia_i);
+  require_positive("moment of inertia of body j", inertia_j);
+  require_positive("steps per period", steps_per_period);
+  const PairScales s = scales(ri, rj);
+  const JkrScales jkr = jkr_scales(s.reduced_radius, effective_young_, parameters_.surface_energy);
+  if (!jkr.adhesive()) return std::numeric_limits<double>::infinity();
+  const double a0 = jkr.equilibrium_radius;
+  const double sliding_stiffness = tangential_stiffness(effective_shear_, a0);
+  const double inverse_sliding_mass = 1.0 / mi + 1.0 / mj + ri * ri / inertia_i + rj * rj / inertia_j;
+  const double inverse_relative_inertia = 1.0 / inertia_i + 1.0 / inertia_j;
+  // ω² = stiffness × inverse inertia of each mode.
+  const double omega_squared[] = {
+      jkr_equilibrium_stiffness(jkr) / effective_mass(mi, mj),
+      sliding_stiffness * inverse_sliding_mass,
+      0.5 * sliding_stiffness * a0 * a0 * inverse_relative_inertia,
+      rolling_stiffness(jkr.pull_off_force, 1.0) * s.reduced_radius * inverse_relative_inertia,
+  };
+  const double fastest = *std::max_element(std::begin(omega_squared), std::end(omega_squared));
+  return 2.0 * std::numbers::pi / std::sqrt(fastest) / steps_per_period;
 }
 
 void PairInteraction::check_collision_time_step(double dt, double ri, double rj, double mi, double mj,

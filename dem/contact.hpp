@@ -68,6 +68,8 @@ struct ContactHistory {
   double max_overlap = 0.0;              // largest δ during the current contact
   double overlap = 0.0;                  // δ = h_min − h at the last call (also out of contact)
   double gap = 0.0;                      // h at the last call
+  double radius_ratio = 0.0;             // JKR â = a/a0 at the last call in contact (start of the next
+                                         // inverse of eq:delta_a; 0 = none)
   Vec3 sliding_spring = Vec3::Zero();    // ∫ v_S dt (tangential displacement, eq:dem_b)
   Vec3 rolling_spring = Vec3::Zero();    // ∫ v_L dt (rolling displacement, eq:dem_d)
   double twisting_spring = 0.0;          // ∫ Ω_T·n dt (twist angle, eq:dem_c)
@@ -129,6 +131,15 @@ class PairInteraction {
   // dem/jkr.hpp), divided by steps_per_contact.
   double recommended_collision_time_step(double ri, double rj, double mi, double mj, double max_impact_speed,
                                          double steps_per_contact = 50.0) const;
+
+  // Largest step that resolves every vibration mode of a bonded pair at rest (â = 1) with
+  // steps_per_period steps: normal (JKR stiffness at the zero-force overlap, mass m*), sliding
+  // (k_T = 8 G_ij a0; the contact point moves with 1/m_t = 1/m_i + 1/m_j + r_i²/I_i + r_j²/I_j),
+  // twisting (k_T a0²/2, 1/I_t = 1/I_i + 1/I_j) and rolling (k_R R with k_R = 4F_C, same I_t).
+  // With 30 steps per period velocity Verlet's frequency error is (2π/30)²/24 = 0.2 %. Infinite for
+  // γ = 0 (no bonds).
+  double recommended_bonded_time_step(double ri, double rj, double mi, double mj, double inertia_i, double inertia_j,
+                                      double steps_per_period = 30.0) const;
 
   // Start-up check: throws std::invalid_argument (naming "collision time step") if dt cannot
   // resolve the contact of these bodies at max_impact_speed.

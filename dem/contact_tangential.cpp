@@ -6,21 +6,23 @@
 namespace agglo::dem {
 
 Vec3 rotate_spring_into_plane(const Vec3& spring, const Vec3& normal) {
-  const double length = spring.norm();
-  if (length == 0.0) return spring;
+  const double length_squared = spring.squaredNorm();
+  if (length_squared == 0.0) return spring;
   const Vec3 projected = spring - spring.dot(normal) * normal;
-  const double projected_length = projected.norm();
-  if (projected_length <= 1e-12 * length) return Vec3::Zero();  // spring along n: no tangential meaning left
-  return projected * (length / projected_length);
+  const double projected_squared = projected.squaredNorm();
+  if (projected_squared <= 1e-24 * length_squared) return Vec3::Zero();  // spring along n: no tangential meaning left
+  return projected * std::sqrt(length_squared / projected_squared);
 }
 
 Vec3 vector_spring_dashpot_slider(Vec3& spring, const Vec3& rate, double dt, double stiffness, double damping,
                                   double limit, SliderOutcome& outcome) {
   spring += rate * dt;
   Vec3 resistance = -(stiffness * spring + damping * rate);
-  const double magnitude = resistance.norm();
-  outcome.slipping = magnitude > limit;
+  // Compared squared: a bonded contact sticks at almost every call and needs no square root.
+  const double magnitude_squared = resistance.squaredNorm();
+  outcome.slipping = magnitude_squared > limit * limit;
   if (outcome.slipping) {
+    const double magnitude = std::sqrt(magnitude_squared);
     resistance *= (magnitude > 0.0 ? limit / magnitude : 0.0);
     spring = stiffness > 0.0 ? Vec3(-(resistance + damping * rate) / stiffness) : Vec3(Vec3::Zero());
   }

@@ -104,6 +104,16 @@ void DnsDemConfig::validate() const {
     a << "--dt-particle = " << dt_particle << " must be an integer multiple of it";
     reject("dt-collision", dt_collision, a.str());
   }
+  if (dt_bonded != 0.0) {
+    if (!(dt_bonded >= dt_collision) || integer_ratio(dt_bonded, dt_collision) < 1 ||
+        integer_ratio(dt_particle, dt_bonded) < 1) {
+      std::ostringstream a;
+      a << "must be 0 (off: --dt-collision everywhere) or an integer multiple of --dt-collision = " << dt_collision
+        << " that divides --dt-particle = " << dt_particle;
+      reject("dt-bonded", dt_bonded, a.str());
+    }
+  }
+  require_non_negative("bond-settle-time", bond_settle_time);
   require_positive("tau-c", tau_c);
   require_non_negative("collision-window", collision_window);
   require_positive("max-impact-speed", max_impact_speed);
@@ -180,6 +190,8 @@ nlohmann::json DnsDemConfig::to_json() const {
           {"dt_fluid", dt_fluid},
           {"dt_particle", dt_particle},
           {"dt_collision", dt_collision},
+          {"dt_bonded", dt_bonded},
+          {"bond_settle_time", bond_settle_time},
           {"tau_c", tau_c},
           {"collision_window", collision_window},
           {"max_impact_speed", max_impact_speed},
@@ -238,6 +250,9 @@ DnsDemConfig DnsDemConfig::from_json(const nlohmann::json& j) {
   c.dt_fluid = j.at("dt_fluid").get<double>();
   c.dt_particle = j.at("dt_particle").get<double>();
   c.dt_collision = j.at("dt_collision").get<double>();
+  // Checkpoints written before settled clusters existed used dt_C everywhere.
+  c.dt_bonded = j.value("dt_bonded", 0.0);
+  c.bond_settle_time = j.value("bond_settle_time", 0.01);
   c.tau_c = j.at("tau_c").get<double>();
   c.collision_window = j.at("collision_window").get<double>();
   c.max_impact_speed = j.at("max_impact_speed").get<double>();
@@ -280,6 +295,16 @@ void check_startup(const DnsDemConfig& c, const PairInteraction& pair) {
       << pair.recommended_collision_time_step(c.radius, c.radius, mass, mass, c.max_impact_speed, c.steps_per_contact);
     reject("dt-collision", c.dt_collision, a.str());
   }
+  if (c.dt_bonded != 0.0) {
+    const double inertia = sphere_moment_of_inertia(c.radius, c.density);
+    const double largest = pair.recommended_bonded_time_step(c.radius, c.radius, mass, mass, inertia, inertia);
+    if (c.dt_bonded > largest * (1.0 + 1e-12)) {
+      std::ostringstream a;
+      a << "does not resolve the vibration of a bonded pair (30 steps per period of its fastest mode need dt <= "
+        << largest << "); use a multiple of --dt-collision below that, or 0";
+      reject("dt-bonded", c.dt_bonded, a.str());
+    }
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -321,7 +346,8 @@ void DnsDemRun::build(const Log& log) {
   log_ = log;
   SystemParameters sp;
   sp.box_length = flow::SpectralGrid::length();
-  sp.time_steps = TimeSteps{config_.dt_particle, config_.dt_collision};
+  sp.time_steps = TimeSteps{config_.dt_particle, config_.dt_collision, config_.dt_bonded};
+  sp.bond_settle_time = config_.bond_settle_time;
   sp.fluid = FluidProperties{config_.viscosity, 1.0};
   sp.fluid_forces = config_.fluid_forces;
   sp.volume_fraction_sampling_factor = config_.volume_fraction_sampling;
@@ -837,6 +863,8 @@ nlohmann::json DnsDemRun::summary() const {
   j["time_steps"] = {{"fluid", config_.dt_fluid},
                      {"particle", config_.dt_particle},
                      {"collision", config_.dt_collision},
+                     {"bonded", config_.dt_bonded},
+                     {"bond_settle_time", config_.bond_settle_time},
                      {"tau_C", config_.tau_c}};
   j["windows"] = {{"pdf", {config_.pdf_window.begin, config_.pdf_window.end}},
                   {"size", {config_.size_window.begin, config_.size_window.end}}};

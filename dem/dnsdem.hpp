@@ -84,6 +84,9 @@ struct DnsDemConfig {
   double dt_fluid = 0.005;
   double dt_particle = 2.5e-4;
   double dt_collision = 6.25e-6;
+  // dt_B of settled agglomerates (dem/integrator.hpp; not in the paper): 0 = dt_C everywhere.
+  double dt_bonded = 0.0;
+  double bond_settle_time = 0.01;         // a contact is settled this long after it formed
   double tau_c = 0.005;
   double collision_window = 0.005;
   double max_impact_speed = 1.0;          // for the dt_C resolution check
@@ -169,6 +172,16 @@ class DnsDemRun {
   // Continues from a checkpoint file; t_end (if given) replaces the stored one, threads likewise.
   static std::unique_ptr<DnsDemRun> restore(const std::filesystem::path& checkpoint, std::optional<double> t_end,
                                             std::optional<int> threads, const Log& log = {});
+  // What a restart may change. t_end and threads leave the continuation bit-identical; dt_bonded and
+  // bond_settle_time switch settled clusters on or off from here on (validated as for a new run).
+  struct RestartChanges {
+    std::optional<double> t_end;
+    std::optional<int> threads;
+    std::optional<double> dt_bonded;
+    std::optional<double> bond_settle_time;
+  };
+  static std::unique_ptr<DnsDemRun> restore(const std::filesystem::path& checkpoint, const RestartChanges& changes,
+                                            const Log& log = {});
 
   // One fluid step (see the header comment). Throws DnsDemFailure.
   void step();

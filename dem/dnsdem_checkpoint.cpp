@@ -9,6 +9,7 @@
 //                fluid_impulse [N][3]; radius, density, mass, inertia, volume_fraction,
 //                last_hit_time [N]
 //   /dem/contacts   i, j, and every ContactHistory field, one entry per pair with a history
+//                (radius_ratio may be absent in older files: read as 0)
 //   /events      counters (attributes); collisions/*, breakages/* (every field of the logs);
 //                undecided_key/event, open_key/event
 //   /statistics  counts [R][7], agglomerates [R][3], flow [R][9], singlet sums, size window sums
@@ -92,6 +93,7 @@ std::vector<T> read_vector(hid_t g, const char* name, std::size_t columns = 1) {
   if (count > 0) check(H5Dread(d, native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), name);
   return v;
 }
+bool has_link(hid_t g, const char* name) { return H5Lexists(g, name, H5P_DEFAULT) > 0; }
 std::vector<Vec3> read_vec3(hid_t g, const char* name) {
   const auto flat = read_vector<double>(g, name, 3);
   std::vector<Vec3> v(flat.size() / 3);
@@ -173,6 +175,7 @@ void write_dem(hid_t file, const SystemState& s) {
   write_vector(c, "max_overlap", column<double>(n, [&](std::size_t q) { return k[q].history.max_overlap; }));
   write_vector(c, "overlap", column<double>(n, [&](std::size_t q) { return k[q].history.overlap; }));
   write_vector(c, "gap", column<double>(n, [&](std::size_t q) { return k[q].history.gap; }));
+  write_vector(c, "radius_ratio", column<double>(n, [&](std::size_t q) { return k[q].history.radius_ratio; }));
   write_vec3(c, "sliding_spring", column<Vec3>(n, [&](std::size_t q) { return k[q].history.sliding_spring; }));
   write_vec3(c, "rolling_spring", column<Vec3>(n, [&](std::size_t q) { return k[q].history.rolling_spring; }));
   write_vector(c, "twisting_spring", column<double>(n, [&](std::size_t q) { return k[q].history.twisting_spring; }));
@@ -214,6 +217,9 @@ SystemState read_dem(hid_t file) {
   const auto max_overlap = read_vector<double>(c, "max_overlap");
   const auto overlap = read_vector<double>(c, "overlap");
   const auto gap = read_vector<double>(c, "gap");
+  // Absent in checkpoints written before the JKR inverse was warm-started: 0 = no start value.
+  const auto radius_ratio =
+      has_link(c, "radius_ratio") ? read_vector<double>(c, "radius_ratio") : std::vector<double>(i.size(), 0.0);
   const auto sliding_spring = read_vec3(c, "sliding_spring");
   const auto rolling_spring = read_vec3(c, "rolling_spring");
   const auto twisting_spring = read_vector<double>(c, "twisting_spring");
@@ -222,7 +228,7 @@ SystemState read_dem(hid_t file) {
   const auto twisting = read_vector<std::uint8_t>(c, "twisting");
   const std::size_t n = i.size();
   for (const std::size_t size : {j.size(), in_contact.size(), formed_at.size(), vn.size(), max_overlap.size(),
-                                 overlap.size(), gap.size(), sliding_spring.size(), rolling_spring.size(),
+                                 overlap.size(), gap.size(), radius_ratio.size(), sliding_spring.size(), rolling_spring.size(),
                                  twisting_spring.size(), sliding.size(), rolling.size(), twisting.size()}) {
     if (size != n) throw std::runtime_error("checkpoint: the contact arrays have different lengths");
   }
@@ -237,6 +243,7 @@ SystemState read_dem(hid_t file) {
     r.history.max_overlap = max_overlap[q];
     r.history.overlap = overlap[q];
     r.history.gap = gap[q];
+    r.history.radius_ratio = radius_ratio[q];
     r.history.sliding_spring = sliding_spring[q];
     r.history.rolling_spring = rolling_spring[q];
     r.history.twisting_spring = twisting_spring[q];
@@ -519,6 +526,12 @@ std::string DnsDemRun::stored_record(const std::filesystem::path& checkpoint) {
 
 std::unique_ptr<DnsDemRun> DnsDemRun::restore(const std::filesystem::path& checkpoint, std::optional<double> t_end,
                                               std::optional<int> threads, const Log& log) {
+  return restore(checkpoint, RestartChanges{t_end, threads, std::nullopt, std::nullopt}, log);
+}
+
+std::unique_ptr<DnsDemRun> DnsDemRun::restore(const std::filesystem::path& checkpoint, const RestartChanges& changes,
+                                              const Log& log) {
+  const auto& [t_end, threads, dt_bonded, bond_settle_time] = changes;
   std::unique_ptr<DnsDemRun> run(new DnsDemRun());
   {
     QuietErrors quiet;
@@ -538,6 +551,8 @@ std::unique_ptr<DnsDemRun> DnsDemRun::restore(const std::filesystem::path& check
                                 timing.size() > 5 ? timing[5] : 0.0};
     if (t_end) run->config_.t_end = *t_end;
     if (threads) run->config_.threads = *threads;
+    if (dt_bonded) run->config_.dt_bonded = *dt_bonded;
+    if (bond_settle_time) run->config_.bond_settle_time = *bond_settle_time;
     run->config_.validate();
     const SystemState state = [&] {
       SystemState s = read_dem(file);

@@ -26,9 +26,24 @@ void TimeSteps::validate() const {
       << " must be an integer multiple of it (ratio " << ratio << ")";
     throw std::invalid_argument(m.str());
   }
+  if (bonded != 0.0) {
+    const double fine = bonded / collision;
+    const double coarse = particle / bonded;
+    if (!(bonded >= collision) || !(bonded <= particle) || std::abs(fine - std::round(fine)) > 1e-9 * fine ||
+        std::abs(coarse - std::round(coarse)) > 1e-9 * coarse) {
+      std::ostringstream m;
+      m << "bonded time step = " << bonded << " is not allowed: must be 0 (= the collision time step) or an integer "
+        << "multiple of the collision time step " << collision << " that divides the particle time step " << particle;
+      throw std::invalid_argument(m.str());
+    }
+  }
 }
 
 int TimeSteps::substeps() const { return static_cast<int>(std::lround(particle / collision)); }
+
+int TimeSteps::bonded_substeps() const {
+  return bonded == 0.0 ? substeps() : static_cast<int>(std::lround(particle / bonded));
+}
 
 FluidForceTerms second_half_kick(const FluidForceModel& model, FluidForceInput& input, const Vec3& contact_force,
                                  const Vec3& contact_torque, double mass, double inertia, double dt, Vec3& v,

@@ -28,6 +28,15 @@
 // get their fluid force laws evaluated at the particle time step only (at the start and predicted
 // end positions, coefficients interpolated over the sub-steps, drag implicit at every sub-step);
 // the contact forces are evaluated at every dt_C.
+//
+// Settled clusters (optional, TimeSteps::bonded > dt_C; not in the paper): a cluster whose near
+// pairs are all contacts older than the settle time, none of whose members was hit within it, and
+// that no outside particle approaches, is an agglomerate at rest in its bonds. dt_C resolves an
+// impact (the Hertz duration); such a cluster has no impact to resolve, only its bonded vibration
+// modes, so it is integrated with dt_B = dt_P / n_B chosen to resolve the fastest of them
+// (PairInteraction::recommended_bonded_time_step). If anything happens in that step (a contact forms
+// or breaks, a non-contact pair comes within interaction range) the step is discarded and redone
+// with dt_C, so every event is resolved exactly as in the paper's scheme.
 #include <string>
 
 #include "dem/fluid_force.hpp"
@@ -38,9 +47,13 @@ namespace agglo::dem {
 struct TimeSteps {
   double particle = 2.5e-4;     // dt_P
   double collision = 6.25e-6;   // dt_C; dt_P / dt_C must be an integer (within 1e-9)
-  // Throws std::invalid_argument naming "particle time step" or "collision time step".
+  // dt_B, the step of settled agglomerates (System, "settled clusters"); 0 = dt_C (the paper's scheme).
+  // dt_B / dt_C and dt_P / dt_B must be integers.
+  double bonded = 0.0;
+  // Throws std::invalid_argument naming "particle time step", "collision time step" or "bonded time step".
   void validate() const;
-  int substeps() const;  // dt_P / dt_C
+  int substeps() const;         // dt_P / dt_C
+  int bonded_substeps() const;  // dt_P / dt_B (= substeps() for bonded = 0)
 };
 
 // First half-kick: v + dt/(2m) F.
@@ -51,7 +64,8 @@ inline Vec3 half_kick(const Vec3& v, const Vec3& force, double mass, double dt) 
 inline Vec3 implicit_half_kick(const Vec3& v_half, const Vec3& explicit_force, double drag_coefficient,
                                const Vec3& drag_target, double mass, double dt) {
   const double h = 0.5 * dt / mass;
-  return (v_half + h * (explicit_force + drag_coefficient * drag_target)) / (1.0 + h * drag_coefficient);
+  const double inverse_denominator = 1.0 / (1.0 + h * drag_coefficient);  // one division, not three
+  return inverse_denominator * (v_half + h * (explicit_force + drag_coefficient * drag_target));
 }
 
 // The second half-kick of the scheme for one particle. The fluid terms depend on the velocity

@@ -83,6 +83,33 @@ double jkr_contact_radius_ratio(double delta) {
   return a;
 }
 
+namespace {
+// Newton on g(s) = 2s⁴ − (4/3)s − Δ/6^{1/3} from s = start_root; returns the root s = â^{1/2}, or 0
+// when the iteration has not converged in a few steps (then the caller takes the closed form).
+double radius_ratio_root_by_newton(double delta, double start_root) {
+  // g' = 8s³ − 4/3 vanishes at s_min = 6^{-1/3} (Δ = −1); g is convex for s > 0.
+  constexpr double s_min = 0.55032120814910446;
+  const double target = delta / kCubeRootSix;
+  double s = std::max(start_root, s_min);
+  for (int iteration = 0; iteration < 6; ++iteration) {
+    const double s3 = s * s * s;
+    const double slope = 8.0 * s3 - 4.0 / 3.0;
+    if (!(slope > 1e-3)) return 0.0;  // too close to the double root at Δ = −1
+    const double step = (2.0 * s3 * s - (4.0 / 3.0) * s - target) / slope;
+    s = std::max(s - step, s_min);
+    // The error left after this step is ≈ (g''/2g') step² = 12 s² step² / g'.
+    if (12.0 * s * s * step * step <= 1e-17 * s * slope) return s;
+  }
+  return 0.0;
+}
+}  // namespace
+
+double jkr_contact_radius_ratio_from(double delta, double start_ratio) {
+  if (!(start_ratio > 0.0) || !(delta >= -1.0)) return jkr_contact_radius_ratio(delta);
+  const double s = radius_ratio_root_by_newton(delta, std::sqrt(start_ratio));
+  return s > 0.0 ? s * s : jkr_contact_radius_ratio(delta);
+}
+
 double jkr_force_ratio(double a) { return 4.0 * (a * a * a - a * std::sqrt(a)); }
 
 NormalElasticState jkr_elastic_state(const JkrScales& s, double overlap) {
@@ -96,8 +123,25 @@ NormalElasticState jkr_elastic_state(const JkrScales& s, double overlap) {
     return state;
   }
   state.radius_ratio = jkr_contact_radius_ratio(overlap / s.critical_overlap);
+  state.radius_ratio_root = std::sqrt(state.radius_ratio);
   state.contact_radius = state.radius_ratio * s.equilibrium_radius;
   state.force = s.pull_off_force * jkr_force_ratio(state.radius_ratio);
+  state.stiffness = (4.0 / 3.0) * s.effective_young * state.contact_radius;
+  return state;
+}
+
+NormalElasticState jkr_elastic_state(const JkrScales& s, double overlap, double start_ratio) {
+  if (!s.adhesive() || !(start_ratio > 0.0)) return jkr_elastic_state(s, overlap);
+  const double delta = overlap / s.critical_overlap;
+  if (!(delta >= -1.0)) return jkr_elastic_state(s, overlap);  // throws the closed form's message
+  const double root = radius_ratio_root_by_newton(delta, std::sqrt(start_ratio));
+  if (!(root > 0.0)) return jkr_elastic_state(s, overlap);
+  NormalElasticState state;
+  const double a = root * root;
+  state.radius_ratio = a;
+  state.radius_ratio_root = root;
+  state.contact_radius = a * s.equilibrium_radius;
+  state.force = 4.0 * s.pull_off_force * (a * a * a - a * root);  // jkr_force_ratio with â^{1/2} known
   state.stiffness = (4.0 / 3.0) * s.effective_young * state.contact_radius;
   return state;
 }

@@ -50,6 +50,13 @@ double jkr_contact_radius_ratio_newton(double overlap_ratio);
 // The inverse used by the contact law: closed form + Newton polish (full precision even for
 // Δ ≫ 1 where the closed form cancels). Throws std::invalid_argument for Δ < −1.
 double jkr_contact_radius_ratio(double overlap_ratio);
+// The inverse started from a nearby ratio (the pair's value at its previous collision time step):
+// Newton's method on s = â^{1/2}, for which eq:delta_a is the polynomial
+// Δ/6^{1/3} = 2s⁴ − (4/3)s (convex for s > 0, root-free iteration). From a warm start it converges to
+// full precision in two or three steps, against a cube root and seven square roots of the closed form
+// + polish. Falls back to jkr_contact_radius_ratio for start_ratio <= 0 or when Newton has not
+// converged in a few steps (near Δ = −1, where the root is double). Throws as that for Δ < −1.
+double jkr_contact_radius_ratio_from(double overlap_ratio, double start_ratio);
 // F_NE / F_C = 4(â³ − â^{3/2}) (positive = repulsive).
 double jkr_force_ratio(double contact_radius_ratio);
 
@@ -59,8 +66,11 @@ struct NormalElasticState {
   double radius_ratio = 0.0;    // â (0 for Hertz)
   double force = 0.0;           // F_NE, positive = repulsive
   double stiffness = 0.0;       // k_N = (4/3) E a
+  double radius_ratio_root = 0.0;  // â^{1/2} (0 for Hertz)
 };
 NormalElasticState jkr_elastic_state(const JkrScales& scales, double overlap);
+// The same with the inverse started from start_ratio (jkr_contact_radius_ratio_from; 0 = no start).
+NormalElasticState jkr_elastic_state(const JkrScales& scales, double overlap, double start_ratio);
 
 // δ at â = 1 (zero elastic force): (2/3)·6^{1/3} δ_C; 0 for Hertz.
 double jkr_equilibrium_overlap(const JkrScales& scales);

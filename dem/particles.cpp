@@ -34,6 +34,12 @@ Vec3 PeriodicBox::minimum_image(const Vec3& d) const {
   return r;
 }
 
+Vec3 PeriodicBox::image_offset(const Vec3& d) const {
+  Vec3 r;
+  for (int k = 0; k < 3; ++k) r[k] = length_ * std::nearbyint(d[k] * inverse_length_);
+  return r;
+}
+
 double sphere_volume(double radius) { return 4.0 / 3.0 * std::numbers::pi * radius * radius * radius; }
 double sphere_mass(double radius, double density) { return sphere_volume(radius) * density; }
 double sphere_moment_of_inertia(double radius, double density) {

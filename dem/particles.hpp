@@ -24,6 +24,8 @@ class PeriodicBox {
   double wrap(double x) const;
   // The shortest periodic image of a separation vector: each component in [-L/2, L/2].
   Vec3 minimum_image(const Vec3& d) const;
+  // d − minimum_image(d): the whole-box multiple removed from each component.
+  Vec3 image_offset(const Vec3& d) const;
   // minimum_image(to - from).
   Vec3 separation(const Vec3& from, const Vec3& to) const { return minimum_image(to - from); }
 

@@ -50,6 +50,8 @@ void SystemParameters::validate() const {
   }
   if (!(neighbor_skin_factor > 0.0)) reject("neighbour skin factor", neighbor_skin_factor, "must be > 0");
   if (threads < 1) reject("threads", threads, "must be >= 1");
+  if (!(bond_settle_time >= 0.0) || !std::isfinite(bond_settle_time))
+    reject("bond settle time", bond_settle_time, "must be a finite number >= 0");
   if (std::abs(contact.fluid_viscosity - fluid.dynamic_viscosity()) > 1e-12 * fluid.dynamic_viscosity()) {
     std::ostringstream m;
     m << "contact fluid viscosity = " << contact.fluid_viscosity
@@ -62,7 +64,7 @@ void SystemParameters::validate() const {
 bool same_history(const ContactHistory& a, const ContactHistory& b) {
   return a.in_contact == b.in_contact && a.formed_at == b.formed_at &&
          a.impact_normal_velocity == b.impact_normal_velocity && a.max_overlap == b.max_overlap &&
-         a.overlap == b.overlap && a.gap == b.gap && a.sliding_spring == b.sliding_spring &&
+         a.overlap == b.overlap && a.gap == b.gap && a.radius_ratio == b.radius_ratio && a.sliding_spring == b.sliding_spring &&
          a.rolling_spring == b.rolling_spring && a.twisting_spring == b.twisting_spring && a.sliding == b.sliding &&
          a.rolling == b.rolling && a.twisting == b.twisting;
 }
@@ -293,18 +295,21 @@ struct System::ClusterResult {
 struct System::ClusterScratch {
   std::vector<std::size_t> pa, pb, start, incident, fill;
   std::vector<double> radius_sum, reach_gap, formed_before;
-  std::vector<FluidForceTerms> terms_start, terms_end;
-  std::vector<Vec3> v_half, omega_half, pair_vector;
+  std::vector<FluidForceTerms> terms;
+  std::vector<Vec3> v_half, omega_half, pair_vector, pair_image;
   std::vector<PairForces> pair_force;
   std::vector<PairEvent> pair_event;
   std::vector<char> was_in_contact;
 };
 
-void System::integrate_cluster(const std::vector<std::uint32_t>& members, const std::vector<std::size_t>& pairs,
-                               ClusterResult& out, ThreadPool* pool) const {
+bool System::integrate_cluster(const std::vector<std::uint32_t>& members, const std::vector<std::size_t>& pairs,
+                               ClusterResult& out, ThreadPool* pool, int substeps) const {
   const std::size_t n = members.size();
   const std::size_t np = pairs.size();
-  const int substeps = parameters_.time_steps.substeps();
+  const int fine_substeps = parameters_.time_steps.substeps();
+  // A settled cluster (substeps < fine_substeps) gives up as soon as anything happens in it.
+  const bool settled = substeps < fine_substeps;
+  const int fine_per_substep = fine_substeps / substeps;
   const double dtc = parameters_.time_steps.particle / substeps;
   auto run = [&](std::size_t count, const std::function<void(std::size_t, std::size_t)>& body) {
     if (pool) {
@@ -324,7 +329,7 @@ void System::integrate_cluster(const std::vector<std::uint32_t>& members, const 
   out.fluid_torque.resize(n);
   out.impulse.assign(n, Vec3::Zero());
   out.last_hit.resize(n);
-  out.trajectory.resize(n * static_cast<std::size_t>(substeps));
+  out.trajectory.resize(n * static_cast<std::size_t>(fine_substeps));
   out.events.clear();
   for (std::size_t a = 0; a < n; ++a) {
     const std::uint32_t i = members[a];
@@ -348,7 +353,9 @@ void System::integrate_cluster(const std::vector<std::uint32_t>& members, const 
   auto& pb = scratch.pb;
   auto& radius_sum = scratch.radius_sum;
   auto& reach_gap = scratch.reach_gap;
+  auto& pair_image = scratch.pair_image;
   pa.assign(np, 0);
+  pair_image.assign(np, Vec3::Zero());
   pb.assign(np, 0);
   radius_sum.assign(np, 0.0);
   reach_gap.assign(np, 0.0);
@@ -360,6 +367,9 @@ void System::integrate_cluster(const std::vector<std::uint32_t>& members, const 
     pb[p] = local(c.j);
     radius_sum[p] = particles_.radius[c.i] + particles_.radius[c.j];
     reach_gap[p] = c.interaction_gap;
+    // The periodic image of a pair cannot change within one particle step (its members stay far
+    // closer than half a box): minimum_image(d) = d − image, with the image taken once.
+    pair_image[p] = box_.image_offset(out.x[pb[p]] - out.x[pa[p]]);
     const auto it = histories_.find(key(c.i, c.j));
     if (it != histories_.end()) {
       out.history[p] = it->second;
@@ -386,41 +396,25 @@ void System::integrate_cluster(const std::vector<std::uint32_t>& members, const 
   }
   // Fluid forces of cluster members are updated at the particle time step (the paper's
   // multiple-time-step scheme: dt_C resolves the contact, dt_P the fluid forces). The force laws are
-  // evaluated twice per particle step, with the fluid seen at the member's start and predicted
-  // end-of-step positions and the start velocities, and their coefficients (drag beta and its
-  // target velocity, lift, torques) are interpolated linearly over the dt_C sub-steps, so the field
-  // variation along the path stays second order. The drag stays implicit in the sub-step velocity,
-  // so only the Re_p and slip dependence of the coefficients lags, by at most dt_P << tau_p.
-  // Evaluating the laws twice per sub-step instead (80 per dt_P) made bonded particles the dearest
-  // part of a run.
-  auto& terms_start = scratch.terms_start;
-  auto& terms_end = scratch.terms_end;
-  terms_start.assign(n, FluidForceTerms{});
-  terms_end.assign(n, FluidForceTerms{});
+  // evaluated once per particle step, with the fluid seen at the member's predicted mid-step
+  // position and its start velocity, and their coefficients (drag beta and its target velocity,
+  // lift, torques) are held over the sub-steps: the midpoint rule keeps the field variation along
+  // the path second order, as interpolating between start and end evaluations did at twice the
+  // cost. The drag stays implicit in the sub-step velocity, so only the Re_p and slip dependence of
+  // the coefficients lags, by at most dt_P << tau_p. Evaluating the laws twice per sub-step
+  // instead (80 per dt_P) made bonded particles the dearest part of a run.
+  auto& terms = scratch.terms;
+  terms.assign(n, FluidForceTerms{});
   const double dtp = parameters_.time_steps.particle;
   run(n, [&](std::size_t begin, std::size_t end) {
     for (std::size_t a = begin; a < end; ++a) {
       const std::uint32_t i = members[a];
-      const Vec3 end_position =
-          out.x[a] + dtp * half_kick(out.v[a], out.contact_force[a] + out.fluid_force[a], particles_.mass[i], dtp);
-      const double r = particles_.radius[i], phi = volume_fraction_[i];
-      terms_start[a] = fluid_model_.evaluate(FluidForceInput{out.v[a], out.omega[a], r, phi, fluid_seen_by(i, out.x[a])});
-      terms_end[a] = fluid_model_.evaluate(FluidForceInput{out.v[a], out.omega[a], r, phi, fluid_seen_by(i, end_position)});
+      const Vec3 mid_position = out.x[a] + (0.5 * dtp) * half_kick(out.v[a], out.contact_force[a] + out.fluid_force[a],
+                                                                    particles_.mass[i], dtp);
+      terms[a] = fluid_model_.evaluate(FluidForceInput{out.v[a], out.omega[a], particles_.radius[i],
+                                                       volume_fraction_[i], fluid_seen_by(i, mid_position)});
     }
   });
-  auto terms_at_substep = [&](std::size_t a, int k) {
-    const double w = static_cast<double>(k) / substeps;
-    const FluidForceTerms& s0 = terms_start[a];
-    const FluidForceTerms& s1 = terms_end[a];
-    FluidForceTerms t;
-    t.drag_coefficient = s0.drag_coefficient + w * (s1.drag_coefficient - s0.drag_coefficient);
-    t.drag_velocity = s0.drag_velocity + w * (s1.drag_velocity - s0.drag_velocity);
-    t.rotation_coefficient = s0.rotation_coefficient + w * (s1.rotation_coefficient - s0.rotation_coefficient);
-    t.rotation_target = s0.rotation_target + w * (s1.rotation_target - s0.rotation_target);
-    t.force = s0.force + w * (s1.force - s0.force);
-    t.torque = s0.torque + w * (s1.torque - s0.torque);
-    return t;
-  };
   auto& v_half = scratch.v_half;
   auto& omega_half = scratch.omega_half;
   auto& pair_force = scratch.pair_force;
@@ -453,7 +447,7 @@ void System::integrate_cluster(const std::vector<std::uint32_t>& members, const 
         pair_event[p] = PairEvent::none;
         pair_force[p] = PairForces{};
         const std::size_t a = pa[p], b = pb[p];
-        const Vec3 d = box_.minimum_image(out.x[b] - out.x[a]);
+        const Vec3 d = out.x[b] - out.x[a] - pair_image[p];
         pair_vector[p] = d;
         const double gap = d.norm() - radius_sum[p];
         if (!out.has_history[p] && gap >= reach_gap[p]) continue;
@@ -482,20 +476,38 @@ void System::integrate_cluster(const std::vector<std::uint32_t>& members, const 
           }
         }
         const std::uint32_t i = members[a];
-        const FluidForceTerms terms = terms_at_substep(a, k);
-        out.v[a] = implicit_half_kick(v_half[a], f + terms.force, terms.drag_coefficient, terms.drag_velocity,
+        const FluidForceTerms& fluid = terms[a];
+        out.v[a] = implicit_half_kick(v_half[a], f + fluid.force, fluid.drag_coefficient, fluid.drag_velocity,
                                       particles_.mass[i], dtc);
-        out.omega[a] = implicit_half_kick(omega_half[a], m + terms.torque, terms.rotation_coefficient,
-                                          terms.rotation_target, particles_.inertia[i], dtc);
-        const Vec3 fluid_force = terms.total_force(out.v[a]);
+        out.omega[a] = implicit_half_kick(omega_half[a], m + fluid.torque, fluid.rotation_coefficient,
+                                          fluid.rotation_target, particles_.inertia[i], dtc);
+        const Vec3 fluid_force = fluid.total_force(out.v[a]);
         out.impulse[a] += (0.5 * dtc) * (out.fluid_force[a] + fluid_force);
         out.fluid_force[a] = fluid_force;
-        out.fluid_torque[a] = terms.total_torque(out.omega[a]);
+        out.fluid_torque[a] = fluid.total_torque(out.omega[a]);
         out.contact_force[a] = f;
         out.contact_torque[a] = m;
-        out.trajectory[static_cast<std::size_t>(k - 1) * n + a] = out.x[a];
+        if (!settled) {
+          out.trajectory[static_cast<std::size_t>(k - 1) * n + a] = out.x[a];
+        } else {
+          // The overlap checks against outside particles look at every dt_C sub-step: positions in
+          // between are interpolated along the dt_B step.
+          const std::size_t last = static_cast<std::size_t>(k) * fine_per_substep;
+          const std::size_t first = last - fine_per_substep;
+          const Vec3 previous = first == 0 ? particles_.position[i] : out.trajectory[(first - 1) * n + a];
+          for (std::size_t q = first + 1; q < last; ++q) {
+            const double w = static_cast<double>(q - first) / fine_per_substep;
+            out.trajectory[(q - 1) * n + a] = previous + w * (out.x[a] - previous);
+          }
+          out.trajectory[(last - 1) * n + a] = out.x[a];
+        }
       }
     });
+    if (settled) {
+      for (std::size_t p = 0; p < np; ++p) {
+        if (pair_event[p] != PairEvent::none || (out.has_history[p] && !out.history[p].in_contact)) return false;
+      }
+    }
     bool any_event = false;
     for (std::size_t p = 0; p < np && !any_event; ++p) any_event = pair_event[p] != PairEvent::none;
     if (!any_event) continue;
@@ -563,6 +575,7 @@ void System::integrate_cluster(const std::vector<std::uint32_t>& members, const 
       out.events.push_back(e);
     }
   }
+  return true;
 }
 
 void System::advance_free(const std::vector<std::uint32_t>& free, const std::vector<Vec3>& displacement) {
@@ -638,16 +651,20 @@ void System::advance() {
   thread_local std::vector<ClusterResult> cluster_results;
   std::vector<ClusterResult>& results = cluster_results;
   std::vector<std::int64_t> cluster_of(n, -1);
+  const int bonded_substeps = parameters_.time_steps.bonded_substeps();
+  const bool use_settled = bonded_substeps < substeps;
+  const double settled_before = use_settled ? time_ - parameters_.bond_settle_time : -std::numeric_limits<double>::infinity();
   for (;;) {
     // Near pairs: in contact, or within interaction range somewhere along the free step.
-    // 0: far, 1: near, 2: far with a left-over history (out of range, not in contact) to forget.
+    // 0: far, 1: near, 2: far with a left-over history (out of range, not in contact) to forget,
+    // 3: near, a contact formed before settled_before (may belong to a settled cluster).
     std::vector<char> near(candidates_.size(), 0);
     pool_->parallel_for(candidates_.size(), [&](std::size_t begin, std::size_t end) {
       for (std::size_t p = begin; p < end; ++p) {
         const Candidate& c = candidates_[p];
         const auto it = histories_.find(key(c.i, c.j));
         if (it != histories_.end() && it->second.in_contact) {
-          near[p] = 1;
+          near[p] = it->second.formed_at <= settled_before ? 3 : 1;
           continue;
         }
         const Vec3 d0 = box_.separation(particles_.position[c.i], particles_.position[c.j]);
@@ -662,64 +679,108 @@ void System::advance() {
         near[p] = 0;
       }
     }
-    // Union-find over the particles of near pairs only (few in a dilute suspension).
-    std::vector<std::uint32_t> involved;
+    // Union-find over the particles of near pairs only (few in a dilute suspension). Flags and a
+    // dense slot table instead of sorting: `involved` comes out sorted by particle index.
+    std::vector<std::uint32_t> slot_of(n, 0);
+    std::vector<char> is_involved(n, 0);
     for (std::size_t p = 0; p < candidates_.size(); ++p) {
       if (!near[p]) continue;
-      involved.push_back(candidates_[p].i);
-      involved.push_back(candidates_[p].j);
+      is_involved[candidates_[p].i] = 1;
+      is_involved[candidates_[p].j] = 1;
       ++last_step_.near_pairs;
     }
     for (const auto& [a, b] : merges) {
-      involved.push_back(a);
-      involved.push_back(b);
+      is_involved[a] = 1;
+      is_involved[b] = 1;
     }
-    std::sort(involved.begin(), involved.end());
-    involved.erase(std::unique(involved.begin(), involved.end()), involved.end());
-    auto slot = [&](std::uint32_t i) {
-      return static_cast<std::size_t>(std::lower_bound(involved.begin(), involved.end(), i) - involved.begin());
-    };
+    std::vector<std::uint32_t> involved;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!is_involved[i]) continue;
+      slot_of[i] = static_cast<std::uint32_t>(involved.size());
+      involved.push_back(static_cast<std::uint32_t>(i));
+    }
     UnionFind sets(involved.size());
     for (std::size_t p = 0; p < candidates_.size(); ++p) {
-      if (near[p]) sets.unite(slot(candidates_[p].i), slot(candidates_[p].j));
+      if (near[p]) sets.unite(slot_of[candidates_[p].i], slot_of[candidates_[p].j]);
     }
-    for (const auto& [a, b] : merges) sets.unite(slot(a), slot(b));
-    // Clusters numbered by their smallest particle.
+    for (const auto& [a, b] : merges) sets.unite(slot_of[a], slot_of[b]);
+    // Clusters numbered by their smallest particle; member and pair lists keep their capacity
+    // between steps (thousands of small clusters per step).
     std::fill(cluster_of.begin(), cluster_of.end(), -1);
-    std::vector<std::vector<std::uint32_t>> members;
+    thread_local std::vector<std::vector<std::uint32_t>> member_lists;
+    thread_local std::vector<std::vector<std::size_t>> pair_lists;
+    std::vector<std::vector<std::uint32_t>>& members = member_lists;
+    std::vector<std::vector<std::size_t>>& cluster_pairs = pair_lists;
+    std::size_t cluster_count = 0;
     std::vector<std::int64_t> cluster_of_root(involved.size(), -1);
     for (std::size_t s = 0; s < involved.size(); ++s) {
       const std::size_t root = sets.find(s);
       if (cluster_of_root[root] < 0) {
-        cluster_of_root[root] = static_cast<std::int64_t>(members.size());
-        members.emplace_back();
+        cluster_of_root[root] = static_cast<std::int64_t>(cluster_count);
+        if (members.size() <= cluster_count) members.emplace_back();
+        members[cluster_count].clear();
+        ++cluster_count;
       }
       cluster_of[involved[s]] = cluster_of_root[root];
       members[static_cast<std::size_t>(cluster_of_root[root])].push_back(involved[s]);
     }
-    std::vector<std::vector<std::size_t>> cluster_pairs(members.size());
+    members.resize(cluster_count);
+    if (cluster_pairs.size() < cluster_count) cluster_pairs.resize(cluster_count);
+    for (std::size_t c = 0; c < cluster_count; ++c) cluster_pairs[c].clear();
     for (std::size_t p = 0; p < candidates_.size(); ++p) {
       const auto ci = cluster_of[candidates_[p].i];
       if (ci >= 0 && ci == cluster_of[candidates_[p].j]) cluster_pairs[static_cast<std::size_t>(ci)].push_back(p);
     }
+    // Settled clusters (TimeSteps::bonded): every near pair a contact older than the settle time, no
+    // member hit within it, no outside particle merged in.
+    std::vector<char> settled(members.size(), use_settled ? 1 : 0);
+    if (use_settled) {
+      for (std::size_t p = 0; p < candidates_.size(); ++p) {
+        if (near[p] == 1) settled[static_cast<std::size_t>(cluster_of[candidates_[p].i])] = 0;
+      }
+      for (const auto& [a, b] : merges) settled[static_cast<std::size_t>(cluster_of[a])] = 0;
+      for (std::size_t c = 0; c < members.size(); ++c) {
+        for (const std::uint32_t i : members[c]) {
+          if (last_hit_time_[i] > settled_before) {
+            settled[c] = 0;
+            break;
+          }
+        }
+      }
+    }
+    std::vector<char> redone(members.size(), 0);
+    auto integrate = [&](std::size_t c, ThreadPool* pool) {
+      if (settled[c] && integrate_cluster(members[c], cluster_pairs[c], results[c], pool, bonded_substeps)) return;
+      redone[c] = settled[c];
+      integrate_cluster(members[c], cluster_pairs[c], results[c], pool, substeps);
+    };
     results.resize(members.size());  // slots keep their capacity; integrate_cluster rewrites every field
     std::vector<std::size_t> small;
     for (std::size_t c = 0; c < members.size(); ++c) {
       if (members[c].size() >= kLargeCluster) {
-        integrate_cluster(members[c], cluster_pairs[c], results[c], pool_.get());
+        integrate(c, pool_.get());
       } else {
         small.push_back(c);
       }
     }
     pool_->parallel_for(small.size(), [&](std::size_t begin, std::size_t end) {
-      for (std::size_t q = begin; q < end; ++q) {
-        integrate_cluster(members[small[q]], cluster_pairs[small[q]], results[small[q]], nullptr);
-      }
+      for (std::size_t q = begin; q < end; ++q) integrate(small[q], nullptr);
     });
     last_step_.clusters = members.size();
+    last_step_.settled_clusters = 0;
+    last_step_.settled_redone = 0;
+    last_step_.settled_particles = 0;
+    for (std::size_t c = 0; c < members.size(); ++c) {
+      last_step_.settled_clusters += settled[c] && !redone[c];
+      last_step_.settled_particles += settled[c] && !redone[c] ? members[c].size() : 0;
+      last_step_.settled_redone += redone[c];
+    }
 
-    // Did any particle leave the region the candidate list covers?
+    // Did any particle leave the region the candidate list covers? On the way: how far each member
+    // gets from its start over the step (bounds the conflict search below) and its slot in its result.
     std::atomic<bool> left{false};
+    std::vector<double> excursion(n, 0.0);
+    std::vector<std::uint32_t> slot_in_result(n, 0);
     pool_->parallel_for(results.size(), [&](std::size_t begin, std::size_t end) {
       for (std::size_t c = begin; c < end && !left.load(std::memory_order_relaxed); ++c) {
         const ClusterResult& r = results[c];
@@ -732,7 +793,9 @@ void System::advance() {
           double farthest = 0.0;
           for (std::size_t k = a; k < r.trajectory.size(); k += m)
             farthest = std::max(farthest, (r.trajectory[k] - x0).squaredNorm());
-          if (box_.separation(reference_position_[i], x0).norm() + std::sqrt(farthest) <= 0.5 * skin_) continue;
+          excursion[i] = std::sqrt(farthest);
+          slot_in_result[i] = static_cast<std::uint32_t>(a);
+          if (box_.separation(reference_position_[i], x0).norm() + excursion[i] <= 0.5 * skin_) continue;
           for (std::size_t k = a; k < r.trajectory.size(); k += m) {
             if (box_.separation(reference_position_[i], r.trajectory[k]).norm() > 0.5 * skin_) {
               left.store(true, std::memory_order_relaxed);
@@ -760,9 +823,10 @@ void System::advance() {
       const auto c = cluster_of[i];
       if (c < 0) return particles_.position[i] + (static_cast<double>(k) / substeps) * displacement[i];
       const ClusterResult& r = results[static_cast<std::size_t>(c)];
-      const std::size_t a =
-          static_cast<std::size_t>(std::lower_bound(r.members.begin(), r.members.end(), i) - r.members.begin());
-      return r.trajectory[static_cast<std::size_t>(k - 1) * r.members.size() + a];
+      return r.trajectory[static_cast<std::size_t>(k - 1) * r.members.size() + slot_in_result[i]];
+    };
+    auto farthest_excursion = [&](std::uint32_t i) {
+      return cluster_of[i] < 0 ? displacement[i].norm() : excursion[i];  // free: straight segment
     };
     std::vector<char> conflict(candidates_.size(), 0);
     pool_->parallel_for(candidates_.size(), [&](std::size_t begin, std::size_t end) {
@@ -770,6 +834,11 @@ void System::advance() {
         const Candidate& c = candidates_[p];
         if (cluster_of[c.i] == cluster_of[c.j] || (cluster_of[c.i] < 0 && cluster_of[c.j] < 0)) continue;
         const double radius_sum = particles_.radius[c.i] + particles_.radius[c.j];
+        // |d_k| >= |d_0| - |x_i,k - x_i,0| - |x_j,k - x_j,0|: most pairs are cleared without the sub-steps.
+        if (box_.separation(particles_.position[c.i], particles_.position[c.j]).norm() - radius_sum -
+                farthest_excursion(c.i) - farthest_excursion(c.j) >=
+            c.interaction_gap)
+          continue;
         for (int k = 1; k <= substeps; ++k) {
           if (box_.separation(position_at(c.i, k), position_at(c.j, k)).norm() - radius_sum < c.interaction_gap) {
             conflict[p] = 1;
@@ -843,6 +912,24 @@ void System::advance() {
   const double transport = seconds(start, refreshed) + seconds(free_start, free_end);
   advance_timing_.transport += transport;
   advance_timing_.contacts += seconds(start, clock::now()) - transport;
+  advance_timing_.cluster_particle_steps += last_step_.cluster_particles;
+  advance_timing_.settled_particle_steps += last_step_.settled_particles;
+  advance_timing_.settled_redone += last_step_.settled_redone;
+}
+
+void System::check_bonded_time_step() const {
+  const double dt = parameters_.time_steps.bonded;
+  if (size() == 0 || dt == 0.0) return;
+  const auto smallest = std::min_element(particles_.mass.begin(), particles_.mass.end()) - particles_.mass.begin();
+  const auto k = static_cast<std::size_t>(smallest);
+  const double r = particles_.radius[k], m = particles_.mass[k], inertia = particles_.inertia[k];
+  const double largest = pair_.recommended_bonded_time_step(r, r, m, m, inertia, inertia);
+  if (dt > largest) {
+    std::ostringstream message;
+    message << "bonded time step = " << dt << " is not allowed: the bonded contact of radius " << r << " and mass " << m
+            << " needs dt <= " << largest << " (30 steps per period of its fastest vibration mode)";
+    throw std::invalid_argument(message.str());
+  }
 }
 
 void System::check_collision_time_step(double max_impact_speed) const {

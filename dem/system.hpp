@@ -53,6 +53,11 @@ struct SystemParameters {
   double neighbor_skin_factor = 2.0;                            // Verlet skin of the candidate list / r_max
   int threads = 1;                                              // force loops; results do not depend on it
   FluidSampling fluid_sampling = FluidSampling::every_step;     // dnsdem uses linearised
+  // Settled clusters (TimeSteps::bonded > 0, dem/integrator.hpp): a contact counts as settled this
+  // long after it formed, and a cluster only if none of its members was hit within it. 0.01 is
+  // six periods of the bonded normal vibration of the paper's St 5.8 / Ad 6.4 particle (E = 1e7),
+  // over which its damping (e0 = 0.55) takes the impact's vibration down by e^-7.
+  double bond_settle_time = 0.01;
   void validate() const;  // std::invalid_argument naming the bad field
 };
 
@@ -91,6 +96,9 @@ struct StepStatistics {
   std::size_t neighbor_rebuilds = 0;  // candidate-list rebuilds in this step
   std::size_t candidate_pairs = 0;
   std::size_t near_pairs = 0;
+  std::size_t settled_clusters = 0;  // advanced with dt_B (TimeSteps::bonded)
+  std::size_t settled_particles = 0;  // their members
+  std::size_t settled_redone = 0;    // settled clusters redone with dt_C because something happened
 };
 
 class System {
@@ -112,6 +120,9 @@ class System {
   // resolve a contact of the particles present (smallest radius and mass) at max_impact_speed
   // (PairInteraction::check_collision_time_step, >= 50 steps per contact).
   void check_collision_time_step(double max_impact_speed) const;
+  // Start-up check of TimeSteps::bonded (if set): throws std::invalid_argument naming "bonded time
+  // step" if it exceeds PairInteraction::recommended_bonded_time_step of the lightest particle.
+  void check_bonded_time_step() const;
 
   // ---- time stepping ----
   void advance();                   // one particle step dt_P
@@ -146,9 +157,14 @@ class System {
   // Wall seconds spent in advance() since construction: transport = fluid sampling and the fluid
   // force laws of free particles (incl. the per-fluid-step linearisation); contacts = the rest
   // (candidate lists, near-pair detection, dt_C sub-steps of clusters, commit, events).
+  // Work counters alongside: particle steps of cluster members, of those in settled clusters
+  // (TimeSteps::bonded), and settled clusters redone with dt_C.
   struct AdvanceTiming {
     double transport = 0.0;
     double contacts = 0.0;
+    std::uint64_t cluster_particle_steps = 0;
+    std::uint64_t settled_particle_steps = 0;
+    std::uint64_t settled_redone = 0;
   };
   const AdvanceTiming& advance_timing() const { return advance_timing_; }
   double linear_momentum_norm() const;
@@ -173,8 +189,11 @@ class System {
   void initialise_contact_forces();
   void ensure_candidates(const std::vector<Vec3>& displacement);
   void rebuild_candidates(double skin);
-  void integrate_cluster(const std::vector<std::uint32_t>& members, const std::vector<std::size_t>& pairs,
-                         ClusterResult& out, ThreadPool* pool) const;
+  // Advances one cluster over dt_P in `substeps` steps. With fewer than dt_P/dt_C (a settled
+  // cluster) it returns false as soon as a pair event happens or a non-contact pair comes within
+  // range (the caller then redoes it with dt_C); otherwise true.
+  bool integrate_cluster(const std::vector<std::uint32_t>& members, const std::vector<std::size_t>& pairs,
+                         ClusterResult& out, ThreadPool* pool, int substeps) const;
   void advance_free(const std::vector<std::uint32_t>& free, const std::vector<Vec3>& displacement);
   FluidForceInput fluid_input(std::size_t i, const Vec3& x, const Vec3& v, const Vec3& omega) const;
   FluidSample sample_fluid(const Vec3& x) const;
