@@ -44,7 +44,8 @@ double delta_twoway_weight(const TwoWayStencil& s, int a, int b, int c) {
 }
 
 void spread_particle_forces(const std::vector<Vec3>& positions, const std::vector<Vec3>& forces, int n,
-                            double length, double fluid_density, const std::array<double*, 3>& body_force) {
+                            double length, double fluid_density, const std::array<double*, 3>& body_force,
+                            ThreadPool* pool) {
   if (positions.size() != forces.size()) {
     std::ostringstream m;
     m << "spread_particle_forces: " << positions.size() << " positions but " << forces.size() << " forces";
@@ -58,24 +59,33 @@ void spread_particle_forces(const std::vector<Vec3>& positions, const std::vecto
   const double dx = length / n;
   const double per_node = 1.0 / (fluid_density * dx * dx * dx * kTwoWayNormaliser);
   const std::size_t nn = static_cast<std::size_t>(n);
-  for (std::size_t p = 0; p < positions.size(); ++p) {
-    const TwoWayStencil s = delta_twoway_stencil(positions[p], n, length);
-    // -F / (rho_f dx^3 N_g N_b), then times the integer n_bi (a power of two: exact).
-    const Vec3 g = -per_node * forces[p];
-    for (int a = 0; a < 4; ++a) {
-      const std::size_t ia = static_cast<std::size_t>(s.node[0][a]) * nn;
-      for (int b = 0; b < 4; ++b) {
-        const std::size_t row = (ia + static_cast<std::size_t>(s.node[1][b])) * nn;
-        const int cab = s.count[0][a] * s.count[1][b];
-        for (int c = 0; c < 4; ++c) {
-          const std::size_t idx = row + static_cast<std::size_t>(s.node[2][c]);
-          const double w = static_cast<double>(cab * s.count[2][c]);
-          body_force[0][idx] += w * g.x();
-          body_force[1][idx] += w * g.y();
-          body_force[2][idx] += w * g.z();
+  auto spread_onto_planes = [&](std::size_t first_plane, std::size_t end_plane) {
+    for (std::size_t p = 0; p < positions.size(); ++p) {
+      const TwoWayStencil s = delta_twoway_stencil(positions[p], n, length);
+      // -F / (rho_f dx^3 N_g N_b), then times the integer n_bi (a power of two: exact).
+      const Vec3 g = -per_node * forces[p];
+      for (int a = 0; a < 4; ++a) {
+        const auto plane = static_cast<std::size_t>(s.node[0][a]);
+        if (plane < first_plane || plane >= end_plane) continue;
+        const std::size_t ia = plane * nn;
+        for (int b = 0; b < 4; ++b) {
+          const std::size_t row = (ia + static_cast<std::size_t>(s.node[1][b])) * nn;
+          const int cab = s.count[0][a] * s.count[1][b];
+          for (int c = 0; c < 4; ++c) {
+            const std::size_t idx = row + static_cast<std::size_t>(s.node[2][c]);
+            const double w = static_cast<double>(cab * s.count[2][c]);
+            body_force[0][idx] += w * g.x();
+            body_force[1][idx] += w * g.y();
+            body_force[2][idx] += w * g.z();
+          }
         }
       }
     }
+  };
+  if (pool != nullptr) {
+    pool->parallel_for(nn, spread_onto_planes, 2);
+  } else {
+    spread_onto_planes(0, nn);
   }
 }
 
@@ -84,7 +94,7 @@ void spread_particle_forces(const std::vector<Vec3>& positions, const std::vecto
 DnsFluidField::DnsFluidField(int n, double length, int interpolation_points)
     : interpolator_(n, length, interpolation_points), n_(n), length_(length) {}
 
-void DnsFluidField::update(flow::NavierStokesSolver& solver) {
+void DnsFluidField::update(flow::NavierStokesSolver& solver, ThreadPool* pool) {
   if (solver.n() != n_) {
     std::ostringstream m;
     m << "DnsFluidField: the solver grid " << solver.n() << "^3 differs from the field's " << n_ << "^3";
@@ -95,10 +105,17 @@ void DnsFluidField::update(flow::NavierStokesSolver& solver) {
   packed_.resize(size * kStride);
   const double* src[6] = {solver.velocity(0).data(),  solver.velocity(1).data(),  solver.velocity(2).data(),
                           solver.vorticity(0).data(), solver.vorticity(1).data(), solver.vorticity(2).data()};
-  for (std::size_t p = 0; p < size; ++p) {
-    double* dst = packed_.data() + p * kStride;
-    for (int c = 0; c < 6; ++c) dst[c] = src[c][p];
-    dst[6] = dst[7] = 0.0;
+  auto pack = [&](std::size_t begin, std::size_t end) {
+    for (std::size_t p = begin; p < end; ++p) {
+      double* dst = packed_.data() + p * kStride;
+      for (int c = 0; c < 6; ++c) dst[c] = src[c][p];
+      dst[6] = dst[7] = 0.0;
+    }
+  };
+  if (pool != nullptr) {
+    pool->parallel_for(size, pack);
+  } else {
+    pack(0, size);
   }
 }
 

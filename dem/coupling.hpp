@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "dem/fluid_field.hpp"
+#include "dem/particles_parallel.hpp"
 #include "dem/types.hpp"
 #include "flow/interpolation.hpp"
 #include "flow/navier_stokes.hpp"
@@ -51,10 +52,12 @@ int delta_twoway_count(const TwoWayStencil& s, int a, int b, int c);
 double delta_twoway_weight(const TwoWayStencil& s, int a, int b, int c);
 
 // Adds f_P = -(1/(rho_f dx^3)) sum_n F_n delta_h(x - X_n) to the three body-force arrays (layout
-// (i n + j) n + k of flow/spectral_grid.hpp). Serial, particle order: the result is deterministic.
-// Throws std::invalid_argument if the sizes disagree or rho_f <= 0.
+// (i n + j) n + k of flow/spectral_grid.hpp). Every node receives its contributions in particle
+// order; with a pool the threads own slabs of x planes, so the result is the serial one, bit for
+// bit, for any thread count. Throws std::invalid_argument if the sizes disagree or rho_f <= 0.
 void spread_particle_forces(const std::vector<Vec3>& positions, const std::vector<Vec3>& forces, int n,
-                            double length, double fluid_density, const std::array<double*, 3>& body_force);
+                            double length, double fluid_density, const std::array<double*, 3>& body_force,
+                            ThreadPool* pool = nullptr);
 
 // The DNS velocity and vorticity as the DEM sees them: Lagrange interpolation of a packed copy of
 // the solver's grid fields. update() re-packs after every flow step; between updates the field is
@@ -63,7 +66,7 @@ class DnsFluidField final : public FluidField {
  public:
   DnsFluidField(int n, double length, int interpolation_points);  // 4 or 6 points per direction
   // Copies u and omega of the solver's current state (calls update_physical_fields()).
-  void update(flow::NavierStokesSolver& solver);
+  void update(flow::NavierStokesSolver& solver, ThreadPool* pool = nullptr);
   FluidSample sample(const Vec3& x) const override;
   void sample(const std::vector<Vec3>& x, std::vector<FluidSample>& out) const override;
   bool provides_gradient() const override { return false; }  // Q comes from spectral_velocity_gradient

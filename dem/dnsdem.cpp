@@ -552,7 +552,7 @@ void DnsDemRun::step() {
   using clock = std::chrono::steady_clock;
   auto seconds = [](clock::time_point a, clock::time_point b) { return std::chrono::duration<double>(b - a).count(); };
   const auto t0 = clock::now();
-  field_->update(*flow_);
+  field_->update(*flow_, dem_->thread_pool());
   dem_->set_fluid_field(field_, FluidUpdate::changed);
   dem_->reset_fluid_impulse();
   kolmogorov_time_ = std::sqrt(config_.viscosity / flow_->dissipation());
@@ -591,7 +591,8 @@ void DnsDemRun::step() {
       std::fill(f.begin(), f.end(), 0.0);
       body[c] = f.data();
     }
-    spread_particle_forces(middle_positions, force, config_.grid, flow::SpectralGrid::length(), 1.0, body);
+    spread_particle_forces(middle_positions, force, config_.grid, flow::SpectralGrid::length(), 1.0, body,
+                           dem_->thread_pool());
     // The mean pressure gradient cancels the k = 0 part of f_P: its impulse on the fluid this step.
     const double cell = std::pow(flow_->dx(), 3);
     for (int c = 0; c < 3; ++c) {

@@ -30,13 +30,15 @@
 // the contact forces are evaluated at every dt_C.
 //
 // Settled clusters (optional, TimeSteps::bonded > dt_C; not in the paper): a cluster whose near
-// pairs are all contacts older than the settle time, none of whose members was hit within it, and
-// that no outside particle approaches, is an agglomerate at rest in its bonds. dt_C resolves an
+// pairs are all contacts older than the settle time and not stretched beyond their formation
+// overlap (δ >= 0), none of whose members was hit within it, and that no outside particle
+// approaches, is an agglomerate at rest in its bonds. dt_C resolves an
 // impact (the Hertz duration); such a cluster has no impact to resolve, only its bonded vibration
 // modes, so it is integrated with dt_B = dt_P / n_B chosen to resolve the fastest of them
 // (PairInteraction::recommended_bonded_time_step). If anything happens in that step (a contact forms
-// or breaks, a non-contact pair comes within interaction range) the step is discarded and redone
-// with dt_C, so every event is resolved exactly as in the paper's scheme.
+// or breaks or is stretched to δ < 0, a non-contact pair comes within interaction range) the step
+// is discarded and redone with dt_C, so every event, and the approach of a bond to its rupture on
+// the tensile JKR branch, is resolved as in the paper's scheme.
 #include <string>
 
 #include "dem/fluid_force.hpp"

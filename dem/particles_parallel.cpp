@@ -58,10 +58,10 @@ void ThreadPool::worker_loop(int worker) {
   }
 }
 
-void ThreadPool::parallel_for(std::size_t count, const std::function<void(std::size_t, std::size_t)>& body) {
+void ThreadPool::parallel_for(std::size_t count, const std::function<void(std::size_t, std::size_t)>& body,
+                              std::size_t serial_below) {
   if (count == 0) return;
-  // Small loops are not worth waking the workers for.
-  if (threads_ == 1 || count < 256) {
+  if (threads_ == 1 || count < serial_below) {
     body(0, count);
     return;
   }

@@ -22,8 +22,10 @@ class ThreadPool {
   int threads() const { return threads_; }
 
   // Calls body(begin, end) on disjoint ranges covering [0, count). Blocks until all are done.
-  // Exceptions thrown by body are rethrown on the calling thread (the first one).
-  void parallel_for(std::size_t count, const std::function<void(std::size_t, std::size_t)>& body);
+  // Exceptions thrown by body are rethrown on the calling thread (the first one). Loops shorter
+  // than serial_below run on the calling thread (waking the workers costs more than they save).
+  void parallel_for(std::size_t count, const std::function<void(std::size_t, std::size_t)>& body,
+                    std::size_t serial_below = 256);
 
  private:
   void worker_loop(int worker);

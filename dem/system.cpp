@@ -505,7 +505,9 @@ bool System::integrate_cluster(const std::vector<std::uint32_t>& members, const 
     });
     if (settled) {
       for (std::size_t p = 0; p < np; ++p) {
-        if (pair_event[p] != PairEvent::none || (out.has_history[p] && !out.history[p].in_contact)) return false;
+        if (pair_event[p] != PairEvent::none ||
+            (out.has_history[p] && (!out.history[p].in_contact || out.history[p].overlap < 0.0)))
+          return false;
       }
     }
     bool any_event = false;
@@ -657,14 +659,16 @@ void System::advance() {
   for (;;) {
     // Near pairs: in contact, or within interaction range somewhere along the free step.
     // 0: far, 1: near, 2: far with a left-over history (out of range, not in contact) to forget,
-    // 3: near, a contact formed before settled_before (may belong to a settled cluster).
+    // 3: near, a contact formed before settled_before and not stretched (may belong to a settled cluster).
     std::vector<char> near(candidates_.size(), 0);
     pool_->parallel_for(candidates_.size(), [&](std::size_t begin, std::size_t end) {
       for (std::size_t p = begin; p < end; ++p) {
         const Candidate& c = candidates_[p];
         const auto it = histories_.find(key(c.i, c.j));
         if (it != histories_.end() && it->second.in_contact) {
-          near[p] = it->second.formed_at <= settled_before ? 3 : 1;
+          // Settled: old enough, and not stretched into the tensile branch (δ < 0) that ends in rupture
+          // at δ = −δ_C, where the JKR force changes ever faster with δ.
+          near[p] = it->second.formed_at <= settled_before && it->second.overlap >= 0.0 ? 3 : 1;
           continue;
         }
         const Vec3 d0 = box_.separation(particles_.position[c.i], particles_.position[c.j]);

@@ -167,6 +167,8 @@ class System {
     std::uint64_t settled_redone = 0;
   };
   const AdvanceTiming& advance_timing() const { return advance_timing_; }
+  // The pool of the force loops, for the coupling's grid loops (idle between advance() calls).
+  ThreadPool* thread_pool() const { return pool_.get(); }
   double linear_momentum_norm() const;
   // Throws std::runtime_error naming the particles and the time if a state is not finite or a
   // contact has blown up (overlap above half the smaller radius).

@@ -110,6 +110,21 @@ TEST(DeltaTwoWay, SpreadingConservesTheTotalForce) {
                std::invalid_argument);
 }
 
+TEST(DeltaTwoWay, SpreadingWithThreadsIsTheSerialResultBitForBit) {
+  const int n = 16;
+  const std::size_t cells = static_cast<std::size_t>(n) * n * n;
+  const auto x = random_points(2000, 21);
+  const auto f = random_points(2000, 22, -1.0, 1.0);
+  std::vector<double> sx(cells, 0.0), sy(cells, 0.0), sz(cells, 0.0);
+  dem::spread_particle_forces(x, f, n, kTwoPi, 1.0, {sx.data(), sy.data(), sz.data()});
+  for (const int threads : {2, 3}) {
+    dem::ThreadPool pool(threads);
+    std::vector<double> px(cells, 0.0), py(cells, 0.0), pz(cells, 0.0);
+    dem::spread_particle_forces(x, f, n, kTwoPi, 1.0, {px.data(), py.data(), pz.data()}, &pool);
+    EXPECT_TRUE(px == sx && py == sy && pz == sz) << threads << " threads";
+  }
+}
+
 class TaylorGreenField : public ::testing::Test {
  protected:
   void SetUp() override {

@@ -78,6 +78,15 @@ TEST(DnsDemConfig, RejectsSettingsThatCannotWorkNamingTheOption) {
   c = tiny(10);
   c.pdf_window = {5.0, 1.0};
   EXPECT_NE(message_of(c).find("--pdf-window"), std::string::npos);
+  c = tiny(10);
+  c.dt_bonded = 1.5 * c.dt_collision;  // not a multiple of dt_C
+  EXPECT_NE(message_of(c).find("--dt-bonded"), std::string::npos) << message_of(c);
+  c = tiny(10);
+  c.dt_bonded = c.dt_particle;  // divides dt_P, but one step per dt_P cannot resolve a bond
+  EXPECT_NE(message_of(c).find("--dt-bonded"), std::string::npos) << message_of(c);
+  c = tiny(10);
+  c.bond_settle_time = -1.0;
+  EXPECT_NE(message_of(c).find("--bond-settle-time"), std::string::npos) << message_of(c);
   // The configuration survives its JSON form unchanged (it is the checkpoint's record).
   c = tiny(10);
   c.resolve();
@@ -218,6 +227,45 @@ TEST(DnsDemRun, RestartIsBitIdentical) {
   for (int k = 0; k < 3; ++k)
     EXPECT_TRUE(tail->flow().velocity_hat()[k] == straight->flow().velocity_hat()[k]) << "component " << k;
   EXPECT_EQ(tail->mean_pressure_impulse(), straight->mean_pressure_impulse());
+  std::filesystem::remove_all(dir);
+}
+
+TEST(DnsDemRun, RestartWithSettledClustersIsBitIdentical) {
+  // dt_B = 5 dt_C with a short settle time, so that settled clusters occur within the run; and a
+  // restart that switches them on from a checkpoint of a run without them.
+  DnsDemConfig c = tiny(3000);
+  c.t_end = 0.15;
+  c.dt_bonded = 5 * c.dt_collision;
+  c.bond_settle_time = 0.002;
+  auto straight = DnsDemRun::start(c);
+  while (!straight->finished()) straight->step();
+  EXPECT_GT(straight->dem().advance_timing().settled_particle_steps, 0u);
+
+  DnsDemConfig first = c;
+  first.t_end = 0.075;
+  auto head = DnsDemRun::start(first);
+  while (!head->finished()) head->step();
+  const auto dir = scratch("restart_settled");
+  const auto file = head->write_checkpoint(dir, "{}");
+  auto tail = DnsDemRun::restore(file, DnsDemRun::RestartChanges{0.15, std::nullopt, std::nullopt, std::nullopt});
+  EXPECT_EQ(tail->config().dt_bonded, c.dt_bonded);  // stored in the checkpoint's configuration
+  while (!tail->finished()) tail->step();
+  EXPECT_EQ(tail->dem().state(), straight->dem().state());
+  EXPECT_EQ(tail->statistics(), straight->statistics());
+
+  DnsDemConfig off = c;
+  off.dt_bonded = 0.0;
+  off.t_end = 0.075;
+  auto plain = DnsDemRun::start(off);
+  while (!plain->finished()) plain->step();
+  const auto file_off = plain->write_checkpoint(dir, "{}");
+  auto switched = DnsDemRun::restore(file_off, DnsDemRun::RestartChanges{0.15, std::nullopt, c.dt_bonded, 0.002});
+  EXPECT_EQ(switched->config().dt_bonded, c.dt_bonded);
+  while (!switched->finished()) switched->step();
+  EXPECT_GT(switched->dem().advance_timing().settled_particle_steps, 0u);
+  EXPECT_EQ(switched->dem().events().check_consistency(), "");
+  EXPECT_THROW(DnsDemRun::restore(file_off, DnsDemRun::RestartChanges{std::nullopt, std::nullopt, 1e-5, std::nullopt}),
+               std::invalid_argument);
   std::filesystem::remove_all(dir);
 }
 

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -51,6 +52,37 @@ TEST(JkrInverse, ClosedFormAgreesWithNewtonIteration) {
     const double polished = jkr_contact_radius_ratio(delta);
     EXPECT_NEAR(polished, jkr_contact_radius_ratio_newton(delta), 1e-13 * polished) << delta;
     EXPECT_NEAR(jkr_contact_radius_ratio_closed_form(delta), polished, 1e-6 * polished) << delta;
+  }
+}
+
+TEST(JkrInverse, WarmStartedNewtonAgreesWithTheReferenceInverse) {
+  // Starts as a contact meets them: the previous collision step's value (a small change of Δ),
+  // and far-off ones (the first call after a restart from an older checkpoint, an impact).
+  for (double delta = -0.98; delta <= 60.0; delta += 0.0311) {
+    const double reference = jkr_contact_radius_ratio(delta);
+    for (const double start : {reference * (1.0 + 1e-9), reference * 0.97, reference * 1.05, 0.31, 1.0, 6.0}) {
+      const double warm = jkr_contact_radius_ratio_from(delta, start);
+      EXPECT_NEAR(warm, reference, 2e-15 * reference) << "delta = " << delta << ", start " << start;
+    }
+    EXPECT_EQ(jkr_contact_radius_ratio_from(delta, 0.0), reference);  // no start: the reference itself
+  }
+  // At the separation point the root is double; the result is still the branch end.
+  EXPECT_NEAR(jkr_contact_radius_ratio_from(-1.0, 0.5), std::pow(6.0, -2.0 / 3.0), 1e-7);
+  EXPECT_THROW(jkr_contact_radius_ratio_from(-1.001, 0.5), std::invalid_argument);
+}
+
+TEST(JkrInverse, WarmStartedElasticStateMatchesTheClosedFormState) {
+  const JkrScales s = jkr_scales(0.005, 5.5e6, 0.4);
+  for (double overlap = -0.99 * s.critical_overlap; overlap < 40.0 * s.critical_overlap;
+       overlap += 0.37 * s.critical_overlap) {
+    const NormalElasticState reference = jkr_elastic_state(s, overlap);
+    const NormalElasticState warm = jkr_elastic_state(s, overlap, reference.radius_ratio * 1.02);
+    EXPECT_NEAR(warm.radius_ratio, reference.radius_ratio, 1e-14 * reference.radius_ratio);
+    EXPECT_NEAR(warm.radius_ratio_root * warm.radius_ratio_root, warm.radius_ratio, 1e-15 * warm.radius_ratio);
+    EXPECT_NEAR(warm.force, reference.force, 1e-13 * std::max(s.pull_off_force, std::abs(reference.force)))
+        << overlap / s.critical_overlap;
+    EXPECT_NEAR(warm.stiffness, reference.stiffness, 1e-14 * reference.stiffness);
+    EXPECT_NEAR(warm.contact_radius, reference.contact_radius, 1e-14 * reference.contact_radius);
   }
 }
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <string>
 
 #include "dem/system.hpp"
 
@@ -259,6 +260,205 @@ TEST(SystemCoupling, MeanFluidForceIsTheImpulseActuallyApplied) {
   }
   dem.reset_fluid_impulse();
   EXPECT_EQ(dem.impulse_duration(), 0.0);
+}
+
+// ---- settled clusters (TimeSteps::bonded) ----
+
+// The largest divisor of dt_P / dt_C whose multiple of dt_C is allowed as dt_B for these particles.
+double largest_bonded_step(const System& dem) {
+  const auto& t = dem.parameters().time_steps;
+  const double r = dem.particles().radius[0], m = dem.particles().mass[0], inertia = dem.particles().inertia[0];
+  const double largest = dem.pair_interaction().recommended_bonded_time_step(r, r, m, m, inertia, inertia);
+  int best = 1;
+  for (int d = 1; d <= t.substeps(); ++d) {
+    if (t.substeps() % d == 0 && d * t.collision <= largest) best = d;
+  }
+  return best * t.collision;
+}
+
+TEST(SettledClusters, BondedTimeStepResolvesTheMeasuredSlidingVibration) {
+  // Undamped (e0 = 1) bonded doublet at rest, set vibrating tangentially: measure the period of the
+  // sliding spring with dt = dt_C and compare with 2 pi sqrt(m_t / k_T), 1/m_t = 2/m + 2 r^2/I = 7/m
+  // for equal spheres, the fastest bonded mode (recommended step = period / 30).
+  SystemParameters p = no_fluid(0.1);
+  p.contact.restitution = 1.0;
+  p.time_steps.particle = p.time_steps.collision;  // one contact step per advance()
+  System dem = doublet(p);
+  const double w = 1e-4;  // well inside the sliding limit
+  SystemState s = dem.state();
+  s.particles.velocity[0] = Vec3(0, w, 0);
+  s.particles.velocity[1] = Vec3(0, -w, 0);
+  dem.restore(s);
+  std::vector<double> crossings;
+  double previous = 0.0;
+  for (int k = 0; k < 4000 && crossings.size() < 9; ++k) {
+    dem.advance();
+    const double spring = dem.history(0, 1)->sliding_spring.y();
+    if (k > 0 && (spring > 0.0) != (previous > 0.0)) crossings.push_back(dem.time());
+    previous = spring;
+    ASSERT_FALSE(dem.history(0, 1)->sliding);
+  }
+  ASSERT_GE(crossings.size(), 9u);
+  const double measured = (crossings[8] - crossings[0]) / 4.0;
+  const double m = dem.particles().mass[0];
+  const PairScales ps = dem.pair_interaction().scales(kRadius, kRadius);
+  const double k_t = 8.0 * dem.pair_interaction().effective_shear_modulus() * ps.equilibrium_radius;
+  const double expected = 2.0 * 3.141592653589793 * std::sqrt(m / 7.0 / k_t);
+  EXPECT_NEAR(measured, expected, 0.01 * expected);
+  const double inertia = dem.particles().inertia[0];
+  EXPECT_NEAR(dem.pair_interaction().recommended_bonded_time_step(kRadius, kRadius, m, m, inertia, inertia),
+              expected / 30.0, 1e-12 * expected);
+}
+
+SystemParameters shear_parameters(double surface_energy, int bonded_factor) {
+  SystemParameters p;
+  p.box_length = 1.0;
+  p.fluid_forces = {"stokes-drag", "drag-torque"};
+  p.contact.surface_energy = surface_energy;
+  p.time_steps.bonded = bonded_factor * p.time_steps.collision;
+  return p;
+}
+
+System doublet_in_shear_with(const SystemParameters& p, double shear_rate) {
+  System dem(p);
+  const double d = equilibrium_centre_distance(dem.pair_interaction(), kRadius, kRadius);
+  const Vec3 centre(0.5, 0.5, 0.5), axis = Vec3(1, 1, 0).normalized();
+  dem.add_particle(centre - 0.5 * d * axis, Vec3::Zero(), Vec3::Zero(), kRadius, kDensity);
+  dem.add_particle(centre + 0.5 * d * axis, Vec3::Zero(), Vec3::Zero(), kRadius, kDensity);
+  dem.add_bond(0, 1, -1.0);
+  dem.set_fluid_field(std::make_shared<SimpleShearFlow>(shear_rate, 0, 1, 0.5));
+  return dem;
+}
+
+TEST(SettledClusters, RotatingDoubletInShearFollowsTheCollisionStepScheme) {
+  // A bonded doublet tumbling in simple shear (G = 5: the bond holds): every step of it is settled
+  // with dt_B; positions, rotation and the bond's overlap and springs agree with dt_C everywhere.
+  System fine = doublet_in_shear_with(shear_parameters(1e-3, 1), 5.0);
+  const int factor = static_cast<int>(std::lround(largest_bonded_step(fine) / fine.parameters().time_steps.collision));
+  ASSERT_GE(factor, 4);
+  System coarse = doublet_in_shear_with(shear_parameters(1e-3, factor), 5.0);
+  coarse.check_bonded_time_step();
+  const std::vector<Vec3> start = fine.particles().position;
+  fine.advance_to(0.2);
+  coarse.advance_to(0.2);
+  EXPECT_EQ(coarse.advance_timing().settled_particle_steps, coarse.advance_timing().cluster_particle_steps);
+  EXPECT_EQ(coarse.advance_timing().cluster_particle_steps, 2u * coarse.step());
+  EXPECT_EQ(coarse.advance_timing().settled_redone, 0u);
+  EXPECT_EQ(coarse.events().counters(), fine.events().counters());
+  EXPECT_EQ(coarse.contact_count(), 1u);
+  // Measured: positions differ by 1.9e-9 = 2e-7 r_p (dt_C against dt_C / 2: 1.1e-10), the overlap by
+  // 2e-10 = 3e-4 delta_C (1.3e-11), with dt_B = 10 dt_C.
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_GT((fine.particles().position[i] - start[i]).norm(), 5e-4);  // it moved
+    EXPECT_LT((coarse.particles().position[i] - fine.particles().position[i]).norm(), 1e-6 * kRadius) << i;
+    EXPECT_LT((coarse.particles().angular_velocity[i] - fine.particles().angular_velocity[i]).norm(),
+              1e-4 * fine.particles().angular_velocity[i].norm())
+        << i;
+  }
+  const PairScales ps = fine.pair_interaction().scales(kRadius, kRadius);
+  EXPECT_NEAR(coarse.history(0, 1)->overlap, fine.history(0, 1)->overlap, 1e-3 * ps.critical_overlap);
+  EXPECT_NEAR((coarse.history(0, 1)->rolling_spring - fine.history(0, 1)->rolling_spring).norm(), 0.0,
+              1e-3 * fine.history(0, 1)->rolling_spring.norm() + 1e-15);
+}
+
+TEST(SettledClusters, ShearBreakageIsRedoneWithTheCollisionStep) {
+  // G = 50 tears the bond apart (SystemEvents.StrongShearBreaksADoubletShearInduced): the step in
+  // which it breaks is discarded and redone with dt_C, so the break is timed as in the paper's scheme.
+  // Bonds stretched beyond their formation overlap (delta < 0) are integrated with dt_C as well.
+  // The break time then moves by about as much as halving dt_C moves it (measured: +3 dt_C with
+  // dt_B = 10 dt_C; dt_C / 2 gives -2.5 dt_C).
+  System fine = doublet_in_shear_with(shear_parameters(1e-3, 1), 50.0);
+  SystemParameters finer_parameters = shear_parameters(1e-3, 1);
+  finer_parameters.time_steps.collision /= 2;
+  System finer = doublet_in_shear_with(finer_parameters, 50.0);
+  const int factor = static_cast<int>(std::lround(largest_bonded_step(fine) / fine.parameters().time_steps.collision));
+  System coarse = doublet_in_shear_with(shear_parameters(1e-3, factor), 50.0);
+  fine.advance_to(0.1);
+  finer.advance_to(0.1);
+  coarse.advance_to(0.1);
+  ASSERT_EQ(fine.events().counters().breakages, 1u);
+  ASSERT_EQ(finer.events().counters().breakages, 1u);
+  EXPECT_EQ(coarse.events().counters(), fine.events().counters());
+  EXPECT_GT(coarse.advance_timing().settled_particle_steps, 0u);
+  EXPECT_GE(coarse.advance_timing().settled_redone, 1u);
+  const double own_error = std::abs(fine.events().breakages()[0].time - finer.events().breakages()[0].time);
+  EXPECT_LE(std::abs(coarse.events().breakages()[0].time - fine.events().breakages()[0].time), 2.0 * own_error);
+}
+
+TEST(SettledClusters, AnApproachingParticleIsResolvedWithTheCollisionStep) {
+  // A singlet hits a settled doublet: from the step in which it comes near, the cluster is not
+  // settled; the impact and the breakage it causes match the dt_C scheme.
+  auto run = [](int factor) {
+    SystemParameters p = no_fluid(0.1);
+    p.time_steps.bonded = factor * p.time_steps.collision;
+    System dem = doublet(p);
+    const double x1 = dem.particles().position[1].x();
+    dem.add_particle(Vec3(x1 + 2 * kRadius + 0.02, 0.5, 0.5), Vec3(-2.0, 0, 0), Vec3::Zero(), kRadius, kDensity);
+    dem.advance_to(0.05);
+    return dem;
+  };
+  const System fine = run(1);
+  const System coarse = run(5);
+  EXPECT_GT(coarse.advance_timing().settled_particle_steps, 0u);  // before the singlet arrives
+  ASSERT_EQ(fine.events().counters().collisions, 1u);
+  ASSERT_EQ(fine.events().counters().collision_breakages, 1u);
+  EXPECT_EQ(coarse.events().counters(), fine.events().counters());
+  EXPECT_EQ(coarse.events().collisions()[0].time, fine.events().collisions()[0].time);
+  EXPECT_NEAR(coarse.events().collisions()[0].impact_normal_velocity, fine.events().collisions()[0].impact_normal_velocity,
+              1e-9);
+  EXPECT_NEAR(coarse.events().breakages()[0].time, fine.events().breakages()[0].time, 1e-12);
+}
+
+TEST(SettledClusters, RestartAndThreadCountStayBitIdentical) {
+  SystemParameters p;
+  p.box_length = 0.3;
+  p.contact.surface_energy = 3.0;
+  p.time_steps.bonded = 5 * p.time_steps.collision;
+  p.bond_settle_time = 0.002;
+  auto make = [&](int threads) {
+    SystemParameters q = p;
+    q.threads = threads;
+    System dem(q);
+    Particles seeds = seed_monodisperse(400, kRadius, kDensity, dem.box(), 2024, 0.0005);
+    std::mt19937_64 rng(5);
+    std::normal_distribution<double> g(0.0, 0.3);
+    for (std::size_t i = 0; i < seeds.size(); ++i) seeds.velocity[i] = Vec3(g(rng), g(rng), g(rng));
+    dem.add_particles(seeds);
+    dem.set_fluid_field(std::make_shared<TaylorGreenFlow>(0.3, 2 * 3.141592653589793 / 0.3));
+    return dem;
+  };
+  System one = make(1), two = make(2);
+  for (int k = 0; k < 60; ++k) {
+    one.advance();
+    two.advance();
+  }
+  EXPECT_GT(one.advance_timing().settled_particle_steps, 0u);
+  EXPECT_TRUE(one.state() == two.state());
+  const SystemState saved = one.state();
+  System restored(one.parameters());
+  restored.restore(saved);
+  restored.set_fluid_field(std::make_shared<TaylorGreenFlow>(0.3, 2 * 3.141592653589793 / 0.3), FluidUpdate::unchanged);
+  for (int k = 0; k < 60; ++k) {
+    one.advance();
+    restored.advance();
+  }
+  EXPECT_TRUE(one.state() == restored.state());
+}
+
+TEST(SettledClusters, RejectsABondedStepThatIsNotAMultipleOrDoesNotResolveTheBond) {
+  SystemParameters p = no_fluid(0.1);
+  p.time_steps.bonded = 1.5 * p.time_steps.collision;
+  try {
+    System dem(p);
+    FAIL() << "accepted dt_B = 1.5 dt_C";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("bonded time step"), std::string::npos) << e.what();
+  }
+  p.time_steps.bonded = 3 * p.time_steps.collision;  // 40 / 3 is not an integer
+  EXPECT_THROW(System{p}, std::invalid_argument);
+  p.time_steps.bonded = p.time_steps.particle;  // one step per dt_P: far too coarse for the bond
+  System dem = doublet(p);
+  EXPECT_THROW(dem.check_bonded_time_step(), std::invalid_argument);
 }
 
 TEST(SystemSetUp, EmptyAndSingleParticleSystemsAdvance) {
