@@ -25,8 +25,8 @@
 // are merged and the step of both is redone. The fluid field is frozen over dt_F (the flow updates
 // it every dt_F). Free particles see it at their end-of-step position every dt_P (interpolated, or
 // carried from a per-fluid-step linearisation: SystemParameters::fluid_sampling). Cluster members
-// get their fluid force laws evaluated at the particle time step only (at the start and predicted
-// end positions, coefficients interpolated over the sub-steps, drag implicit at every sub-step);
+// get their fluid force laws evaluated at the particle time step only (once, at the predicted
+// mid-step position; coefficients held over the sub-steps, drag implicit at every sub-step);
 // the contact forces are evaluated at every dt_C.
 //
 // Settled clusters (optional, TimeSteps::bonded > dt_C; not in the paper): a cluster whose near

@@ -64,8 +64,8 @@ void SystemParameters::validate() const {
 bool same_history(const ContactHistory& a, const ContactHistory& b) {
   return a.in_contact == b.in_contact && a.formed_at == b.formed_at &&
          a.impact_normal_velocity == b.impact_normal_velocity && a.max_overlap == b.max_overlap &&
-         a.overlap == b.overlap && a.gap == b.gap && a.radius_ratio == b.radius_ratio && a.sliding_spring == b.sliding_spring &&
-         a.rolling_spring == b.rolling_spring && a.twisting_spring == b.twisting_spring && a.sliding == b.sliding &&
+         a.overlap == b.overlap && a.gap == b.gap && a.radius_ratio == b.radius_ratio &&
+         a.sliding_spring == b.sliding_spring && a.rolling_spring == b.rolling_spring && a.twisting_spring == b.twisting_spring && a.sliding == b.sliding &&
          a.rolling == b.rolling && a.twisting == b.twisting;
 }
 
@@ -655,7 +655,8 @@ void System::advance() {
   std::vector<std::int64_t> cluster_of(n, -1);
   const int bonded_substeps = parameters_.time_steps.bonded_substeps();
   const bool use_settled = bonded_substeps < substeps;
-  const double settled_before = use_settled ? time_ - parameters_.bond_settle_time : -std::numeric_limits<double>::infinity();
+  const double settled_before =
+      use_settled ? time_ - parameters_.bond_settle_time : -std::numeric_limits<double>::infinity();
   for (;;) {
     // Near pairs: in contact, or within interaction range somewhere along the free step.
     // 0: far, 1: near, 2: far with a left-over history (out of range, not in contact) to forget,

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <random>
 #include <set>
 #include <tuple>
@@ -44,6 +45,14 @@ std::string message_of(const DnsDemConfig& c) {
     return e.what();
   }
   return "";
+}
+
+// A new run of c, stepped to t_end.
+std::unique_ptr<DnsDemRun> run_until(DnsDemConfig c, double t_end) {
+  c.t_end = t_end;
+  auto run = DnsDemRun::start(c);
+  while (!run->finished()) run->step();
+  return run;
 }
 
 std::filesystem::path scratch(const std::string& name) {
@@ -202,15 +211,9 @@ TEST(DnsDemRun, SmallCaseEventsAreConsistent) {
 }
 
 TEST(DnsDemRun, RestartIsBitIdentical) {
-  DnsDemConfig c = tiny(3000);
-  c.t_end = 0.15;
-  auto straight = DnsDemRun::start(c);
-  while (!straight->finished()) straight->step();
-
-  DnsDemConfig first = c;
-  first.t_end = 0.075;
-  auto head = DnsDemRun::start(first);
-  while (!head->finished()) head->step();
+  const DnsDemConfig c = tiny(3000);
+  auto straight = run_until(c, 0.15);
+  auto head = run_until(c, 0.075);
   const auto dir = scratch("restart");
   const auto file = head->write_checkpoint(dir, "{\"record\": 1}");
   EXPECT_EQ(DnsDemRun::latest_checkpoint(dir), file);
@@ -234,17 +237,11 @@ TEST(DnsDemRun, RestartWithSettledClustersIsBitIdentical) {
   // dt_B = 5 dt_C with a short settle time, so that settled clusters occur within the run; and a
   // restart that switches them on from a checkpoint of a run without them.
   DnsDemConfig c = tiny(3000);
-  c.t_end = 0.15;
   c.dt_bonded = 5 * c.dt_collision;
   c.bond_settle_time = 0.002;
-  auto straight = DnsDemRun::start(c);
-  while (!straight->finished()) straight->step();
+  auto straight = run_until(c, 0.15);
   EXPECT_GT(straight->dem().advance_timing().settled_particle_steps, 0u);
-
-  DnsDemConfig first = c;
-  first.t_end = 0.075;
-  auto head = DnsDemRun::start(first);
-  while (!head->finished()) head->step();
+  auto head = run_until(c, 0.075);
   const auto dir = scratch("restart_settled");
   const auto file = head->write_checkpoint(dir, "{}");
   auto tail = DnsDemRun::restore(file, DnsDemRun::RestartChanges{0.15, std::nullopt, std::nullopt, std::nullopt});
@@ -255,9 +252,7 @@ TEST(DnsDemRun, RestartWithSettledClustersIsBitIdentical) {
 
   DnsDemConfig off = c;
   off.dt_bonded = 0.0;
-  off.t_end = 0.075;
-  auto plain = DnsDemRun::start(off);
-  while (!plain->finished()) plain->step();
+  auto plain = run_until(off, 0.075);
   const auto file_off = plain->write_checkpoint(dir, "{}");
   auto switched = DnsDemRun::restore(file_off, DnsDemRun::RestartChanges{0.15, std::nullopt, c.dt_bonded, 0.002});
   EXPECT_EQ(switched->config().dt_bonded, c.dt_bonded);

@@ -110,12 +110,18 @@ TEST(SystemEvents, DoubletTornApartWithoutAHitIsShearInduced) {
   EXPECT_EQ(dem.events().check_consistency(), "");
 }
 
-// A doublet at rest along the extensional axis of the simple shear u = G (y - 1/2) e_x.
-System doublet_in_shear(double surface_energy, double shear_rate) {
+// Stokes drag and drag torque only; bonded_factor > 1 sets dt_B = bonded_factor dt_C.
+SystemParameters shear_parameters(double surface_energy, int bonded_factor = 1) {
   SystemParameters p;
   p.box_length = 1.0;
   p.fluid_forces = {"stokes-drag", "drag-torque"};
   p.contact.surface_energy = surface_energy;
+  p.time_steps.bonded = bonded_factor > 1 ? bonded_factor * p.time_steps.collision : 0.0;
+  return p;
+}
+
+// A doublet at rest along the extensional axis of the simple shear u = G (y - 1/2) e_x.
+System doublet_in_shear_with(const SystemParameters& p, double shear_rate) {
   System dem(p);
   const double d = equilibrium_centre_distance(dem.pair_interaction(), kRadius, kRadius);
   const Vec3 centre(0.5, 0.5, 0.5), axis = Vec3(1, 1, 0).normalized();
@@ -124,6 +130,10 @@ System doublet_in_shear(double surface_energy, double shear_rate) {
   dem.add_bond(0, 1, -1.0);
   dem.set_fluid_field(std::make_shared<SimpleShearFlow>(shear_rate, 0, 1, 0.5));
   return dem;
+}
+
+System doublet_in_shear(double surface_energy, double shear_rate) {
+  return doublet_in_shear_with(shear_parameters(surface_energy), shear_rate);
 }
 
 TEST(SystemEvents, StrongShearBreaksADoubletShearInduced) {
@@ -308,26 +318,6 @@ TEST(SettledClusters, BondedTimeStepResolvesTheMeasuredSlidingVibration) {
   const double inertia = dem.particles().inertia[0];
   EXPECT_NEAR(dem.pair_interaction().recommended_bonded_time_step(kRadius, kRadius, m, m, inertia, inertia),
               expected / 30.0, 1e-12 * expected);
-}
-
-SystemParameters shear_parameters(double surface_energy, int bonded_factor) {
-  SystemParameters p;
-  p.box_length = 1.0;
-  p.fluid_forces = {"stokes-drag", "drag-torque"};
-  p.contact.surface_energy = surface_energy;
-  p.time_steps.bonded = bonded_factor * p.time_steps.collision;
-  return p;
-}
-
-System doublet_in_shear_with(const SystemParameters& p, double shear_rate) {
-  System dem(p);
-  const double d = equilibrium_centre_distance(dem.pair_interaction(), kRadius, kRadius);
-  const Vec3 centre(0.5, 0.5, 0.5), axis = Vec3(1, 1, 0).normalized();
-  dem.add_particle(centre - 0.5 * d * axis, Vec3::Zero(), Vec3::Zero(), kRadius, kDensity);
-  dem.add_particle(centre + 0.5 * d * axis, Vec3::Zero(), Vec3::Zero(), kRadius, kDensity);
-  dem.add_bond(0, 1, -1.0);
-  dem.set_fluid_field(std::make_shared<SimpleShearFlow>(shear_rate, 0, 1, 0.5));
-  return dem;
 }
 
 TEST(SettledClusters, RotatingDoubletInShearFollowsTheCollisionStepScheme) {
