@@ -173,9 +173,11 @@ TEST(SystemEvents, DoubletAtRestInStillFluidStaysBonded) {
 }
 
 System random_gas(int threads, double surface_energy, bool with_fluid, std::size_t n = 400, double length = 0.3,
-                  double skin_factor = 2.0) {
+                  double skin_factor = 2.0, double bonded_factor = 0.0, double bond_settle_time = 0.01) {
   SystemParameters p;
   p.neighbor_skin_factor = skin_factor;
+  p.time_steps.bonded = bonded_factor * p.time_steps.collision;
+  p.bond_settle_time = bond_settle_time;
   p.box_length = length;
   p.threads = threads;
   p.contact.surface_energy = surface_energy;
@@ -400,23 +402,8 @@ TEST(SettledClusters, AnApproachingParticleIsResolvedWithTheCollisionStep) {
 }
 
 TEST(SettledClusters, RestartAndThreadCountStayBitIdentical) {
-  SystemParameters p;
-  p.box_length = 0.3;
-  p.contact.surface_energy = 3.0;
-  p.time_steps.bonded = 5 * p.time_steps.collision;
-  p.bond_settle_time = 0.002;
-  auto make = [&](int threads) {
-    SystemParameters q = p;
-    q.threads = threads;
-    System dem(q);
-    Particles seeds = seed_monodisperse(400, kRadius, kDensity, dem.box(), 2024, 0.0005);
-    std::mt19937_64 rng(5);
-    std::normal_distribution<double> g(0.0, 0.3);
-    for (std::size_t i = 0; i < seeds.size(); ++i) seeds.velocity[i] = Vec3(g(rng), g(rng), g(rng));
-    dem.add_particles(seeds);
-    dem.set_fluid_field(std::make_shared<TaylorGreenFlow>(0.3, 2 * 3.141592653589793 / 0.3));
-    return dem;
-  };
+  // dt_B = 5 dt_C, settle time 0.002 so that clusters settle within the 60 steps.
+  auto make = [](int threads) { return random_gas(threads, 3.0, true, 400, 0.3, 2.0, 5.0, 0.002); };
   System one = make(1), two = make(2);
   for (int k = 0; k < 60; ++k) {
     one.advance();
