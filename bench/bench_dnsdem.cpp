@@ -51,7 +51,7 @@ int main(int argc, char** argv) {
   c.threads = 2;
   int steps = 10;
   std::string restart;
-  std::optional<double> dt_bonded;
+  std::optional<double> dt_bonded, rigid_load_fraction;
   for (int a = 1; a + 1 < argc; a += 2) {
     const std::string k = argv[a], v = argv[a + 1];
     if (k == "--grid") c.grid = std::stoi(v);
@@ -63,6 +63,7 @@ int main(int argc, char** argv) {
     else if (k == "--fluid-sampling") c.fluid_sampling = v;
     else if (k == "--restart") restart = v;
     else if (k == "--dt-bonded") dt_bonded = std::stod(v);
+    else if (k == "--rigid-load-fraction") rigid_load_fraction = std::stod(v);
     else {
       std::cerr << "unknown option " << k << "\n";
       return 2;
@@ -75,6 +76,7 @@ int main(int argc, char** argv) {
   if (restart.empty()) {
     c.t_end = steps * c.dt_fluid;
     if (dt_bonded) c.dt_bonded = *dt_bonded;
+    if (rigid_load_fraction) c.rigid_load_fraction = *rigid_load_fraction;
     run = dem::DnsDemRun::start(c, [](const std::string& s) { std::cerr << s << "\n"; });
   } else {
     // A later state of a real run (its bonds and agglomerates), stepped without touching its folder.
@@ -84,14 +86,14 @@ int main(int argc, char** argv) {
                                                          ? checkpoint / "checkpoint"
                                                          : checkpoint);
     }
-    run = dem::DnsDemRun::restore(checkpoint, dem::DnsDemRun::RestartChanges{std::nullopt, c.threads, dt_bonded, std::nullopt},
+    run = dem::DnsDemRun::restore(checkpoint, dem::DnsDemRun::RestartChanges{std::nullopt, c.threads, dt_bonded, std::nullopt, rigid_load_fraction},
                                   [](const std::string& s) { std::cerr << s << "\n"; });
     run->mutable_config().t_end = run->time() + steps * run->config().dt_fluid;
     c = run->config();
   }
   std::cout << "start-up " << seconds_since(t_start) << " s; grid " << c.grid << "^3, " << run->dem().size()
             << " particles, " << c.threads << " threads, fluid sampling " << c.fluid_sampling << ", dt_bonded "
-            << c.dt_bonded << ", " << steps
+            << c.dt_bonded << ", rigid load fraction " << c.rigid_load_fraction << ", " << steps
             << " fluid steps from "
             << (restart.empty() ? (c.flow_field.empty() ? std::string("a random field") : c.flow_field)
                                 : "t = " + std::to_string(run->time()) + " of " + restart)
@@ -152,8 +154,9 @@ int main(int argc, char** argv) {
   const double particle_steps = simulated / c.dt_particle;
   const double cluster_members = static_cast<double>(work.cluster_particle_steps - work_before.cluster_particle_steps);
   const double settled_members = static_cast<double>(work.settled_particle_steps - work_before.settled_particle_steps);
-  std::cout << "  cluster members per particle step " << cluster_members / particle_steps << ", of them settled (dt_B) "
-            << settled_members / particle_steps << "; settled clusters redone with dt_C "
+  const double rigid_members = static_cast<double>(work.rigid_particle_steps - work_before.rigid_particle_steps);
+  std::cout << "  cluster members per particle step " << cluster_members / particle_steps << ", of them settled (dt_B or rigid) "
+            << settled_members / particle_steps << ", rigid " << rigid_members / particle_steps << "; settled clusters redone with dt_C "
             << (work.settled_redone - work_before.settled_redone) / particle_steps << " per step; contacts "
             << (cluster_members > 0.0 ? 1e9 * contacts / cluster_members : 0.0) << " ns wall per member and dt_P\n";
   std::cout << "projected t = 0..40: " << total * per_unit * 40.0 / 60.0 << " min (target < 60 min); events so far: N_C "

@@ -28,6 +28,24 @@ void require_non_negative(const std::string& name, double value) {
 }
 
 double effective_mass(double mi, double mj) { return mi * mj / (mi + mj); }
+
+// The JKR scales of a radius pair, one cube root per pair of radii and thread rather than per call
+// (rigid agglomerates ask for every bond at every step).
+const JkrScales& jkr_scales_of_pair(double ri, double rj, double effective_young, double surface_energy) {
+  struct Cached {
+    double ri = -1.0, rj = -1.0, young = 0.0, surface_energy = -1.0;
+    JkrScales jkr;
+  };
+  thread_local Cached cached;
+  if (cached.ri != ri || cached.rj != rj || cached.young != effective_young || cached.surface_energy != surface_energy) {
+    cached.jkr = jkr_scales(ri * rj / (ri + rj), effective_young, surface_energy);
+    cached.ri = ri;
+    cached.rj = rj;
+    cached.young = effective_young;
+    cached.surface_energy = surface_energy;
+  }
+  return cached.jkr;
+}
 }  // namespace
 
 void ContactParameters::validate() const {
@@ -210,6 +228,45 @@ PairEvent PairInteraction::evaluate(const BodyKinematics& i, const BodyKinematic
   out.torque_on_i = torque_i;
   out.torque_on_j = torque_j;
   return event;
+}
+
+BondLimits PairInteraction::bond_limits(double ri, double rj, double radius_ratio) const {
+  const JkrScales& jkr = jkr_scales_of_pair(ri, rj, effective_young_, parameters_.surface_energy);
+  BondLimits limits;
+  if (!jkr.adhesive()) return limits;
+  const double ratio = radius_ratio > 0.0 ? radius_ratio : 1.0;
+  const double elastic = 4.0 * jkr.pull_off_force * (ratio * ratio * ratio - ratio * std::sqrt(ratio));
+  limits.tensile = jkr.pull_off_force;
+  limits.sliding = sliding_limit(parameters_.friction_coefficient, elastic, jkr.pull_off_force);
+  limits.twisting = twisting_limit(ratio * jkr.equilibrium_radius, limits.sliding);
+  limits.rolling = rolling_limit(jkr.pull_off_force, ratio, parameters_.critical_rolling_angle, ri * rj / (ri + rj));
+  return limits;
+}
+
+double PairInteraction::static_overlap(double ri, double rj, double normal_force, double& radius_ratio) const {
+  const JkrScales& jkr = jkr_scales_of_pair(ri, rj, effective_young_, parameters_.surface_energy);
+  if (!jkr.adhesive()) reject("static_overlap: surface energy", parameters_.surface_energy, "must be > 0 (a bond)");
+  const double f = normal_force / jkr.pull_off_force;
+  if (!(f >= -1.0)) reject("static normal force / F_C", f, "must be >= -1 (beyond the pull-off force no bond holds)");
+  const double y = 0.5 * (1.0 + std::sqrt(1.0 + f));  // â^{3/2}
+  radius_ratio = std::cbrt(y * y);
+  return jkr.critical_overlap * jkr_overlap_ratio(radius_ratio);
+}
+
+void PairInteraction::set_static_springs(double ri, double rj, const Vec3& n, const Vec3& force_on_i,
+                                         const Vec3& couple_on_i, ContactHistory& history) const {
+  const JkrScales& jkr = jkr_scales_of_pair(ri, rj, effective_young_, parameters_.surface_energy);
+  if (!jkr.adhesive()) return;  // γ = 0: no bond to load
+  const double ratio = history.radius_ratio > 0.0 ? history.radius_ratio : 1.0;
+  const double a = ratio * jkr.equilibrium_radius;
+  const double k_t = tangential_stiffness(effective_shear_, a);
+  const double k_r = rolling_stiffness(jkr.pull_off_force, ratio);
+  const Vec3 shear = force_on_i - force_on_i.dot(n) * n;
+  const double twist = couple_on_i.dot(n);
+  const Vec3 rolling = couple_on_i - twist * n;
+  history.sliding_spring = -shear / k_t;
+  history.twisting_spring = -twist / (0.5 * k_t * a * a);
+  history.rolling_spring = rolling.cross(n) / k_r;
 }
 
 double PairInteraction::recommended_collision_time_step(double ri, double rj, double mi, double mj,

@@ -102,6 +102,17 @@ struct PairScales {
   double max_gap;            // h_max = factor · 2R
 };
 
+// The loads a bond of contact radius ratio â can carry before it ruptures or yields (forces and
+// moments, dimensionless): tensile pull-off F_C (the JKR rupture load under force control), the
+// sliding limit F_S,crit = μ_S |F_NE + 2F_C| (eqcrit_a), the twisting limit 3π a F_S,crit / 16
+// (eqcrit_b) and the rolling limit 4 F_C â^{3/2} θ_crit R (eqcrit_c), with F_NE = 4F_C (â³ − â^{3/2}).
+struct BondLimits {
+  double tensile = 0.0;
+  double sliding = 0.0;
+  double twisting = 0.0;
+  double rolling = 0.0;
+};
+
 class PairInteraction {
  public:
   explicit PairInteraction(const ContactParameters& parameters);  // validates the parameters
@@ -120,6 +131,25 @@ class PairInteraction {
   // (gap above interaction_gap and not in contact). Events are reported through the return value.
   PairEvent evaluate(const BodyKinematics& i, const BodyKinematics& j, const Vec3& i_to_j,
                      ContactHistory& history, double time, double dt, PairForces& out) const;
+
+  // Limits of a bond between spheres of radii ri, rj at contact radius ratio â (ContactHistory::
+  // radius_ratio; 0, "not known", is read as â = 1, the bond at rest). Zero for γ = 0.
+  BondLimits bond_limits(double ri, double rj, double radius_ratio) const;
+
+  // Sets the tangential springs of a bond at rest under a static load: the bond exerts on body i
+  // the force force_on_i (its part across n is the sliding force) and the couple couple_on_i about
+  // the contact point (its part along n the twisting, across n the rolling resistance); n is the
+  // unit vector from i to j. With the rates zero, eq:dem_b – eq:dem_d give
+  //   ζ_S = −F_⊥ / k_T,   φ_T = −(M·n) / (k_T a²/2),   ζ_R = (M_⊥ × n) / k_R,
+  // k_T = 8 G_ij a, k_R = 4 F_C â^{3/2}, at the history's â. The normal state (overlap) is left alone.
+  // The overlap δ (measured from h_min) at which a bond carries the static normal force F
+  // (positive = repulsive, F >= −F_C) on the stable JKR branch: F/F_C = 4(â³ − â^{3/2}) (eq:dem_a)
+  // inverted in closed form, â^{3/2} = [1 + (1 + F/F_C)^{1/2}]/2, then δ = δ_C Δ(â) (eq:delta_a).
+  // radius_ratio receives â.
+  double static_overlap(double ri, double rj, double normal_force, double& radius_ratio) const;
+
+  void set_static_springs(double ri, double rj, const Vec3& n, const Vec3& force_on_i, const Vec3& couple_on_i,
+                          ContactHistory& history) const;
 
   // Surface gap h below which the pair can interact (lubrication h_max, or h_min + δ_C for a
   // contact that is still stretched): neighbour lists must contain every pair with h below this.

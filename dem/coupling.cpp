@@ -260,6 +260,7 @@ FluidLinearisation DnsFluidField::linearise(const Vec3& x) const {
 }
 
 void DnsFluidField::prefetch(const Vec3& x) const {
+  if (packed_.empty() || interpolator_.points() != 4) return;
   // The 4-point stencil touches 16 z-rows of 4 packed nodes (256 bytes each) scattered over a
   // 128 MB array at 128^3: the gather is memory-latency bound, so the rows of a later particle are
   // requested while the current one is summed.

@@ -75,9 +75,10 @@ class DnsFluidField final : public FluidField {
   bool provides_linearisation() const override { return true; }
   FluidLinearisation linearise(const Vec3& x) const override;
   int interpolation_points() const { return interpolator_.points(); }
+  // The 4-point stencil's 64 cache lines around x (the gathers are memory-latency bound).
+  void prefetch(const Vec3& x) const override;
 
  private:
-  void prefetch(const Vec3& x) const;
   static constexpr int kStride = 8;  // u (3), omega (3), padding (2): one 64-byte line per node
   flow::PeriodicInterpolator interpolator_;
   int n_;

@@ -114,6 +114,8 @@ void DnsDemConfig::validate() const {
     }
   }
   require_non_negative("bond-settle-time", bond_settle_time);
+  if (!(rigid_load_fraction >= 0.0 && rigid_load_fraction < 1.0))
+    reject("rigid-load-fraction", rigid_load_fraction, "must lie in [0, 1) (0 = no rigid agglomerates)");
   require_positive("tau-c", tau_c);
   require_non_negative("collision-window", collision_window);
   require_positive("max-impact-speed", max_impact_speed);
@@ -192,6 +194,7 @@ nlohmann::json DnsDemConfig::to_json() const {
           {"dt_collision", dt_collision},
           {"dt_bonded", dt_bonded},
           {"bond_settle_time", bond_settle_time},
+          {"rigid_load_fraction", rigid_load_fraction},
           {"tau_c", tau_c},
           {"collision_window", collision_window},
           {"max_impact_speed", max_impact_speed},
@@ -253,6 +256,7 @@ DnsDemConfig DnsDemConfig::from_json(const nlohmann::json& j) {
   // Checkpoints written before settled clusters existed used dt_C everywhere.
   c.dt_bonded = j.value("dt_bonded", 0.0);
   c.bond_settle_time = j.value("bond_settle_time", 0.01);
+  c.rigid_load_fraction = j.value("rigid_load_fraction", 0.0);
   c.tau_c = j.at("tau_c").get<double>();
   c.collision_window = j.at("collision_window").get<double>();
   c.max_impact_speed = j.at("max_impact_speed").get<double>();
@@ -348,6 +352,7 @@ void DnsDemRun::build(const Log& log) {
   sp.box_length = flow::SpectralGrid::length();
   sp.time_steps = TimeSteps{config_.dt_particle, config_.dt_collision, config_.dt_bonded};
   sp.bond_settle_time = config_.bond_settle_time;
+  sp.rigid_load_fraction = config_.rigid_load_fraction;
   sp.fluid = FluidProperties{config_.viscosity, 1.0};
   sp.fluid_forces = config_.fluid_forces;
   sp.volume_fraction_sampling_factor = config_.volume_fraction_sampling;
@@ -535,16 +540,18 @@ void DnsDemRun::annotate_new_events(std::size_t first_collision, std::size_t fir
 }
 
 void DnsDemRun::check_contacts() const {
-  for (const NeighborPair& b : dem_->bonds()) {
+  // The contacts integrated in the last step (the others kept their overlaps since they were).
+  const StepStatistics& last = dem_->last_step();
+  if (!(last.largest_overlap_fraction > config_.max_overlap)) return;
+  {
+    const NeighborPair b{last.largest_overlap_i, last.largest_overlap_j};
     const ContactHistory* h = dem_->history(b.i, b.j);
     const double r = std::min(dem_->particles().radius[b.i], dem_->particles().radius[b.j]);
-    if (h != nullptr && !(h->overlap <= config_.max_overlap * r)) {
-      std::ostringstream m;
-      m << "contact between particles " << b.i << " and " << b.j << " blew up at t = " << dem_->time()
-        << ": overlap " << h->overlap << " exceeds --max-overlap * r_p = " << config_.max_overlap * r
-        << " (is --dt-collision too large for these impacts?)";
-      throw DnsDemFailure(m.str());
-    }
+    std::ostringstream m;
+    m << "contact between particles " << b.i << " and " << b.j << " blew up at t = " << dem_->time()
+      << ": overlap " << h->overlap << " exceeds --max-overlap * r_p = " << config_.max_overlap * r
+      << " (is --dt-collision too large for these impacts?)";
+    throw DnsDemFailure(m.str());
   }
 }
 
@@ -866,6 +873,7 @@ nlohmann::json DnsDemRun::summary() const {
                      {"collision", config_.dt_collision},
                      {"bonded", config_.dt_bonded},
                      {"bond_settle_time", config_.bond_settle_time},
+                     {"rigid_load_fraction", config_.rigid_load_fraction},
                      {"tau_C", config_.tau_c}};
   j["windows"] = {{"pdf", {config_.pdf_window.begin, config_.pdf_window.end}},
                   {"size", {config_.size_window.begin, config_.size_window.end}}};

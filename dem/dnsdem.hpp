@@ -87,6 +87,9 @@ struct DnsDemConfig {
   // dt_B of settled agglomerates (dem/integrator.hpp; not in the paper): 0 = dt_C everywhere.
   double dt_bonded = 0.0;
   double bond_settle_time = 0.01;         // a contact is settled this long after it formed
+  // Settled agglomerates whose bond loads stay below this fraction of their limits move as rigid
+  // bodies (dem/rigid_cluster.hpp; not in the paper): 0 = off.
+  double rigid_load_fraction = 0.0;
   double tau_c = 0.005;
   double collision_window = 0.005;
   double max_impact_speed = 1.0;          // for the dt_C resolution check
@@ -172,13 +175,14 @@ class DnsDemRun {
   // Continues from a checkpoint file; t_end (if given) replaces the stored one, threads likewise.
   static std::unique_ptr<DnsDemRun> restore(const std::filesystem::path& checkpoint, std::optional<double> t_end,
                                             std::optional<int> threads, const Log& log = {});
-  // What a restart may change. t_end and threads leave the continuation bit-identical; dt_bonded and
-  // bond_settle_time switch settled clusters on or off from here on (validated as for a new run).
+  // What a restart may change. t_end and threads leave the continuation bit-identical; dt_bonded,
+  // bond_settle_time and rigid_load_fraction switch settled clusters on or off from here on (validated as for a new run).
   struct RestartChanges {
     std::optional<double> t_end;
     std::optional<int> threads;
     std::optional<double> dt_bonded;
     std::optional<double> bond_settle_time;
+    std::optional<double> rigid_load_fraction;
   };
   static std::unique_ptr<DnsDemRun> restore(const std::filesystem::path& checkpoint, const RestartChanges& changes,
                                             const Log& log = {});

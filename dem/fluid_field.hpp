@@ -49,6 +49,9 @@ class FluidField {
   // Whether linearise() is implemented; the default throws std::logic_error.
   virtual bool provides_linearisation() const { return false; }
   virtual FluidLinearisation linearise(const Vec3& x) const;
+  // A hint that x will be sampled or linearised soon (a grid field requests its stencil's cache
+  // lines); the default does nothing.
+  virtual void prefetch(const Vec3& /*x*/) const {}
 };
 
 // u = U everywhere.

@@ -1,5 +1,8 @@
 #include "dem/system.hpp"
 
+#include "dem/rigid_cluster.hpp"
+
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -52,6 +55,8 @@ void SystemParameters::validate() const {
   if (threads < 1) reject("threads", threads, "must be >= 1");
   if (!(bond_settle_time >= 0.0) || !std::isfinite(bond_settle_time))
     reject("bond settle time", bond_settle_time, "must be a finite number >= 0");
+  if (!(rigid_load_fraction >= 0.0 && rigid_load_fraction < 1.0))
+    reject("rigid load fraction", rigid_load_fraction, "must lie in [0, 1) (0 = no rigid agglomerates)");
   if (std::abs(contact.fluid_viscosity - fluid.dynamic_viscosity()) > 1e-12 * fluid.dynamic_viscosity()) {
     std::ostringstream m;
     m << "contact fluid viscosity = " << contact.fluid_viscosity
@@ -174,7 +179,13 @@ void System::ensure_anchors() {
   if (anchors_valid_ && fluid_anchor_.size() == size()) return;
   fluid_anchor_.resize(size());
   pool_->parallel_for(size(), [&](std::size_t begin, std::size_t end) {
-    for (std::size_t i = begin; i < end; ++i) fluid_anchor_[i] = field_->linearise(particles_.position[i]);
+    // Each linearisation gathers 64 scattered grid nodes: the next particles' are requested ahead.
+    constexpr std::size_t ahead = 2;
+    for (std::size_t i = begin; i < std::min(end, begin + ahead); ++i) field_->prefetch(particles_.position[i]);
+    for (std::size_t i = begin; i < end; ++i) {
+      if (i + ahead < end) field_->prefetch(particles_.position[i + ahead]);
+      fluid_anchor_[i] = field_->linearise(particles_.position[i]);
+    }
   });
   anchors_valid_ = true;
 }
@@ -290,6 +301,9 @@ struct System::ClusterResult {
   std::vector<ContactHistory> history;
   std::vector<char> has_history;
   std::vector<RawContactEvent> events;
+  // A rigid cluster stores no sub-step trajectory: its members move on straight segments from their
+  // start to x (the chord of an arc turned by |Ω| dt_P ~ 1e-3 rad).
+  bool rigid = false;
 };
 
 struct System::ClusterScratch {
@@ -331,6 +345,7 @@ bool System::integrate_cluster(const std::vector<std::uint32_t>& members, const 
   out.last_hit.resize(n);
   out.trajectory.resize(n * static_cast<std::size_t>(fine_substeps));
   out.events.clear();
+  out.rigid = false;
   for (std::size_t a = 0; a < n; ++a) {
     const std::uint32_t i = members[a];
     out.x[a] = particles_.position[i];
@@ -370,9 +385,8 @@ bool System::integrate_cluster(const std::vector<std::uint32_t>& members, const 
     // The periodic image of a pair cannot change within one particle step (its members stay far
     // closer than half a box): minimum_image(d) = d − image, with the image taken once.
     pair_image[p] = box_.image_offset(out.x[pb[p]] - out.x[pa[p]]);
-    const auto it = histories_.find(key(c.i, c.j));
-    if (it != histories_.end()) {
-      out.history[p] = it->second;
+    if (const ContactHistory* h = candidate_history_[pairs[p]]) {
+      out.history[p] = *h;
       out.has_history[p] = 1;
     }
   }
@@ -580,6 +594,236 @@ bool System::integrate_cluster(const std::vector<std::uint32_t>& members, const 
   return true;
 }
 
+void System::prefetch_cluster(const std::vector<std::uint32_t>& members, const std::vector<std::size_t>& pairs) const {
+  // The members of a cluster are scattered over the particle arrays (and their linearisations and
+  // histories over the heap): a small cluster's step waits on memory more than it computes, so the
+  // next cluster's state is requested while this one is integrated.
+  for (const std::uint32_t i : members) {
+    __builtin_prefetch(&particles_.position[i]);
+    __builtin_prefetch(&particles_.velocity[i]);
+    __builtin_prefetch(&particles_.angular_velocity[i]);
+    __builtin_prefetch(&particles_.radius[i]);
+    __builtin_prefetch(&particles_.mass[i]);
+    __builtin_prefetch(&particles_.inertia[i]);
+    __builtin_prefetch(&fluid_force_[i]);
+    __builtin_prefetch(&fluid_torque_[i]);
+    __builtin_prefetch(&contact_force_[i]);
+    __builtin_prefetch(&contact_torque_[i]);
+    __builtin_prefetch(&volume_fraction_[i]);
+    __builtin_prefetch(&last_hit_time_[i]);
+    if (anchors_valid_) {
+      const char* anchor = reinterpret_cast<const char*>(&fluid_anchor_[i]);
+      for (std::size_t line = 0; line < sizeof(FluidLinearisation); line += 64) __builtin_prefetch(anchor + line);
+    }
+  }
+  for (const std::size_t p : pairs) {
+    __builtin_prefetch(&candidates_[p]);
+    if (const ContactHistory* h = candidate_history_[p]) __builtin_prefetch(h);
+  }
+}
+
+bool System::integrate_rigid_cluster(const std::vector<std::uint32_t>& members, const std::vector<std::size_t>& pairs,
+                                     ClusterResult& out) const {
+  const std::size_t n = members.size();
+  const std::size_t np = pairs.size();
+  struct RigidScratch {
+    std::vector<Vec3> position, velocity, omega, contact_point;
+    std::vector<double> mass, inertia;
+    std::vector<RigidMember> body;
+    std::vector<FluidForceTerms> terms;
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> bonds;
+    std::vector<std::size_t> bond_pair;
+    std::vector<BondLoad> loads;
+    BondLoadScratch load_scratch;
+    std::vector<Vec3> shift, bond_force, bond_torque;
+  };
+  thread_local RigidScratch scratch;
+  auto local = [&](std::uint32_t i) {
+    return static_cast<std::uint32_t>(std::lower_bound(members.begin(), members.end(), i) - members.begin());
+  };
+  out.members = members;
+  out.pairs = pairs;
+  out.history.assign(np, ContactHistory{});
+  out.has_history.assign(np, 0);
+  auto& bonds = scratch.bonds;
+  auto& bond_pair = scratch.bond_pair;
+  bonds.clear();
+  bond_pair.clear();
+  for (std::size_t p = 0; p < np; ++p) {
+    const Candidate& c = candidates_[pairs[p]];
+    const ContactHistory* found = candidate_history_[pairs[p]];
+    if (found == nullptr) continue;  // a far pair inside the agglomerate: it stays far
+    const ContactHistory& h = *found;
+    if (!h.in_contact || h.sliding || h.rolling || h.twisting) return false;
+    out.history[p] = h;
+    out.has_history[p] = 1;
+    bonds.emplace_back(local(c.i), local(c.j));
+    bond_pair.push_back(p);
+  }
+  // Positions unwrapped around the first member (an agglomerate spans far less than half a box).
+  auto& position = scratch.position;
+  auto& velocity = scratch.velocity;
+  auto& omega = scratch.omega;
+  auto& mass = scratch.mass;
+  auto& inertia = scratch.inertia;
+  position.resize(n);
+  velocity.resize(n);
+  omega.resize(n);
+  mass.resize(n);
+  inertia.resize(n);
+  const Vec3& origin = particles_.position[members[0]];
+  for (std::size_t a = 0; a < n; ++a) {
+    const std::uint32_t i = members[a];
+    position[a] = box_.separation(origin, particles_.position[i]);
+    velocity[a] = particles_.velocity[i];
+    omega[a] = particles_.angular_velocity[i];
+    mass[a] = particles_.mass[i];
+    inertia[a] = particles_.inertia[i];
+  }
+  double total_mass = 0.0;
+  Vec3 centre = Vec3::Zero();
+  for (std::size_t a = 0; a < n; ++a) {
+    total_mass += mass[a];
+    centre += mass[a] * position[a];
+  }
+  centre /= total_mass;
+  auto& body = scratch.body;
+  body.resize(n);
+  for (std::size_t a = 0; a < n; ++a) {
+    const std::uint32_t i = members[a];
+    body[a] = RigidMember{position[a] - centre, velocity[a], omega[a], mass[a], inertia[a],
+                          fluid_force_[i], fluid_torque_[i]};
+  }
+  auto& contact_point = scratch.contact_point;
+  contact_point.resize(bonds.size());
+  for (std::size_t b = 0; b < bonds.size(); ++b) {
+    const auto [a, c] = bonds[b];
+    const double ra = particles_.radius[members[a]], rc = particles_.radius[members[c]];
+    contact_point[b] = body[a].offset + (ra / (ra + rc)) * (body[c].offset - body[a].offset);
+  }
+  auto& loads = scratch.loads;
+  tree_bond_loads(body, bonds, contact_point, loads, scratch.load_scratch);
+  const double fraction = parameters_.rigid_load_fraction;
+  for (std::size_t b = 0; b < bonds.size(); ++b) {
+    const BondLoad& load = loads[b];
+    if (!load.in_tree) continue;
+    const BondLimits limits = pair_.bond_limits(particles_.radius[members[bonds[b].first]],
+                                                particles_.radius[members[bonds[b].second]],
+                                                out.history[bond_pair[b]].radius_ratio);
+    const Vec3& normal = load.normal;
+    const double normal_force = load.force_on_child.dot(normal);  // < 0: pulls the child back, tension
+    const double twist = load.moment_on_child.dot(normal);
+    if (-normal_force > fraction * limits.tensile ||
+        (load.force_on_child - normal_force * normal).norm() > fraction * limits.sliding ||
+        std::abs(twist) > fraction * limits.twisting ||
+        (load.moment_on_child - twist * normal).norm() > fraction * limits.rolling)
+      return false;
+  }
+  // Fluid force laws once per step at the predicted mid-step position, as for every cluster member.
+  const double dt = parameters_.time_steps.particle;
+  auto& terms = scratch.terms;
+  terms.resize(n);
+  for (std::size_t a = 0; a < n; ++a) {
+    const std::uint32_t i = members[a];
+    const Vec3 mid_position = particles_.position[i] + (0.5 * dt) * half_kick(velocity[a], fluid_force_[i], mass[a], dt);
+    terms[a] = fluid_model_.evaluate(
+        FluidForceInput{velocity[a], omega[a], particles_.radius[i], volume_fraction_[i], fluid_seen_by(i, mid_position)});
+  }
+  const RigidStepResult step = rigid_step(body, terms, dt);
+  out.x.resize(n);
+  out.v.resize(n);
+  out.omega.resize(n);
+  out.contact_force.resize(n);
+  out.contact_torque.resize(n);
+  out.fluid_force.resize(n);
+  out.fluid_torque.resize(n);
+  out.impulse.resize(n);
+  out.last_hit.resize(n);
+  out.trajectory.clear();
+  out.events.clear();
+  out.rigid = true;
+  // The bonds follow their load quasi-statically: their vibrations are what the rigid step leaves
+  // out, their deformation is not. Each tree bond is set to the overlap and springs that carry its
+  // load of this step (turned with the body); the child's side of it moves along the bond by the
+  // change of overlap (breadth-first, so a parent is placed before its children; δ_C ~ 1e-5 r_p).
+  // The members' contact forces are the bond forces of these loads. A loop-closing bond, which the
+  // estimate gives no load, keeps its springs (turned) and takes its overlap from the geometry.
+  const Mat3& rotation = step.rotation;
+  auto& shift = scratch.shift;
+  auto& bond_force = scratch.bond_force;
+  auto& bond_torque = scratch.bond_torque;
+  shift.assign(n, Vec3::Zero());
+  bond_force.assign(n, Vec3::Zero());
+  bond_torque.assign(n, Vec3::Zero());
+  const double min_gap_factor = pair_.parameters().lubrication_min_gap_factor;
+  const auto& order = scratch.load_scratch.order;
+  const auto& parent_bond = scratch.load_scratch.parent_bond;
+  for (std::size_t q = 1; q < order.size(); ++q) {
+    const std::size_t child = order[q];
+    const std::size_t b = parent_bond[child];
+    const auto [a, c] = bonds[b];  // a = the pair's i (the smaller index)
+    const std::size_t parent = a == child ? c : a;
+    const BondLoad& load = loads[b];
+    const double ri = particles_.radius[members[a]], rj = particles_.radius[members[c]];
+    ContactHistory& h = out.history[bond_pair[b]];
+    const double min_gap = min_gap_factor * 2.0 * ri * rj / (ri + rj);
+    double ratio = 0.0;
+    const double overlap = pair_.static_overlap(ri, rj, load.force_on_child.dot(load.normal), ratio);
+    const Vec3 normal = rotation * load.normal;  // parent to child, at the end of the step
+    const double distance = (body[child].offset - body[parent].offset).norm();
+    shift[child] = shift[parent] + (ri + rj + min_gap - overlap - distance) * normal;
+    h.overlap = overlap;
+    h.gap = min_gap - overlap;
+    h.radius_ratio = ratio;
+    h.max_overlap = std::max(h.max_overlap, overlap);
+    const Vec3 force = rotation * load.force_on_child, couple = rotation * load.moment_on_child;
+    const Vec3 n_ij = a == child ? Vec3(-normal) : normal;
+    const double on_i = a == child ? 1.0 : -1.0;
+    pair_.set_static_springs(ri, rj, n_ij, on_i * force, on_i * couple, h);
+    // The bond's force acts at the contact point, at distance r / (r_i + r_j) of the centre distance.
+    const double centre_distance = ri + rj + min_gap - overlap;
+    const double child_arm = (a == child ? ri : rj) / (ri + rj) * centre_distance;
+    const double parent_arm = centre_distance - child_arm;
+    bond_force[child] += force;
+    bond_torque[child] += couple + (-child_arm * normal).cross(force);
+    bond_force[parent] -= force;
+    bond_torque[parent] -= couple + (parent_arm * normal).cross(force);
+  }
+  {
+    // The stretch moves no centre of mass.
+    Vec3 mean_shift = Vec3::Zero();
+    for (std::size_t a = 0; a < n; ++a) mean_shift += mass[a] * shift[a];
+    mean_shift /= total_mass;
+    for (std::size_t a = 0; a < n; ++a) shift[a] -= mean_shift;
+  }
+  for (std::size_t a = 0; a < n; ++a) {
+    const std::uint32_t i = members[a];
+    const Vec3 offset = rotation * body[a].offset;
+    // Unwrapped from the member's own start.
+    out.x[a] = particles_.position[i] + step.displacement + (offset - body[a].offset) + shift[a];
+    out.v[a] = step.velocity + step.angular_velocity.cross(offset);
+    out.omega[a] = step.angular_velocity;
+    out.fluid_force[a] = terms[a].total_force(out.v[a]);
+    out.fluid_torque[a] = terms[a].total_torque(out.omega[a]);
+    out.impulse[a] = (0.5 * dt) * (fluid_force_[i] + out.fluid_force[a]);
+    out.contact_force[a] = bond_force[a];
+    out.contact_torque[a] = bond_torque[a];
+    out.last_hit[a] = last_hit_time_[i];
+  }
+  for (std::size_t b = 0; b < bonds.size(); ++b) {
+    if (loads[b].in_tree) continue;
+    ContactHistory& h = out.history[bond_pair[b]];
+    const auto [a, c] = bonds[b];
+    const double ri = particles_.radius[members[a]], rj = particles_.radius[members[c]];
+    h.sliding_spring = rotation * h.sliding_spring;
+    h.rolling_spring = rotation * h.rolling_spring;
+    const Vec3 d = rotation * (body[c].offset - body[a].offset) + shift[c] - shift[a];
+    h.gap = d.norm() - ri - rj;
+    h.overlap = min_gap_factor * 2.0 * ri * rj / (ri + rj) - h.gap;
+  }
+  return true;
+}
+
 void System::advance_free(const std::vector<std::uint32_t>& free, const std::vector<Vec3>& displacement) {
   const double dt = parameters_.time_steps.particle;
   pool_->parallel_for(free.size(), [&](std::size_t begin, std::size_t end) {
@@ -654,7 +898,9 @@ void System::advance() {
   std::vector<ClusterResult>& results = cluster_results;
   std::vector<std::int64_t> cluster_of(n, -1);
   const int bonded_substeps = parameters_.time_steps.bonded_substeps();
-  const bool use_settled = bonded_substeps < substeps;
+  const bool use_bonded_step = bonded_substeps < substeps;
+  const bool use_rigid = parameters_.rigid_load_fraction > 0.0;
+  const bool use_settled = use_bonded_step || use_rigid;
   const double settled_before =
       use_settled ? time_ - parameters_.bond_settle_time : -std::numeric_limits<double>::infinity();
   for (;;) {
@@ -662,10 +908,12 @@ void System::advance() {
     // 0: far, 1: near, 2: far with a left-over history (out of range, not in contact) to forget,
     // 3: near, a contact formed before settled_before and not stretched (may belong to a settled cluster).
     std::vector<char> near(candidates_.size(), 0);
+    candidate_history_.resize(candidates_.size());
     pool_->parallel_for(candidates_.size(), [&](std::size_t begin, std::size_t end) {
       for (std::size_t p = begin; p < end; ++p) {
         const Candidate& c = candidates_[p];
         const auto it = histories_.find(key(c.i, c.j));
+        candidate_history_[p] = it != histories_.end() ? &it->second : nullptr;
         if (it != histories_.end() && it->second.in_contact) {
           // Settled: old enough, and not stretched into the tensile branch (δ < 0) that ends in rupture
           // at δ = −δ_C, where the JKR force changes ever faster with δ.
@@ -681,6 +929,7 @@ void System::advance() {
     for (std::size_t p = 0; p < candidates_.size(); ++p) {
       if (near[p] == 2) {
         histories_.erase(key(candidates_[p].i, candidates_[p].j));
+        candidate_history_[p] = nullptr;
         near[p] = 0;
       }
     }
@@ -753,10 +1002,16 @@ void System::advance() {
         }
       }
     }
-    std::vector<char> redone(members.size(), 0);
+    std::vector<char> redone(members.size(), 0), rigid(members.size(), 0);
     auto integrate = [&](std::size_t c, ThreadPool* pool) {
-      if (settled[c] && integrate_cluster(members[c], cluster_pairs[c], results[c], pool, bonded_substeps)) return;
-      redone[c] = settled[c];
+      if (settled[c] && use_rigid && integrate_rigid_cluster(members[c], cluster_pairs[c], results[c])) {
+        rigid[c] = 1;
+        return;
+      }
+      if (settled[c] && use_bonded_step &&
+          integrate_cluster(members[c], cluster_pairs[c], results[c], pool, bonded_substeps))
+        return;
+      redone[c] = settled[c] && use_bonded_step;
       integrate_cluster(members[c], cluster_pairs[c], results[c], pool, substeps);
     };
     results.resize(members.size());  // slots keep their capacity; integrate_cluster rewrites every field
@@ -769,16 +1024,26 @@ void System::advance() {
       }
     }
     pool_->parallel_for(small.size(), [&](std::size_t begin, std::size_t end) {
-      for (std::size_t q = begin; q < end; ++q) integrate(small[q], nullptr);
+      for (std::size_t q = begin; q < end; ++q) {
+        if (q + 1 < end) prefetch_cluster(members[small[q + 1]], cluster_pairs[small[q + 1]]);
+        integrate(small[q], nullptr);
+      }
     });
     last_step_.clusters = members.size();
     last_step_.settled_clusters = 0;
     last_step_.settled_redone = 0;
     last_step_.settled_particles = 0;
+    last_step_.rigid_clusters = 0;
+    last_step_.rigid_particles = 0;
     for (std::size_t c = 0; c < members.size(); ++c) {
-      last_step_.settled_clusters += settled[c] && !redone[c];
-      last_step_.settled_particles += settled[c] && !redone[c] ? members[c].size() : 0;
+      // Settled: moved rigidly or with dt_B (a settled cluster whose rigid step was refused and that
+      // has no dt_B went with dt_C).
+      const bool coarse = rigid[c] || (settled[c] && use_bonded_step && !redone[c]);
+      last_step_.settled_clusters += coarse;
+      last_step_.settled_particles += coarse ? members[c].size() : 0;
       last_step_.settled_redone += redone[c];
+      last_step_.rigid_clusters += rigid[c];
+      last_step_.rigid_particles += rigid[c] ? members[c].size() : 0;
     }
 
     // Did any particle leave the region the candidate list covers? On the way: how far each member
@@ -795,11 +1060,18 @@ void System::advance() {
           // |x_k - ref| <= |x_0 - ref| + |x_k - x_0| (the trajectory is unwrapped from x_0): the exact
           // periodic distances are only needed for a member that the bound does not clear.
           const Vec3& x0 = particles_.position[i];
+          slot_in_result[i] = static_cast<std::uint32_t>(a);
+          if (r.rigid) {
+            // A straight segment: its farthest point from any reference is an end point.
+            excursion[i] = (r.x[a] - x0).norm();
+            if (box_.separation(reference_position_[i], r.x[a]).norm() > 0.5 * skin_)
+              left.store(true, std::memory_order_relaxed);
+            continue;
+          }
           double farthest = 0.0;
           for (std::size_t k = a; k < r.trajectory.size(); k += m)
             farthest = std::max(farthest, (r.trajectory[k] - x0).squaredNorm());
           excursion[i] = std::sqrt(farthest);
-          slot_in_result[i] = static_cast<std::uint32_t>(a);
           if (box_.separation(reference_position_[i], x0).norm() + excursion[i] <= 0.5 * skin_) continue;
           for (std::size_t k = a; k < r.trajectory.size(); k += m) {
             if (box_.separation(reference_position_[i], r.trajectory[k]).norm() > 0.5 * skin_) {
@@ -828,6 +1100,10 @@ void System::advance() {
       const auto c = cluster_of[i];
       if (c < 0) return particles_.position[i] + (static_cast<double>(k) / substeps) * displacement[i];
       const ClusterResult& r = results[static_cast<std::size_t>(c)];
+      if (r.rigid) {
+        const Vec3& x0 = particles_.position[i];
+        return Vec3(x0 + (static_cast<double>(k) / substeps) * (r.x[slot_in_result[i]] - x0));
+      }
       return r.trajectory[static_cast<std::size_t>(k - 1) * r.members.size() + slot_in_result[i]];
     };
     auto farthest_excursion = [&](std::uint32_t i) {
@@ -874,22 +1150,45 @@ void System::advance() {
   const auto free_end = clock::now();
   last_step_.free_particles = free.size();
   last_step_.candidate_pairs = candidates_.size();
+  // Members and existing histories in parallel (every particle and pair belongs to one cluster),
+  // then the histories that appear or go, serially and in cluster order, as the map must be changed.
+  pool_->parallel_for(results.size(), [&](std::size_t begin, std::size_t end) {
+    for (std::size_t c = begin; c < end; ++c) {
+      const ClusterResult& r = results[c];
+      for (std::size_t a = 0; a < r.members.size(); ++a) {
+        const std::uint32_t i = r.members[a];
+        particles_.position[i] = box_.wrap(r.x[a]);
+        particles_.velocity[i] = r.v[a];
+        particles_.angular_velocity[i] = r.omega[a];
+        contact_force_[i] = r.contact_force[a];
+        contact_torque_[i] = r.contact_torque[a];
+        fluid_force_[i] = r.fluid_force[a];
+        fluid_torque_[i] = r.fluid_torque[a];
+        fluid_impulse_[i] += r.impulse[a];
+        last_hit_time_[i] = r.last_hit[a];
+      }
+      for (std::size_t p = 0; p < r.pairs.size(); ++p) {
+        ContactHistory* existing = candidate_history_[r.pairs[p]];
+        if (existing != nullptr && r.has_history[p]) *existing = r.history[p];
+      }
+    }
+  }, 16);
   std::vector<RawContactEvent> raw;
   for (const ClusterResult& r : results) {
     last_step_.cluster_particles += r.members.size();
-    for (std::size_t a = 0; a < r.members.size(); ++a) {
-      const std::uint32_t i = r.members[a];
-      particles_.position[i] = box_.wrap(r.x[a]);
-      particles_.velocity[i] = r.v[a];
-      particles_.angular_velocity[i] = r.omega[a];
-      contact_force_[i] = r.contact_force[a];
-      contact_torque_[i] = r.contact_torque[a];
-      fluid_force_[i] = r.fluid_force[a];
-      fluid_torque_[i] = r.fluid_torque[a];
-      fluid_impulse_[i] += r.impulse[a];
-      last_hit_time_[i] = r.last_hit[a];
-    }
     for (std::size_t p = 0; p < r.pairs.size(); ++p) {
+      if (!r.rigid && r.has_history[p] && r.history[p].in_contact) {
+        const Candidate& c = candidates_[r.pairs[p]];
+        double fraction = r.history[p].overlap / std::min(particles_.radius[c.i], particles_.radius[c.j]);
+        if (std::isnan(fraction)) fraction = std::numeric_limits<double>::infinity();
+        if (fraction > last_step_.largest_overlap_fraction) {
+          last_step_.largest_overlap_fraction = fraction;
+          last_step_.largest_overlap_i = c.i;
+          last_step_.largest_overlap_j = c.j;
+        }
+      }
+      const bool existing = candidate_history_[r.pairs[p]] != nullptr;
+      if (existing == static_cast<bool>(r.has_history[p])) continue;
       const Candidate& c = candidates_[r.pairs[p]];
       if (r.has_history[p]) {
         histories_[key(c.i, c.j)] = r.history[p];
@@ -920,6 +1219,7 @@ void System::advance() {
   advance_timing_.cluster_particle_steps += last_step_.cluster_particles;
   advance_timing_.settled_particle_steps += last_step_.settled_particles;
   advance_timing_.settled_redone += last_step_.settled_redone;
+  advance_timing_.rigid_particle_steps += last_step_.rigid_particles;
 }
 
 void System::check_bonded_time_step() const {
@@ -967,15 +1267,13 @@ void System::check_sanity() const {
       throw std::runtime_error(m.str());
     }
   }
-  for (const auto& [k, h] : histories_) {
-    const std::size_t i = k >> 32, j = k & 0xffffffffu;
-    const double limit = 0.5 * std::min(particles_.radius[i], particles_.radius[j]);
-    if (h.in_contact && !(h.overlap < limit)) {
-      std::ostringstream m;
-      m << "contact between particles " << i << " and " << j << " blew up at t = " << time_ << ": overlap "
-        << h.overlap << " exceeds half the smaller radius (the collision time step is too large?)";
-      throw std::runtime_error(m.str());
-    }
+  // Only contacts integrated in this step can have changed (a rigid agglomerate keeps its overlaps).
+  if (!(last_step_.largest_overlap_fraction < 0.5)) {
+    const std::uint32_t i = last_step_.largest_overlap_i, j = last_step_.largest_overlap_j;
+    std::ostringstream m;
+    m << "contact between particles " << i << " and " << j << " blew up at t = " << time_ << ": overlap "
+      << history(i, j)->overlap << " exceeds half the smaller radius (the collision time step is too large?)";
+    throw std::runtime_error(m.str());
   }
 }
 

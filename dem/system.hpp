@@ -58,6 +58,11 @@ struct SystemParameters {
   // six periods of the bonded normal vibration of the paper's St 5.8 / Ad 6.4 particle (E = 1e7),
   // over which its damping (e0 = 0.55) takes the impact's vibration down by e^-7.
   double bond_settle_time = 0.01;
+  // Rigid settled agglomerates (dem/rigid_cluster.hpp; 0 = off): a settled cluster whose
+  // quasi-static bond loads all stay below this fraction of their limits (tensile F_C, sliding,
+  // twisting, rolling: PairInteraction::bond_limits), and none of whose bonds is slipping, moves as
+  // one rigid body over the particle step. Otherwise it is integrated with dt_B (or dt_C). In [0, 1).
+  double rigid_load_fraction = 0.0;
   void validate() const;  // std::invalid_argument naming the bad field
 };
 
@@ -99,6 +104,12 @@ struct StepStatistics {
   std::size_t settled_clusters = 0;  // advanced with dt_B (TimeSteps::bonded)
   std::size_t settled_particles = 0;  // their members
   std::size_t settled_redone = 0;    // settled clusters redone with dt_C because something happened
+  std::size_t rigid_clusters = 0;    // settled clusters moved as rigid bodies (rigid_load_fraction)
+  std::size_t rigid_particles = 0;   // their members
+  // The deepest contact integrated in this step: overlap / smaller radius (infinite for a NaN
+  // overlap) and its pair. Rigid clusters keep their overlaps and are not looked at.
+  double largest_overlap_fraction = 0.0;
+  std::uint32_t largest_overlap_i = 0, largest_overlap_j = 0;
 };
 
 class System {
@@ -158,20 +169,22 @@ class System {
   // force laws of free particles (incl. the per-fluid-step linearisation); contacts = the rest
   // (candidate lists, near-pair detection, dt_C sub-steps of clusters, commit, events).
   // Work counters alongside: particle steps of cluster members, of those in settled clusters
-  // (TimeSteps::bonded), and settled clusters redone with dt_C.
+  // (TimeSteps::bonded), settled clusters redone with dt_C, and particle steps of members of rigid
+  // clusters (SystemParameters::rigid_load_fraction, counted among the settled ones).
   struct AdvanceTiming {
     double transport = 0.0;
     double contacts = 0.0;
     std::uint64_t cluster_particle_steps = 0;
     std::uint64_t settled_particle_steps = 0;
     std::uint64_t settled_redone = 0;
+    std::uint64_t rigid_particle_steps = 0;
   };
   const AdvanceTiming& advance_timing() const { return advance_timing_; }
   // The pool of the force loops, for the coupling's grid loops (idle between advance() calls).
   ThreadPool* thread_pool() const { return pool_.get(); }
   double linear_momentum_norm() const;
   // Throws std::runtime_error naming the particles and the time if a state is not finite or a
-  // contact has blown up (overlap above half the smaller radius).
+  // contact integrated in the last step has blown up (overlap above half the smaller radius).
   void check_sanity() const;
 
   // ---- checkpoint ----
@@ -196,6 +209,12 @@ class System {
   // range (the caller then redoes it with dt_C); otherwise true.
   bool integrate_cluster(const std::vector<std::uint32_t>& members, const std::vector<std::size_t>& pairs,
                          ClusterResult& out, ThreadPool* pool, int substeps) const;
+  void prefetch_cluster(const std::vector<std::uint32_t>& members, const std::vector<std::size_t>& pairs) const;
+  // Moves a settled cluster as one rigid body over dt_P (dem/rigid_cluster.hpp). Returns false,
+  // leaving `out` to be rewritten, if a bond is slipping or its load exceeds rigid_load_fraction of
+  // a limit.
+  bool integrate_rigid_cluster(const std::vector<std::uint32_t>& members, const std::vector<std::size_t>& pairs,
+                               ClusterResult& out) const;
   void advance_free(const std::vector<std::uint32_t>& free, const std::vector<Vec3>& displacement);
   FluidForceInput fluid_input(std::size_t i, const Vec3& x, const Vec3& v, const Vec3& omega) const;
   FluidSample sample_fluid(const Vec3& x) const;
@@ -234,6 +253,10 @@ class System {
   // Candidate pairs (Verlet list); a cache that never changes results, so it is not checkpointed.
   std::vector<Candidate> candidates_;
   std::vector<Vec3> reference_position_;
+  // Each candidate's entry in histories_ (nullptr: none), found once per step by the near-pair
+  // pass and used by the cluster integration and the commit. Elements of an unordered_map keep
+  // their address through insertions of others; erased entries are reset here.
+  std::vector<ContactHistory*> candidate_history_;
   double skin_ = 0.0;
   bool candidates_valid_ = false;
 

@@ -1,6 +1,7 @@
 // `agglo dnsdem` — the coupled DNS-DEM calibration run (DESIGN.md §5-6, issue 5).
 //   agglo dnsdem --config FILE --out DIR [--t-end T]     a new run
-//   agglo dnsdem --restart DIR [--t-end T] [--threads N] [--dt-bonded DT]  continue DIR from its latest checkpoint
+//   agglo dnsdem --restart DIR [--t-end T] [--threads N] [--dt-bonded DT] [--bond-settle-time T]
+//                [--rigid-load-fraction F]     continue DIR from its latest checkpoint
 // Writes the run folder of the pinned format (run.json, events.csv, breakages.csv, counts.csv,
 // pdf_collision.csv, pdf_breakage.csv, agglomerates.csv, breakage_by_size.csv, flow_stats.csv,
 // checkpoint/, log.txt). Every file is rewritten complete at every checkpoint and at the end.
@@ -144,7 +145,10 @@ po::options_description make_options() {
        "time step dt_B of settled agglomerates (T0): a multiple of dt_C dividing dt_P, resolving the bonded "
        "vibration with >= 30 steps per period; 0 = dt_C everywhere (the paper's scheme)")
       ("bond-settle-time", po::value<double>()->default_value(d.bond_settle_time),
-       "age (T0) after which a contact counts as settled for --dt-bonded")
+       "age (T0) after which a contact counts as settled for --dt-bonded and --rigid-load-fraction")
+      ("rigid-load-fraction", po::value<double>()->default_value(d.rigid_load_fraction),
+       "settled agglomerates whose quasi-static bond loads stay below this fraction of every bond limit move "
+       "as rigid bodies over dt_P (0 = off; in [0, 1))")
       ("tau-c", po::value<double>()->default_value(d.tau_c), "critical contact time tau_C: rebound below (T0)")
       ("collision-window", po::value<double>()->default_value(d.collision_window),
        "a hit this recent makes a breakage collision-induced (T0)")
@@ -218,6 +222,7 @@ DnsDemConfig config_from(const CommandLine& cl) {
   c.dt_collision = get<double>(cl, "dt-collision");
   c.dt_bonded = get<double>(cl, "dt-bonded");
   c.bond_settle_time = get<double>(cl, "bond-settle-time");
+  c.rigid_load_fraction = get<double>(cl, "rigid-load-fraction");
   c.tau_c = get<double>(cl, "tau-c");
   c.collision_window = get<double>(cl, "collision-window");
   c.max_impact_speed = get<double>(cl, "max-impact-speed");
@@ -287,7 +292,7 @@ class RunFolder {
 int run_dnsdem(const std::vector<std::string>& args) {
   const auto options = make_options();
   const auto parsed = parse_command_line(
-      "dnsdem", "--config FILE --out DIR [--t-end T] | --restart DIR [--t-end T] [--threads N] [--dt-bonded DT]", args, options);
+      "dnsdem", "--config FILE --out DIR [--t-end T] | --restart DIR [--t-end T] [--threads N] [--dt-bonded DT] [--rigid-load-fraction F]", args, options);
   if (!parsed) return 0;
   const CommandLine& cl = *parsed;
   const bool quiet = get<bool>(cl, "quiet");
@@ -301,10 +306,11 @@ int run_dnsdem(const std::vector<std::string>& args) {
     if (has(cl, "out")) throw UsageError("--restart and --out both given: a restart continues in its own folder");
     for (const auto& [name, value] : cl.values) {
       if (value.defaulted() || name == "restart" || name == "t-end" || name == "threads" || name == "quiet" ||
-          name == "progress-interval" || name == "config" || name == "dt-bonded" || name == "bond-settle-time")
+          name == "progress-interval" || name == "config" || name == "dt-bonded" || name == "bond-settle-time" ||
+          name == "rigid-load-fraction")
         continue;
       throw UsageError("--" + name +
-                       " cannot be changed on --restart (only --t-end, --threads, --dt-bonded and --bond-settle-time can)");
+                       " cannot be changed on --restart (only --t-end, --threads, --dt-bonded, --bond-settle-time and --rigid-load-fraction can)");
     }
     const std::filesystem::path dir = get<std::string>(cl, "restart");
     if (!std::filesystem::is_directory(dir)) reject("restart", dir.string(), "no such run folder");
@@ -317,6 +323,7 @@ int run_dnsdem(const std::vector<std::string>& args) {
     if (given(cl, "threads")) changes.threads = get<int>(cl, "threads");
     if (given(cl, "dt-bonded")) changes.dt_bonded = get<double>(cl, "dt-bonded");
     if (given(cl, "bond-settle-time")) changes.bond_settle_time = get<double>(cl, "bond-settle-time");
+    if (given(cl, "rigid-load-fraction")) changes.rigid_load_fraction = get<double>(cl, "rigid-load-fraction");
     run = DnsDemRun::restore(checkpoint, changes, [&](const std::string& s) { folder->log(s); });
     record = nlohmann::json::parse(DnsDemRun::stored_record(checkpoint));
     record["restarts"].push_back({{"started_utc", utc_now()}, {"arguments", cl.arguments},

@@ -1,12 +1,15 @@
 // The coupled DNS-DEM run (dem/dnsdem.hpp): start-up checks, momentum of fluid plus particles,
 // event bookkeeping on a small colliding case, and bit-identical restart.
 #include <gtest/gtest.h>
+
+#include <regex>
 #include <unistd.h>
 
 #include <filesystem>
 #include <iostream>
 #include <memory>
 #include <random>
+#include <regex>
 #include <set>
 #include <tuple>
 
@@ -96,8 +99,12 @@ TEST(DnsDemConfig, RejectsSettingsThatCannotWorkNamingTheOption) {
   c = tiny(10);
   c.bond_settle_time = -1.0;
   EXPECT_NE(message_of(c).find("--bond-settle-time"), std::string::npos) << message_of(c);
+  c = tiny(10);
+  c.rigid_load_fraction = 1.0;  // a bond at its limit is not rigid
+  EXPECT_NE(message_of(c).find("--rigid-load-fraction"), std::string::npos) << message_of(c);
   // The configuration survives its JSON form unchanged (it is the checkpoint's record).
   c = tiny(10);
+  c.rigid_load_fraction = 0.25;
   c.resolve();
   const auto again = DnsDemConfig::from_json(c.to_json());
   EXPECT_EQ(again.to_json(), c.to_json());
@@ -234,32 +241,40 @@ TEST(DnsDemRun, RestartIsBitIdentical) {
 }
 
 TEST(DnsDemRun, RestartWithSettledClustersIsBitIdentical) {
-  // dt_B = 5 dt_C with a short settle time, so that settled clusters occur within the run; and a
-  // restart that switches them on from a checkpoint of a run without them.
+  // dt_B = 5 dt_C and rigid clusters with a short settle time, so that both occur within the run;
+  // and a restart that switches them on from a checkpoint of a run without them.
   DnsDemConfig c = tiny(3000);
   c.dt_bonded = 5 * c.dt_collision;
   c.bond_settle_time = 0.002;
+  c.rigid_load_fraction = 0.25;
   auto straight = run_until(c, 0.15);
   EXPECT_GT(straight->dem().advance_timing().settled_particle_steps, 0u);
+  EXPECT_GT(straight->dem().advance_timing().rigid_particle_steps, 0u);
   auto head = run_until(c, 0.075);
   const auto dir = scratch("restart_settled");
   const auto file = head->write_checkpoint(dir, "{}");
-  auto tail = DnsDemRun::restore(file, DnsDemRun::RestartChanges{0.15, std::nullopt, std::nullopt, std::nullopt});
+  auto tail = DnsDemRun::restore(file, DnsDemRun::RestartChanges{0.15, std::nullopt, std::nullopt, std::nullopt, std::nullopt});
   EXPECT_EQ(tail->config().dt_bonded, c.dt_bonded);  // stored in the checkpoint's configuration
+  EXPECT_EQ(tail->config().rigid_load_fraction, c.rigid_load_fraction);
   while (!tail->finished()) tail->step();
   EXPECT_EQ(tail->dem().state(), straight->dem().state());
   EXPECT_EQ(tail->statistics(), straight->statistics());
 
   DnsDemConfig off = c;
   off.dt_bonded = 0.0;
+  off.rigid_load_fraction = 0.0;
   auto plain = run_until(off, 0.075);
   const auto file_off = plain->write_checkpoint(dir, "{}");
-  auto switched = DnsDemRun::restore(file_off, DnsDemRun::RestartChanges{0.15, std::nullopt, c.dt_bonded, 0.002});
+  auto switched = DnsDemRun::restore(file_off, DnsDemRun::RestartChanges{0.15, std::nullopt, c.dt_bonded, 0.002, 0.25});
   EXPECT_EQ(switched->config().dt_bonded, c.dt_bonded);
+  EXPECT_EQ(switched->config().rigid_load_fraction, 0.25);
   while (!switched->finished()) switched->step();
   EXPECT_GT(switched->dem().advance_timing().settled_particle_steps, 0u);
+  EXPECT_GT(switched->dem().advance_timing().rigid_particle_steps, 0u);
   EXPECT_EQ(switched->dem().events().check_consistency(), "");
-  EXPECT_THROW(DnsDemRun::restore(file_off, DnsDemRun::RestartChanges{std::nullopt, std::nullopt, 1e-5, std::nullopt}),
+  EXPECT_THROW(DnsDemRun::restore(file_off, DnsDemRun::RestartChanges{std::nullopt, std::nullopt, 1e-5, std::nullopt, std::nullopt}),
+               std::invalid_argument);
+  EXPECT_THROW(DnsDemRun::restore(file_off, DnsDemRun::RestartChanges{std::nullopt, std::nullopt, std::nullopt, std::nullopt, 1.0}),
                std::invalid_argument);
   std::filesystem::remove_all(dir);
 }
@@ -274,7 +289,13 @@ TEST(DnsDemRun, BlownUpContactStopsWithADiagnosticNamingParticlesAndTime) {
     FAIL() << "the run went on";
   } catch (const dem::DnsDemFailure& e) {
     const std::string m = e.what();
-    EXPECT_NE(m.find("particles 0 and 1"), std::string::npos) << m;
+    // The deepest contact of the step is named: one of the five doublets (0, 1) ... (8, 9).
+    std::smatch pair;
+    ASSERT_TRUE(std::regex_search(m, pair, std::regex("particles ([0-9]+) and ([0-9]+)"))) << m;
+    const int i = std::stoi(pair[1]), j = std::stoi(pair[2]);
+    EXPECT_TRUE(i % 2 == 0 && j == i + 1 && j < 10) << m;
+    ASSERT_NE(run->dem().history(i, j), nullptr);
+    EXPECT_TRUE(run->dem().history(i, j)->in_contact) << m;
     EXPECT_NE(m.find("t = "), std::string::npos) << m;
     EXPECT_NE(m.find("--max-overlap"), std::string::npos) << m;
   }

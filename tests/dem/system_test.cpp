@@ -173,8 +173,10 @@ TEST(SystemEvents, DoubletAtRestInStillFluidStaysBonded) {
 }
 
 System random_gas(int threads, double surface_energy, bool with_fluid, std::size_t n = 400, double length = 0.3,
-                  double skin_factor = 2.0, double bonded_factor = 0.0, double bond_settle_time = 0.01) {
+                  double skin_factor = 2.0, double bonded_factor = 0.0, double bond_settle_time = 0.01,
+                  double rigid_load_fraction = 0.0) {
   SystemParameters p;
+  p.rigid_load_fraction = rigid_load_fraction;
   p.neighbor_skin_factor = skin_factor;
   p.time_steps.bonded = bonded_factor * p.time_steps.collision;
   p.bond_settle_time = bond_settle_time;
@@ -436,6 +438,135 @@ TEST(SettledClusters, RejectsABondedStepThatIsNotAMultipleOrDoesNotResolveTheBon
   p.time_steps.bonded = p.time_steps.particle;  // one step per dt_P: far too coarse for the bond
   System dem = doublet(p);
   EXPECT_THROW(dem.check_bonded_time_step(), std::invalid_argument);
+}
+
+// ---- rigid settled agglomerates (SystemParameters::rigid_load_fraction) ----
+
+SystemParameters rigid_parameters(SystemParameters p, double fraction = 0.25) {
+  p.rigid_load_fraction = fraction;
+  return p;
+}
+
+TEST(RigidClusters, TumblingDoubletInShearFollowsTheCollisionStepScheme) {
+  // The bonded doublet of SettledClusters.RotatingDoubletInShearFollowsTheCollisionStepScheme
+  // (G = 5, the bond holds) moves as a rigid body at every step, its bond following the load
+  // quasi-statically. Path, spin and the bond's state agree with dt_C everywhere (measured after
+  // 800 steps: positions 1.3e-6 r_p apart, spin 2e-5 relative, overlap 1.6e-4 delta_C, sliding
+  // spring 3e-4 relative; with the bond frozen instead the overlap was 0.12 delta_C off).
+  System fine = doublet_in_shear_with(shear_parameters(1e-3, 1), 5.0);
+  System rigid = doublet_in_shear_with(rigid_parameters(shear_parameters(1e-3, 1)), 5.0);
+  const std::vector<Vec3> start = fine.particles().position;
+  fine.advance_to(0.2);
+  rigid.advance_to(0.2);
+  EXPECT_EQ(rigid.advance_timing().rigid_particle_steps, 2u * rigid.step());
+  EXPECT_EQ(rigid.events().counters(), fine.events().counters());
+  EXPECT_EQ(rigid.contact_count(), 1u);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_GT((fine.particles().position[i] - start[i]).norm(), 5e-4);  // it moved and turned
+    EXPECT_LT((rigid.particles().position[i] - fine.particles().position[i]).norm(), 3e-6 * kRadius) << i;
+    EXPECT_LT((rigid.particles().angular_velocity[i] - fine.particles().angular_velocity[i]).norm(),
+              1e-4 * fine.particles().angular_velocity[i].norm())
+        << i;
+  }
+  const PairScales ps = fine.pair_interaction().scales(kRadius, kRadius);
+  const ContactHistory& f = *fine.history(0, 1);
+  const ContactHistory& r = *rigid.history(0, 1);
+  EXPECT_NEAR(r.overlap, f.overlap, 1e-3 * ps.critical_overlap);
+  ASSERT_GT(f.sliding_spring.norm(), 0.0);
+  EXPECT_LT((r.sliding_spring - f.sliding_spring).norm(), 2e-3 * f.sliding_spring.norm());
+  EXPECT_NEAR(r.radius_ratio, f.radius_ratio, 1e-4);
+}
+
+TEST(RigidClusters, ShearThatGrowsPastTheLoadLimitHandsTheBondBackToTheCollisionStep) {
+  // A rigid doublet in G = 5; at t = 0.05 the shear jumps to G = 50, which tears the bond apart.
+  // Its load then exceeds the rigid fraction at once, the doublet is integrated with dt_C again
+  // from the stretched state its bond had reached, and the break is timed as in the paper's scheme
+  // (measured: the same dt_C sub-step, t = 0.06216; halving dt_C moves it by 2.5 dt_C. With the
+  // bond frozen at its unloaded state during the rigid steps it broke 184 dt_C early).
+  auto run = [](SystemParameters p) {
+    System dem = doublet_in_shear_with(p, 5.0);
+    dem.advance_to(0.05);
+    dem.set_fluid_field(std::make_shared<SimpleShearFlow>(50.0, 0, 1, 0.5));
+    dem.advance_to(0.15);
+    return dem;
+  };
+  SystemParameters finer_parameters = shear_parameters(1e-3, 1);
+  finer_parameters.time_steps.collision /= 2;
+  const System fine = run(shear_parameters(1e-3, 1));
+  const System finer = run(finer_parameters);
+  const System rigid = run(rigid_parameters(shear_parameters(1e-3, 1)));
+  ASSERT_EQ(fine.events().counters().breakages, 1u);
+  ASSERT_EQ(finer.events().counters().breakages, 1u);
+  EXPECT_EQ(rigid.events().counters(), fine.events().counters());
+  EXPECT_GE(rigid.advance_timing().rigid_particle_steps, 2u * 190u);  // rigid for (nearly) all of t < 0.05
+  const double own_error = std::abs(finer.events().breakages()[0].time - fine.events().breakages()[0].time);
+  EXPECT_LE(std::abs(rigid.events().breakages()[0].time - fine.events().breakages()[0].time), 2.0 * own_error + 1e-12);
+}
+
+TEST(RigidClusters, AnApproachingParticleIsResolvedWithTheCollisionStep) {
+  // A singlet hits a rigid doublet: from the step in which it comes near, the doublet is not rigid;
+  // the impact and the breakage it causes are those of the dt_C scheme.
+  auto run = [](double fraction) {
+    SystemParameters p = no_fluid(0.1);
+    p.rigid_load_fraction = fraction;
+    System dem = doublet(p);
+    const double x1 = dem.particles().position[1].x();
+    dem.add_particle(Vec3(x1 + 2 * kRadius + 0.02, 0.5, 0.5), Vec3(-2.0, 0, 0), Vec3::Zero(), kRadius, kDensity);
+    dem.advance_to(0.05);
+    return dem;
+  };
+  const System fine = run(0.0);
+  const System rigid = run(0.25);
+  EXPECT_GT(rigid.advance_timing().rigid_particle_steps, 0u);  // before the singlet arrives
+  ASSERT_EQ(fine.events().counters().collisions, 1u);
+  ASSERT_EQ(fine.events().counters().collision_breakages, 1u);
+  EXPECT_EQ(rigid.events().counters(), fine.events().counters());
+  EXPECT_EQ(rigid.events().collisions()[0].time, fine.events().collisions()[0].time);
+  EXPECT_NEAR(rigid.events().collisions()[0].impact_normal_velocity, fine.events().collisions()[0].impact_normal_velocity,
+              1e-9);
+  EXPECT_NEAR(rigid.events().breakages()[0].time, fine.events().breakages()[0].time, 1e-12);
+}
+
+TEST(RigidClusters, FluidImpulseIsTheMomentumGainedAndResultsAreReproducible) {
+  // Adhesive gas in a Taylor-Green flow, agglomerates settling within the run (settle time 0.002):
+  // with rigid clusters the fluid impulse still equals the momentum gained (contacts are internal),
+  // and thread count and restart leave the state bit-identical.
+  auto make = [](int threads) { return random_gas(threads, 3.0, true, 400, 0.3, 2.0, 0.0, 0.002, 0.25); };
+  System one = make(1), two = make(2);
+  const Vec3 p0 = one.particles().linear_momentum();
+  for (int k = 0; k < 60; ++k) {
+    one.advance();
+    two.advance();
+  }
+  ASSERT_GT(one.advance_timing().rigid_particle_steps, 0u);
+  Vec3 impulse = Vec3::Zero();
+  for (const Vec3& j : one.fluid_impulse()) impulse += j;
+  const Vec3 gained = one.particles().linear_momentum() - p0;
+  EXPECT_NEAR((impulse - gained).norm(), 0.0, 1e-12 * (impulse.norm() + p0.norm()));
+  EXPECT_TRUE(one.state() == two.state());
+  const SystemState saved = one.state();
+  System restored(one.parameters());
+  restored.restore(saved);
+  restored.set_fluid_field(std::make_shared<TaylorGreenFlow>(0.3, 2 * 3.141592653589793 / 0.3), FluidUpdate::unchanged);
+  for (int k = 0; k < 60; ++k) {
+    one.advance();
+    restored.advance();
+  }
+  EXPECT_TRUE(one.state() == restored.state());
+  EXPECT_EQ(one.events().check_consistency(), "");
+}
+
+TEST(RigidClusters, RejectsALoadFractionOutsideZeroToOne) {
+  for (const double bad : {-0.1, 1.0, 2.0}) {
+    SystemParameters p;
+    p.rigid_load_fraction = bad;
+    try {
+      System dem(p);
+      FAIL() << "accepted rigid_load_fraction = " << bad;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("rigid load fraction"), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(SystemSetUp, EmptyAndSingleParticleSystemsAdvance) {

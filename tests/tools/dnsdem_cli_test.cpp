@@ -53,6 +53,8 @@ TEST(DnsDemCli, SettingsThatCannotWorkExitWithStatus2NamingTheOption) {
       {{"--dt-bonded", "0.00001"}, "--dt-bonded"},
       {{"--dt-bonded", "0.00025"}, "--dt-bonded"},
       {{"--bond-settle-time", "-1"}, "--bond-settle-time"},
+      {{"--rigid-load-fraction", "1"}, "--rigid-load-fraction"},
+      {{"--rigid-load-fraction", "-0.5"}, "--rigid-load-fraction"},
       {{"--no-such-option", "1"}, "no-such-option"},
   };
   for (const auto& c : cases) {
@@ -133,16 +135,17 @@ TEST(DnsDemCli, RunFolderAndRestartThatContinuesExactly) {
   // A finished folder is not a new run.
   const auto again = tiny_run(straight, "0.2");
   EXPECT_EQ(again.status, 2);
-  // A restart may switch settled clusters on (and change nothing else of the physics).
+  // A restart may switch settled and rigid clusters on (and change nothing else of the physics).
   const auto refused = run_agglo("dnsdem", "--restart", split.string(), "--t-end", "0.25", "--radius", "0.02");
   EXPECT_EQ(refused.status, 2) << refused.output;
   EXPECT_NE(refused.output.find("--radius"), std::string::npos) << refused.output;
   const auto bonded = run_agglo("dnsdem", "--restart", split.string(), "--t-end", "0.25", "--dt-bonded", "3.125e-5",
-                                "--bond-settle-time", "0.005", "--quiet");
+                                "--bond-settle-time", "0.005", "--rigid-load-fraction", "0.25", "--quiet");
   ASSERT_EQ(bonded.status, 0) << bonded.output;
   const auto b_json = read_json(split / "run.json");
   EXPECT_DOUBLE_EQ(b_json["time_steps"]["bonded"].get<double>(), 3.125e-5);
   EXPECT_DOUBLE_EQ(b_json["time_steps"]["bond_settle_time"].get<double>(), 0.005);
+  EXPECT_DOUBLE_EQ(b_json["time_steps"]["rigid_load_fraction"].get<double>(), 0.25);
   EXPECT_EQ(b_json["restarts"].size(), 2u);
   EXPECT_EQ(b_json["consistency"], "");
   std::filesystem::remove_all(straight);
