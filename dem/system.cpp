@@ -713,10 +713,12 @@ bool System::integrate_rigid_cluster(const std::vector<std::uint32_t>& members, 
     const Vec3& normal = load.normal;
     const double normal_force = load.force_on_child.dot(normal);  // < 0: pulls the child back, tension
     const double twist = load.moment_on_child.dot(normal);
-    if (-normal_force > fraction * limits.tensile ||
-        (load.force_on_child - normal_force * normal).norm() > fraction * limits.sliding ||
-        std::abs(twist) > fraction * limits.twisting ||
-        (load.moment_on_child - twist * normal).norm() > fraction * limits.rolling)
+    // Written so that a non-finite load (a NaN force) refuses the rigid step: the elastic path then
+    // reports the state through check_sanity.
+    if (!(-normal_force <= fraction * limits.tensile) ||
+        !((load.force_on_child - normal_force * normal).norm() <= fraction * limits.sliding) ||
+        !(std::abs(twist) <= fraction * limits.twisting) ||
+        !((load.moment_on_child - twist * normal).norm() <= fraction * limits.rolling))
       return false;
   }
   // Fluid force laws once per step at the predicted mid-step position, as for every cluster member.
