@@ -304,6 +304,18 @@ struct System::ClusterResult {
   // A rigid cluster stores no sub-step trajectory: its members move on straight segments from their
   // start to x (the chord of an arc turned by |Ω| dt_P ~ 1e-3 rad).
   bool rigid = false;
+  // Takes the cluster's members and pairs, sizes the per-member arrays, clears the events.
+  void prepare(const std::vector<std::uint32_t>& cluster_members, const std::vector<std::size_t>& cluster_pairs,
+               bool is_rigid) {
+    members = cluster_members;
+    pairs = cluster_pairs;
+    const std::size_t n = members.size();
+    for (auto* member_array : {&x, &v, &omega, &contact_force, &contact_torque, &fluid_force, &fluid_torque, &impulse})
+      member_array->resize(n);
+    last_hit.resize(n);
+    events.clear();
+    rigid = is_rigid;
+  }
 };
 
 struct System::ClusterScratch {
@@ -332,20 +344,9 @@ bool System::integrate_cluster(const std::vector<std::uint32_t>& members, const 
       body(0, count);
     }
   };
-  out.members = members;
-  out.pairs = pairs;
-  out.x.resize(n);
-  out.v.resize(n);
-  out.omega.resize(n);
-  out.contact_force.resize(n);
-  out.contact_torque.resize(n);
-  out.fluid_force.resize(n);
-  out.fluid_torque.resize(n);
-  out.impulse.assign(n, Vec3::Zero());
-  out.last_hit.resize(n);
+  out.prepare(members, pairs, false);
+  std::fill(out.impulse.begin(), out.impulse.end(), Vec3::Zero());
   out.trajectory.resize(n * static_cast<std::size_t>(fine_substeps));
-  out.events.clear();
-  out.rigid = false;
   for (std::size_t a = 0; a < n; ++a) {
     const std::uint32_t i = members[a];
     out.x[a] = particles_.position[i];
@@ -419,14 +420,9 @@ bool System::integrate_cluster(const std::vector<std::uint32_t>& members, const 
   // instead (80 per dt_P) made bonded particles the dearest part of a run.
   auto& terms = scratch.terms;
   terms.assign(n, FluidForceTerms{});
-  const double dtp = parameters_.time_steps.particle;
   run(n, [&](std::size_t begin, std::size_t end) {
     for (std::size_t a = begin; a < end; ++a) {
-      const std::uint32_t i = members[a];
-      const Vec3 mid_position = out.x[a] + (0.5 * dtp) * half_kick(out.v[a], out.contact_force[a] + out.fluid_force[a],
-                                                                    particles_.mass[i], dtp);
-      terms[a] = fluid_model_.evaluate(FluidForceInput{out.v[a], out.omega[a], particles_.radius[i],
-                                                       volume_fraction_[i], fluid_seen_by(i, mid_position)});
+      terms[a] = mid_step_fluid_terms(members[a], out.x[a], out.v[a], out.omega[a], out.contact_force[a] + out.fluid_force[a]);
     }
   });
   auto& v_half = scratch.v_half;
@@ -641,8 +637,6 @@ bool System::integrate_rigid_cluster(const std::vector<std::uint32_t>& members, 
   auto local = [&](std::uint32_t i) {
     return static_cast<std::uint32_t>(std::lower_bound(members.begin(), members.end(), i) - members.begin());
   };
-  out.members = members;
-  out.pairs = pairs;
   out.history.assign(np, ContactHistory{});
   out.has_history.assign(np, 0);
   auto& bonds = scratch.bonds;
@@ -727,23 +721,11 @@ bool System::integrate_rigid_cluster(const std::vector<std::uint32_t>& members, 
   terms.resize(n);
   for (std::size_t a = 0; a < n; ++a) {
     const std::uint32_t i = members[a];
-    const Vec3 mid_position = particles_.position[i] + (0.5 * dt) * half_kick(velocity[a], fluid_force_[i], mass[a], dt);
-    terms[a] = fluid_model_.evaluate(
-        FluidForceInput{velocity[a], omega[a], particles_.radius[i], volume_fraction_[i], fluid_seen_by(i, mid_position)});
+    terms[a] = mid_step_fluid_terms(i, particles_.position[i], velocity[a], omega[a], contact_force_[i] + fluid_force_[i]);
   }
   const RigidStepResult step = rigid_step(body, terms, dt);
-  out.x.resize(n);
-  out.v.resize(n);
-  out.omega.resize(n);
-  out.contact_force.resize(n);
-  out.contact_torque.resize(n);
-  out.fluid_force.resize(n);
-  out.fluid_torque.resize(n);
-  out.impulse.resize(n);
-  out.last_hit.resize(n);
+  out.prepare(members, pairs, true);
   out.trajectory.clear();
-  out.events.clear();
-  out.rigid = true;
   // The bonds follow their load quasi-statically: their vibrations are what the rigid step leaves
   // out, their deformation is not. Each tree bond is set to the overlap and springs that carry its
   // load of this step (turned with the body); the child's side of it moves along the bond by the
@@ -824,6 +806,13 @@ bool System::integrate_rigid_cluster(const std::vector<std::uint32_t>& members, 
     h.overlap = min_gap_factor * 2.0 * ri * rj / (ri + rj) - h.gap;
   }
   return true;
+}
+
+FluidForceTerms System::mid_step_fluid_terms(std::size_t i, const Vec3& x, const Vec3& v, const Vec3& omega,
+                                             const Vec3& force) const {
+  const double dt = parameters_.time_steps.particle;
+  const Vec3 mid_position = x + (0.5 * dt) * half_kick(v, force, particles_.mass[i], dt);
+  return fluid_model_.evaluate(FluidForceInput{v, omega, particles_.radius[i], volume_fraction_[i], fluid_seen_by(i, mid_position)});
 }
 
 void System::advance_free(const std::vector<std::uint32_t>& free, const std::vector<Vec3>& displacement) {

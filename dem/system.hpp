@@ -215,6 +215,10 @@ class System {
   // a limit.
   bool integrate_rigid_cluster(const std::vector<std::uint32_t>& members, const std::vector<std::size_t>& pairs,
                                ClusterResult& out) const;
+  // The fluid force laws of cluster member i, evaluated once per particle step at its predicted
+  // mid-step position x + dt_P/2 · (v + dt_P/(2m) force) with the start velocities (midpoint rule).
+  FluidForceTerms mid_step_fluid_terms(std::size_t i, const Vec3& x, const Vec3& v, const Vec3& omega,
+                                       const Vec3& force) const;
   void advance_free(const std::vector<std::uint32_t>& free, const std::vector<Vec3>& displacement);
   FluidForceInput fluid_input(std::size_t i, const Vec3& x, const Vec3& v, const Vec3& omega) const;
   FluidSample sample_fluid(const Vec3& x) const;

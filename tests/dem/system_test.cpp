@@ -379,28 +379,49 @@ TEST(SettledClusters, ShearBreakageIsRedoneWithTheCollisionStep) {
   EXPECT_LE(std::abs(coarse.events().breakages()[0].time - fine.events().breakages()[0].time), 2.0 * own_error);
 }
 
+// A singlet flying at 2 onto the end of a bonded doublet at rest (no fluid), to t = 0.05.
+System singlet_hits_doublet(const SystemParameters& p) {
+  System dem = doublet(p);
+  const double x1 = dem.particles().position[1].x();
+  dem.add_particle(Vec3(x1 + 2 * kRadius + 0.02, 0.5, 0.5), Vec3(-2.0, 0, 0), Vec3::Zero(), kRadius, kDensity);
+  dem.advance_to(0.05);
+  return dem;
+}
+
+// The impact and the breakage it causes as in the dt_C scheme: counts, collision time and v_n, break time.
+void expect_the_same_impact(const System& fine, const System& other) {
+  ASSERT_EQ(fine.events().counters().collisions, 1u);
+  ASSERT_EQ(fine.events().counters().collision_breakages, 1u);
+  EXPECT_EQ(other.events().counters(), fine.events().counters());
+  EXPECT_EQ(other.events().collisions()[0].time, fine.events().collisions()[0].time);
+  EXPECT_NEAR(other.events().collisions()[0].impact_normal_velocity, fine.events().collisions()[0].impact_normal_velocity,
+              1e-9);
+  EXPECT_NEAR(other.events().breakages()[0].time, fine.events().breakages()[0].time, 1e-12);
+}
+
 TEST(SettledClusters, AnApproachingParticleIsResolvedWithTheCollisionStep) {
   // A singlet hits a settled doublet: from the step in which it comes near, the cluster is not
   // settled; the impact and the breakage it causes match the dt_C scheme.
-  auto run = [](int factor) {
-    SystemParameters p = no_fluid(0.1);
-    p.time_steps.bonded = factor * p.time_steps.collision;
-    System dem = doublet(p);
-    const double x1 = dem.particles().position[1].x();
-    dem.add_particle(Vec3(x1 + 2 * kRadius + 0.02, 0.5, 0.5), Vec3(-2.0, 0, 0), Vec3::Zero(), kRadius, kDensity);
-    dem.advance_to(0.05);
-    return dem;
-  };
-  const System fine = run(1);
-  const System coarse = run(5);
+  SystemParameters coarse_parameters = no_fluid(0.1);
+  coarse_parameters.time_steps.bonded = 5 * coarse_parameters.time_steps.collision;
+  const System fine = singlet_hits_doublet(no_fluid(0.1));
+  const System coarse = singlet_hits_doublet(coarse_parameters);
   EXPECT_GT(coarse.advance_timing().settled_particle_steps, 0u);  // before the singlet arrives
-  ASSERT_EQ(fine.events().counters().collisions, 1u);
-  ASSERT_EQ(fine.events().counters().collision_breakages, 1u);
-  EXPECT_EQ(coarse.events().counters(), fine.events().counters());
-  EXPECT_EQ(coarse.events().collisions()[0].time, fine.events().collisions()[0].time);
-  EXPECT_NEAR(coarse.events().collisions()[0].impact_normal_velocity, fine.events().collisions()[0].impact_normal_velocity,
-              1e-9);
-  EXPECT_NEAR(coarse.events().breakages()[0].time, fine.events().breakages()[0].time, 1e-12);
+  expect_the_same_impact(fine, coarse);
+}
+
+// A System of random_gas(..., with_fluid = true) restored from its state() continues bit-identically
+// for 60 steps.
+void expect_restore_continues_identically(System& one) {
+  const SystemState saved = one.state();
+  System restored(one.parameters());
+  restored.restore(saved);
+  restored.set_fluid_field(std::make_shared<TaylorGreenFlow>(0.3, 2 * 3.141592653589793 / 0.3), FluidUpdate::unchanged);
+  for (int k = 0; k < 60; ++k) {
+    one.advance();
+    restored.advance();
+  }
+  EXPECT_TRUE(one.state() == restored.state());
 }
 
 TEST(SettledClusters, RestartAndThreadCountStayBitIdentical) {
@@ -413,15 +434,7 @@ TEST(SettledClusters, RestartAndThreadCountStayBitIdentical) {
   }
   EXPECT_GT(one.advance_timing().settled_particle_steps, 0u);
   EXPECT_TRUE(one.state() == two.state());
-  const SystemState saved = one.state();
-  System restored(one.parameters());
-  restored.restore(saved);
-  restored.set_fluid_field(std::make_shared<TaylorGreenFlow>(0.3, 2 * 3.141592653589793 / 0.3), FluidUpdate::unchanged);
-  for (int k = 0; k < 60; ++k) {
-    one.advance();
-    restored.advance();
-  }
-  EXPECT_TRUE(one.state() == restored.state());
+  expect_restore_continues_identically(one);
 }
 
 TEST(SettledClusters, RejectsABondedStepThatIsNotAMultipleOrDoesNotResolveTheBond) {
@@ -506,25 +519,10 @@ TEST(RigidClusters, ShearThatGrowsPastTheLoadLimitHandsTheBondBackToTheCollision
 TEST(RigidClusters, AnApproachingParticleIsResolvedWithTheCollisionStep) {
   // A singlet hits a rigid doublet: from the step in which it comes near, the doublet is not rigid;
   // the impact and the breakage it causes are those of the dt_C scheme.
-  auto run = [](double fraction) {
-    SystemParameters p = no_fluid(0.1);
-    p.rigid_load_fraction = fraction;
-    System dem = doublet(p);
-    const double x1 = dem.particles().position[1].x();
-    dem.add_particle(Vec3(x1 + 2 * kRadius + 0.02, 0.5, 0.5), Vec3(-2.0, 0, 0), Vec3::Zero(), kRadius, kDensity);
-    dem.advance_to(0.05);
-    return dem;
-  };
-  const System fine = run(0.0);
-  const System rigid = run(0.25);
+  const System fine = singlet_hits_doublet(no_fluid(0.1));
+  const System rigid = singlet_hits_doublet(rigid_parameters(no_fluid(0.1)));
   EXPECT_GT(rigid.advance_timing().rigid_particle_steps, 0u);  // before the singlet arrives
-  ASSERT_EQ(fine.events().counters().collisions, 1u);
-  ASSERT_EQ(fine.events().counters().collision_breakages, 1u);
-  EXPECT_EQ(rigid.events().counters(), fine.events().counters());
-  EXPECT_EQ(rigid.events().collisions()[0].time, fine.events().collisions()[0].time);
-  EXPECT_NEAR(rigid.events().collisions()[0].impact_normal_velocity, fine.events().collisions()[0].impact_normal_velocity,
-              1e-9);
-  EXPECT_NEAR(rigid.events().breakages()[0].time, fine.events().breakages()[0].time, 1e-12);
+  expect_the_same_impact(fine, rigid);
 }
 
 TEST(RigidClusters, FluidImpulseIsTheMomentumGainedAndResultsAreReproducible) {
@@ -544,15 +542,7 @@ TEST(RigidClusters, FluidImpulseIsTheMomentumGainedAndResultsAreReproducible) {
   const Vec3 gained = one.particles().linear_momentum() - p0;
   EXPECT_NEAR((impulse - gained).norm(), 0.0, 1e-12 * (impulse.norm() + p0.norm()));
   EXPECT_TRUE(one.state() == two.state());
-  const SystemState saved = one.state();
-  System restored(one.parameters());
-  restored.restore(saved);
-  restored.set_fluid_field(std::make_shared<TaylorGreenFlow>(0.3, 2 * 3.141592653589793 / 0.3), FluidUpdate::unchanged);
-  for (int k = 0; k < 60; ++k) {
-    one.advance();
-    restored.advance();
-  }
-  EXPECT_TRUE(one.state() == restored.state());
+  expect_restore_continues_identically(one);
   EXPECT_EQ(one.events().check_consistency(), "");
 }
 
