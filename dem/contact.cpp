@@ -235,7 +235,7 @@ BondLimits PairInteraction::bond_limits(double ri, double rj, double radius_rati
   BondLimits limits;
   if (!jkr.adhesive()) return limits;
   const double ratio = radius_ratio > 0.0 ? radius_ratio : 1.0;
-  const double elastic = 4.0 * jkr.pull_off_force * (ratio * ratio * ratio - ratio * std::sqrt(ratio));
+  const double elastic = jkr.pull_off_force * jkr_force_ratio(ratio);
   limits.tensile = jkr.pull_off_force;
   limits.sliding = sliding_limit(parameters_.friction_coefficient, elastic, jkr.pull_off_force);
   limits.twisting = twisting_limit(ratio * jkr.equilibrium_radius, limits.sliding);

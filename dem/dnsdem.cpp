@@ -543,16 +543,14 @@ void DnsDemRun::check_contacts() const {
   // The contacts integrated in the last step (the others kept their overlaps since they were).
   const StepStatistics& last = dem_->last_step();
   if (!(last.largest_overlap_fraction > config_.max_overlap)) return;
-  {
-    const NeighborPair b{last.largest_overlap_i, last.largest_overlap_j};
-    const ContactHistory* h = dem_->history(b.i, b.j);
-    const double r = std::min(dem_->particles().radius[b.i], dem_->particles().radius[b.j]);
-    std::ostringstream m;
-    m << "contact between particles " << b.i << " and " << b.j << " blew up at t = " << dem_->time()
-      << ": overlap " << h->overlap << " exceeds --max-overlap * r_p = " << config_.max_overlap * r
-      << " (is --dt-collision too large for these impacts?)";
-    throw DnsDemFailure(m.str());
-  }
+  const NeighborPair b{last.largest_overlap_i, last.largest_overlap_j};
+  const ContactHistory* h = dem_->history(b.i, b.j);
+  const double r = std::min(dem_->particles().radius[b.i], dem_->particles().radius[b.j]);
+  std::ostringstream m;
+  m << "contact between particles " << b.i << " and " << b.j << " blew up at t = " << dem_->time()
+    << ": overlap " << h->overlap << " exceeds --max-overlap * r_p = " << config_.max_overlap * r
+    << " (is --dt-collision too large for these impacts?)";
+  throw DnsDemFailure(m.str());
 }
 
 void DnsDemRun::step() {

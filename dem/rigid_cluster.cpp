@@ -19,9 +19,28 @@ void add_second_moment(Mat3& out, const Vec3& r, double w) {
   out.diagonal().array() += w * r.squaredNorm();
   out.noalias() -= w * (r * r.transpose());
 }
-}  // namespace
 
-Vec3 RigidBody::angular_velocity() const { return inertia.inverse() * angular_momentum; }
+// Mass, momentum, angular momentum and inertia about the centre of mass (the members' offsets are
+// taken from it), and the external force and its moment.
+struct BodyTotals {
+  double mass = 0.0;
+  Vec3 momentum = Vec3::Zero(), angular_momentum = Vec3::Zero(), force = Vec3::Zero(), torque = Vec3::Zero();
+  Mat3 inertia = Mat3::Zero();
+};
+BodyTotals totals_of(std::span<const RigidMember> members) {
+  BodyTotals t;
+  for (const RigidMember& m : members) {
+    t.mass += m.mass;
+    t.momentum += m.mass * m.velocity;
+    t.angular_momentum += m.mass * m.offset.cross(m.velocity) + m.inertia * m.angular_velocity;
+    t.force += m.force;
+    t.torque += m.offset.cross(m.force) + m.torque;
+    t.inertia.diagonal().array() += m.inertia;
+    add_second_moment(t.inertia, m.offset, m.mass);
+  }
+  return t;
+}
+}  // namespace
 
 Mat3 rigid_inertia(std::span<const Vec3> offsets, std::span<const double> masses, std::span<const double> inertias) {
   Mat3 j = Mat3::Zero();
@@ -30,29 +49,6 @@ Mat3 rigid_inertia(std::span<const Vec3> offsets, std::span<const double> masses
     add_second_moment(j, offsets[a], masses[a]);
   }
   return j;
-}
-
-RigidBody rigid_body_of(std::span<const Vec3> positions, std::span<const Vec3> velocities,
-                        std::span<const Vec3> angular_velocities, std::span<const double> masses,
-                        std::span<const double> inertias) {
-  RigidBody body;
-  const std::size_t n = positions.size();
-  if (n == 0 || velocities.size() != n || angular_velocities.size() != n || masses.size() != n || inertias.size() != n)
-    throw std::invalid_argument("rigid_body_of: the member arrays must be non-empty and of equal length");
-  for (std::size_t a = 0; a < n; ++a) {
-    body.mass += masses[a];
-    body.centre += masses[a] * positions[a];
-    body.momentum += masses[a] * velocities[a];
-  }
-  body.centre /= body.mass;
-  const Vec3 v = body.velocity();
-  for (std::size_t a = 0; a < n; ++a) {
-    const Vec3 r = positions[a] - body.centre;
-    body.angular_momentum += masses[a] * r.cross(velocities[a] - v) + inertias[a] * angular_velocities[a];
-    body.inertia.diagonal().array() += inertias[a];
-    add_second_moment(body.inertia, r, masses[a]);
-  }
-  return body;
 }
 
 Mat3 rotation_of(const Vec3& rotation_vector) {
@@ -65,25 +61,13 @@ RigidStepResult rigid_step(std::span<const RigidMember> members, std::span<const
   const std::size_t n = members.size();
   if (n == 0 || terms.size() != n) throw std::invalid_argument("rigid_step: one fluid-force term per member is needed");
   const double h = 0.5 * dt;
-  double mass = 0.0;
-  Vec3 momentum = Vec3::Zero(), angular_momentum = Vec3::Zero(), force = Vec3::Zero(), torque = Vec3::Zero();
-  Mat3 inertia = Mat3::Zero();
-  for (const RigidMember& m : members) {
-    mass += m.mass;
-    momentum += m.mass * m.velocity;
-    angular_momentum += m.mass * m.offset.cross(m.velocity) + m.inertia * m.angular_velocity;
-    force += m.force;
-    torque += m.offset.cross(m.force) + m.torque;
-    inertia.diagonal().array() += m.inertia;
-    add_second_moment(inertia, m.offset, m.mass);
-  }
-  // The offsets are from the centre of mass, so Σ m r × v is the angular momentum about it.
-  const Vec3 momentum_half = momentum + h * force;
-  const Vec3 angular_momentum_half = angular_momentum + h * torque;
-  // Ω_h from the inertia at mid-step: rotate by half the step with the start inertia, re-solve.
-  // (J is symmetric positive definite and 3×3: its closed-form inverse is cheaper than a factorisation.)
-  // The rotated inertia's inverse is the rotated inverse: R J⁻¹ Rᵀ.
-  const Mat3 inverse_inertia = inertia.inverse();
+  const BodyTotals start = totals_of(members);
+  const double mass = start.mass;
+  const Vec3 momentum_half = start.momentum + h * start.force;
+  const Vec3 angular_momentum_half = start.angular_momentum + h * start.torque;
+  // Ω_h from the inertia at mid-step: turn by half the step with the start inertia, then use the
+  // turned inverse R J⁻¹ Rᵀ (J is 3×3 and positive definite: its closed-form inverse is the cheapest).
+  const Mat3 inverse_inertia = start.inertia.inverse();
   const Mat3 half_rotation = rotation_of(h * (inverse_inertia * angular_momentum_half));
   const Vec3 omega_half =
       half_rotation * (inverse_inertia * (half_rotation.transpose() * angular_momentum_half));
@@ -138,21 +122,11 @@ void tree_bond_loads(std::span<const RigidMember> members,
   const std::size_t n = members.size();
   loads.assign(bonds.size(), BondLoad{});
   if (n == 0) return;
-  double mass = 0.0;
-  Vec3 force = Vec3::Zero(), torque = Vec3::Zero(), angular_momentum = Vec3::Zero();
-  Mat3 inertia = Mat3::Zero();
-  for (const RigidMember& m : members) {
-    mass += m.mass;
-    force += m.force;
-    torque += m.offset.cross(m.force) + m.torque;
-    angular_momentum += m.mass * m.offset.cross(m.velocity) + m.inertia * m.angular_velocity;
-    inertia.diagonal().array() += m.inertia;
-    add_second_moment(inertia, m.offset, m.mass);
-  }
-  const Mat3 inverse_inertia = inertia.inverse();
-  const Vec3 acceleration = force / mass;
-  const Vec3 omega = inverse_inertia * angular_momentum;
-  const Vec3 angular_acceleration = inverse_inertia * (torque - omega.cross(angular_momentum));  // Euler
+  const BodyTotals body = totals_of(members);
+  const Mat3 inverse_inertia = body.inertia.inverse();
+  const Vec3 acceleration = body.force / body.mass;
+  const Vec3 omega = inverse_inertia * body.angular_momentum;
+  const Vec3 angular_acceleration = inverse_inertia * (body.torque - omega.cross(body.angular_momentum));  // Euler
   // Bond force and torque each member needs, and its moment about the centre of mass.
   auto& need_force = scratch.need_force;
   auto& need_moment = scratch.need_moment;

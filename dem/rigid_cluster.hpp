@@ -56,21 +56,6 @@ struct RigidMember {
   Vec3 torque = Vec3::Zero();  // external (fluid) torque at the start
 };
 
-struct RigidBody {
-  double mass = 0.0;
-  Vec3 centre = Vec3::Zero();  // relative to the frame of the member offsets' origin
-  Vec3 momentum = Vec3::Zero();
-  Vec3 angular_momentum = Vec3::Zero();  // about the centre of mass
-  Mat3 inertia = Mat3::Zero();           // about the centre of mass
-  Vec3 velocity() const { return momentum / mass; }
-  Vec3 angular_velocity() const;  // J⁻¹ L
-};
-
-// Mass, centre of mass, momenta and inertia of spheres at `positions` (any common origin).
-RigidBody rigid_body_of(std::span<const Vec3> positions, std::span<const Vec3> velocities,
-                        std::span<const Vec3> angular_velocities, std::span<const double> masses,
-                        std::span<const double> inertias);
-
 // Inertia tensor about the origin of spheres at `offsets` (from the centre of mass).
 Mat3 rigid_inertia(std::span<const Vec3> offsets, std::span<const double> masses, std::span<const double> inertias);
 

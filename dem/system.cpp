@@ -623,8 +623,7 @@ bool System::integrate_rigid_cluster(const std::vector<std::uint32_t>& members, 
   const std::size_t n = members.size();
   const std::size_t np = pairs.size();
   struct RigidScratch {
-    std::vector<Vec3> position, velocity, omega, contact_point;
-    std::vector<double> mass, inertia;
+    std::vector<Vec3> contact_point;
     std::vector<RigidMember> body;
     std::vector<FluidForceTerms> terms;
     std::vector<std::pair<std::uint32_t, std::uint32_t>> bonds;
@@ -654,40 +653,23 @@ bool System::integrate_rigid_cluster(const std::vector<std::uint32_t>& members, 
     bonds.emplace_back(local(c.i), local(c.j));
     bond_pair.push_back(p);
   }
-  // Positions unwrapped around the first member (an agglomerate spans far less than half a box).
-  auto& position = scratch.position;
-  auto& velocity = scratch.velocity;
-  auto& omega = scratch.omega;
-  auto& mass = scratch.mass;
-  auto& inertia = scratch.inertia;
-  position.resize(n);
-  velocity.resize(n);
-  omega.resize(n);
-  mass.resize(n);
-  inertia.resize(n);
+  // Offsets unwrapped around the first member (an agglomerate spans far less than half a box), then
+  // taken from the centre of mass.
+  auto& body = scratch.body;
+  body.resize(n);
   const Vec3& origin = particles_.position[members[0]];
-  for (std::size_t a = 0; a < n; ++a) {
-    const std::uint32_t i = members[a];
-    position[a] = box_.separation(origin, particles_.position[i]);
-    velocity[a] = particles_.velocity[i];
-    omega[a] = particles_.angular_velocity[i];
-    mass[a] = particles_.mass[i];
-    inertia[a] = particles_.inertia[i];
-  }
   double total_mass = 0.0;
   Vec3 centre = Vec3::Zero();
   for (std::size_t a = 0; a < n; ++a) {
-    total_mass += mass[a];
-    centre += mass[a] * position[a];
+    const std::uint32_t i = members[a];
+    body[a] = RigidMember{box_.separation(origin, particles_.position[i]), particles_.velocity[i],
+                          particles_.angular_velocity[i], particles_.mass[i], particles_.inertia[i],
+                          fluid_force_[i], fluid_torque_[i]};
+    total_mass += body[a].mass;
+    centre += body[a].mass * body[a].offset;
   }
   centre /= total_mass;
-  auto& body = scratch.body;
-  body.resize(n);
-  for (std::size_t a = 0; a < n; ++a) {
-    const std::uint32_t i = members[a];
-    body[a] = RigidMember{position[a] - centre, velocity[a], omega[a], mass[a], inertia[a],
-                          fluid_force_[i], fluid_torque_[i]};
-  }
+  for (RigidMember& m : body) m.offset -= centre;
   auto& contact_point = scratch.contact_point;
   contact_point.resize(bonds.size());
   for (std::size_t b = 0; b < bonds.size(); ++b) {
@@ -721,7 +703,8 @@ bool System::integrate_rigid_cluster(const std::vector<std::uint32_t>& members, 
   terms.resize(n);
   for (std::size_t a = 0; a < n; ++a) {
     const std::uint32_t i = members[a];
-    terms[a] = mid_step_fluid_terms(i, particles_.position[i], velocity[a], omega[a], contact_force_[i] + fluid_force_[i]);
+    terms[a] = mid_step_fluid_terms(i, particles_.position[i], body[a].velocity, body[a].angular_velocity,
+                                    contact_force_[i] + fluid_force_[i]);
   }
   const RigidStepResult step = rigid_step(body, terms, dt);
   out.prepare(members, pairs, true);
@@ -776,7 +759,7 @@ bool System::integrate_rigid_cluster(const std::vector<std::uint32_t>& members, 
   {
     // The stretch moves no centre of mass.
     Vec3 mean_shift = Vec3::Zero();
-    for (std::size_t a = 0; a < n; ++a) mean_shift += mass[a] * shift[a];
+    for (std::size_t a = 0; a < n; ++a) mean_shift += body[a].mass * shift[a];
     mean_shift /= total_mass;
     for (std::size_t a = 0; a < n; ++a) shift[a] -= mean_shift;
   }
