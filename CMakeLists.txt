@@ -11,7 +11,7 @@ endif()
 
 option(AGGLO_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(AGGLO_BUILD_BENCH "Build the benchmark programs in bench/" ON)
-option(AGGLO_NATIVE "Compile for the build machine's CPU (-march=native)" OFF)
+option(AGGLO_NATIVE "Compile for the build machine's CPU (-march=native; OFF for binaries that must run elsewhere)" ON)
 
 include(cmake/AggloDependencies.cmake)
 include(cmake/AggloVersion.cmake)

@@ -25,6 +25,7 @@
 #include <string>
 
 #include "dem/dnsdem.hpp"
+#include "tools/huge_pages.hpp"
 
 using namespace agglo;
 
@@ -40,6 +41,7 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  tools::restart_with_huge_pages(argv);  // as `agglo dnsdem` does
   dem::DnsDemConfig c;
   c.grid = 128;
   c.particles = 40000;
@@ -97,7 +99,8 @@ int main(int argc, char** argv) {
             << " fluid steps from "
             << (restart.empty() ? (c.flow_field.empty() ? std::string("a random field") : c.flow_field)
                                 : "t = " + std::to_string(run->time()) + " of " + restart)
-            << " (bonds " << run->dem().contact_count() << ")\n";
+            << " (bonds " << run->dem().contact_count() << "); GLIBC_TUNABLES "
+            << (std::getenv("GLIBC_TUNABLES") ? std::getenv("GLIBC_TUNABLES") : "unset") << "\n";
   const dem::DnsDemTiming before = run->timing();
   const auto work_before = run->dem().advance_timing();
   const double t_before = run->time();

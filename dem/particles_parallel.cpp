@@ -1,5 +1,6 @@
 #include "dem/particles_parallel.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 #include <string>
 
@@ -30,11 +31,26 @@ void range_of(std::size_t count, int parts, int part, std::size_t& begin, std::s
 }
 }  // namespace
 
+void ThreadPool::run_share(int part, std::size_t count, std::size_t chunk,
+                           const std::function<void(std::size_t, std::size_t)>& body) {
+  if (chunk == 0) {
+    std::size_t begin = 0, end = 0;
+    range_of(count, threads_, part, begin, end);
+    if (begin < end) body(begin, end);
+    return;
+  }
+  for (;;) {
+    const std::size_t begin = next_.fetch_add(chunk, std::memory_order_relaxed);
+    if (begin >= count) return;
+    body(begin, std::min(count, begin + chunk));
+  }
+}
+
 void ThreadPool::worker_loop(int worker) {
   unsigned long long seen = 0;
   for (;;) {
     const std::function<void(std::size_t, std::size_t)>* body = nullptr;
-    std::size_t count = 0;
+    std::size_t count = 0, chunk = 0;
     {
       std::unique_lock<std::mutex> lock(mutex_);
       start_.wait(lock, [&] { return stopping_ || generation_ != seen; });
@@ -42,11 +58,10 @@ void ThreadPool::worker_loop(int worker) {
       seen = generation_;
       body = body_;
       count = count_;
+      chunk = chunk_;
     }
-    std::size_t begin = 0, end = 0;
-    range_of(count, threads_, worker, begin, end);
     try {
-      if (begin < end) (*body)(begin, end);
+      run_share(worker, count, chunk, *body);
     } catch (...) {
       std::lock_guard<std::mutex> lock(mutex_);
       if (!error_) error_ = std::current_exception();
@@ -65,20 +80,34 @@ void ThreadPool::parallel_for(std::size_t count, const std::function<void(std::s
     body(0, count);
     return;
   }
+  run(count, body, 0);
+}
+
+void ThreadPool::parallel_for_dynamic(std::size_t count, const std::function<void(std::size_t, std::size_t)>& body,
+                                      std::size_t chunk, std::size_t serial_below) {
+  if (count == 0) return;
+  if (threads_ == 1 || count < serial_below) {
+    body(0, count);
+    return;
+  }
+  run(count, body, std::max<std::size_t>(chunk, 1));
+}
+
+void ThreadPool::run(std::size_t count, const std::function<void(std::size_t, std::size_t)>& body, std::size_t chunk) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     body_ = &body;
     count_ = count;
+    chunk_ = chunk;
+    next_.store(0, std::memory_order_relaxed);
     remaining_ = threads_ - 1;
     error_ = nullptr;
     ++generation_;
   }
   start_.notify_all();
   std::exception_ptr own_error;
-  std::size_t begin = 0, end = 0;
-  range_of(count, threads_, 0, begin, end);
   try {
-    if (begin < end) body(begin, end);
+    run_share(0, count, chunk, body);
   } catch (...) {
     own_error = std::current_exception();
   }

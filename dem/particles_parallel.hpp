@@ -2,6 +2,7 @@
 // A small persistent thread pool for the DEM force loops. Work is split into contiguous index
 // ranges; callers write results into per-index slots (never shared accumulators), so every result
 // is bit-identical for any thread count. std::thread only: no build change, no OpenMP runtime.
+#include <atomic>
 #include <condition_variable>
 #include <cstddef>
 #include <functional>
@@ -27,8 +28,16 @@ class ThreadPool {
   void parallel_for(std::size_t count, const std::function<void(std::size_t, std::size_t)>& body,
                     std::size_t serial_below = 256);
 
+  // The same with ranges of `chunk` indices handed out as threads become free, for loops whose
+  // iterations differ widely in cost (clusters of one to hundreds of particles). The ranges are
+  // still disjoint and cover [0, count), so per-index results do not depend on the thread count.
+  void parallel_for_dynamic(std::size_t count, const std::function<void(std::size_t, std::size_t)>& body,
+                            std::size_t chunk, std::size_t serial_below = 256);
+
  private:
   void worker_loop(int worker);
+  void run(std::size_t count, const std::function<void(std::size_t, std::size_t)>& body, std::size_t chunk);
+  void run_share(int part, std::size_t count, std::size_t chunk, const std::function<void(std::size_t, std::size_t)>& body);
 
   int threads_;
   std::vector<std::thread> workers_;
@@ -37,6 +46,8 @@ class ThreadPool {
   std::condition_variable done_;
   const std::function<void(std::size_t, std::size_t)>* body_ = nullptr;
   std::size_t count_ = 0;
+  std::size_t chunk_ = 0;  // 0: one contiguous range per thread
+  std::atomic<std::size_t> next_{0};
   unsigned long long generation_ = 0;
   int remaining_ = 0;
   bool stopping_ = false;

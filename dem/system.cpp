@@ -269,24 +269,47 @@ void System::rebuild_candidates(double skin) {
     candidates_[p] = Candidate{pairs[p].i, pairs[p].j, pair_.interaction_gap(r[pairs[p].i], r[pairs[p].j])};
   }
   // Pairs with a history must stay visible whatever the skin (they are within range by construction).
+  // Each candidate's history is looked up here once; advance() keeps the pointers current as
+  // histories appear and go (the map's elements do not move when it rehashes).
+  candidate_history_.resize(candidates_.size());
+  pool_->parallel_for(candidates_.size(), [&](std::size_t begin, std::size_t end) {
+    for (std::size_t p = begin; p < end; ++p) {
+      const auto it = histories_.find(key(candidates_[p].i, candidates_[p].j));
+      candidate_history_[p] = it != histories_.end() ? &it->second : nullptr;
+    }
+  });
   reference_position_ = particles_.position;
   candidates_valid_ = true;
   ++last_step_.neighbor_rebuilds;
 }
 
 void System::ensure_candidates(const std::vector<Vec3>& displacement) {
-  double largest_step = 0.0;
-  for (const Vec3& d : displacement) largest_step = std::max(largest_step, d.norm());
+  // The longest step and the farthest reach from the reference positions, as maxima over fixed
+  // blocks (exact, so independent of the thread count).
+  const std::size_t n = size();
+  constexpr std::size_t kBlock = 2048;
+  const std::size_t blocks = (n + kBlock - 1) / kBlock;
+  std::vector<double> block_step(blocks, 0.0), block_reach(blocks, 0.0);
+  const bool check_reach = candidates_valid_;
+  pool_->parallel_for(blocks, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t b = begin; b < end; ++b) {
+      double step = 0.0, reach = 0.0;
+      for (std::size_t i = b * kBlock; i < std::min(n, (b + 1) * kBlock); ++i) {
+        const double d = displacement[i].norm();
+        step = std::max(step, d);
+        if (check_reach) reach = std::max(reach, box_.separation(reference_position_[i], particles_.position[i]).norm() + d);
+      }
+      block_step[b] = step;
+      block_reach[b] = reach;
+    }
+  }, 2);
+  const double largest_step = blocks == 0 ? 0.0 : *std::max_element(block_step.begin(), block_step.end());
   const double wanted_skin = std::max(parameters_.neighbor_skin_factor * particles_.max_radius(), 4.0 * largest_step);
   if (!candidates_valid_ || skin_ < 2.0 * largest_step) {
     rebuild_candidates(wanted_skin);
     return;
   }
-  double worst = 0.0;
-  for (std::size_t i = 0; i < size(); ++i) {
-    worst = std::max(worst, box_.separation(reference_position_[i], particles_.position[i]).norm() +
-                                displacement[i].norm());
-  }
+  const double worst = blocks == 0 ? 0.0 : *std::max_element(block_reach.begin(), block_reach.end());
   if (worst > 0.5 * skin_) rebuild_candidates(wanted_skin);
 }
 
@@ -882,22 +905,20 @@ void System::advance() {
     // 0: far, 1: near, 2: far with a left-over history (out of range, not in contact) to forget,
     // 3: near, a contact formed before settled_before and not stretched (may belong to a settled cluster).
     std::vector<char> near(candidates_.size(), 0);
-    candidate_history_.resize(candidates_.size());
     pool_->parallel_for(candidates_.size(), [&](std::size_t begin, std::size_t end) {
       for (std::size_t p = begin; p < end; ++p) {
         const Candidate& c = candidates_[p];
-        const auto it = histories_.find(key(c.i, c.j));
-        candidate_history_[p] = it != histories_.end() ? &it->second : nullptr;
-        if (it != histories_.end() && it->second.in_contact) {
+        const ContactHistory* h = candidate_history_[p];
+        if (h != nullptr && h->in_contact) {
           // Settled: old enough, and not stretched into the tensile branch (δ < 0) that ends in rupture
           // at δ = −δ_C, where the JKR force changes ever faster with δ.
-          near[p] = it->second.formed_at <= settled_before && it->second.overlap >= 0.0 ? 3 : 1;
+          near[p] = h->formed_at <= settled_before && h->overlap >= 0.0 ? 3 : 1;
           continue;
         }
         const Vec3 d0 = box_.separation(particles_.position[c.i], particles_.position[c.j]);
         const double gap = minimum_gap_along_segments(d0, displacement[c.j] - displacement[c.i],
                                                       particles_.radius[c.i] + particles_.radius[c.j]);
-        near[p] = gap < c.interaction_gap ? 1 : (it != histories_.end() ? 2 : 0);
+        near[p] = gap < c.interaction_gap ? 1 : (h != nullptr ? 2 : 0);
       }
     });
     for (std::size_t p = 0; p < candidates_.size(); ++p) {
@@ -976,8 +997,42 @@ void System::advance() {
         }
       }
     }
+    // For each member of an integrated cluster (while it is in cache): how far it gets from its start
+    // over the step (bounds the conflict search below), its slot in its result, and whether it left
+    // the region the candidate list covers.
+    std::atomic<bool> left{false};
+    std::vector<double> excursion(n, 0.0);
+    std::vector<std::uint32_t> slot_in_result(n, 0);
+    auto note_motion = [&](const ClusterResult& r) {
+      const std::size_t m = r.members.size();
+      for (std::size_t a = 0; a < m; ++a) {
+        const std::uint32_t i = r.members[a];
+        // |x_k - ref| <= |x_0 - ref| + |x_k - x_0| (the trajectory is unwrapped from x_0): the exact
+        // periodic distances are only needed for a member that the bound does not clear.
+        const Vec3& x0 = particles_.position[i];
+        slot_in_result[i] = static_cast<std::uint32_t>(a);
+        if (r.rigid) {
+          // A straight segment: its farthest point from any reference is an end point.
+          excursion[i] = (r.x[a] - x0).norm();
+          if (box_.separation(reference_position_[i], r.x[a]).norm() > 0.5 * skin_)
+            left.store(true, std::memory_order_relaxed);
+          continue;
+        }
+        double farthest = 0.0;
+        for (std::size_t k = a; k < r.trajectory.size(); k += m)
+          farthest = std::max(farthest, (r.trajectory[k] - x0).squaredNorm());
+        excursion[i] = std::sqrt(farthest);
+        if (box_.separation(reference_position_[i], x0).norm() + excursion[i] <= 0.5 * skin_) continue;
+        for (std::size_t k = a; k < r.trajectory.size(); k += m) {
+          if (box_.separation(reference_position_[i], r.trajectory[k]).norm() > 0.5 * skin_) {
+            left.store(true, std::memory_order_relaxed);
+            break;
+          }
+        }
+      }
+    };
     std::vector<char> redone(members.size(), 0), rigid(members.size(), 0);
-    auto integrate = [&](std::size_t c, ThreadPool* pool) {
+    auto integrate_only = [&](std::size_t c, ThreadPool* pool) {
       if (settled[c] && use_rigid && integrate_rigid_cluster(members[c], cluster_pairs[c], results[c])) {
         rigid[c] = 1;
         return;
@@ -988,6 +1043,10 @@ void System::advance() {
       redone[c] = settled[c] && use_bonded_step;
       integrate_cluster(members[c], cluster_pairs[c], results[c], pool, substeps);
     };
+    auto integrate = [&](std::size_t c, ThreadPool* pool) {
+      integrate_only(c, pool);
+      note_motion(results[c]);
+    };
     results.resize(members.size());  // slots keep their capacity; integrate_cluster rewrites every field
     std::vector<std::size_t> small;
     for (std::size_t c = 0; c < members.size(); ++c) {
@@ -997,12 +1056,13 @@ void System::advance() {
         small.push_back(c);
       }
     }
-    pool_->parallel_for(small.size(), [&](std::size_t begin, std::size_t end) {
+    // Clusters of one to hundreds of members: handed out in small chunks as threads become free.
+    pool_->parallel_for_dynamic(small.size(), [&](std::size_t begin, std::size_t end) {
       for (std::size_t q = begin; q < end; ++q) {
         if (q + 1 < end) prefetch_cluster(members[small[q + 1]], cluster_pairs[small[q + 1]]);
         integrate(small[q], nullptr);
       }
-    });
+    }, 32);
     last_step_.clusters = members.size();
     last_step_.settled_clusters = 0;
     last_step_.settled_redone = 0;
@@ -1020,42 +1080,8 @@ void System::advance() {
       last_step_.rigid_particles += rigid[c] ? members[c].size() : 0;
     }
 
-    // Did any particle leave the region the candidate list covers? On the way: how far each member
-    // gets from its start over the step (bounds the conflict search below) and its slot in its result.
-    std::atomic<bool> left{false};
-    std::vector<double> excursion(n, 0.0);
-    std::vector<std::uint32_t> slot_in_result(n, 0);
-    pool_->parallel_for(results.size(), [&](std::size_t begin, std::size_t end) {
-      for (std::size_t c = begin; c < end && !left.load(std::memory_order_relaxed); ++c) {
-        const ClusterResult& r = results[c];
-        const std::size_t m = r.members.size();
-        for (std::size_t a = 0; a < m; ++a) {
-          const std::uint32_t i = r.members[a];
-          // |x_k - ref| <= |x_0 - ref| + |x_k - x_0| (the trajectory is unwrapped from x_0): the exact
-          // periodic distances are only needed for a member that the bound does not clear.
-          const Vec3& x0 = particles_.position[i];
-          slot_in_result[i] = static_cast<std::uint32_t>(a);
-          if (r.rigid) {
-            // A straight segment: its farthest point from any reference is an end point.
-            excursion[i] = (r.x[a] - x0).norm();
-            if (box_.separation(reference_position_[i], r.x[a]).norm() > 0.5 * skin_)
-              left.store(true, std::memory_order_relaxed);
-            continue;
-          }
-          double farthest = 0.0;
-          for (std::size_t k = a; k < r.trajectory.size(); k += m)
-            farthest = std::max(farthest, (r.trajectory[k] - x0).squaredNorm());
-          excursion[i] = std::sqrt(farthest);
-          if (box_.separation(reference_position_[i], x0).norm() + excursion[i] <= 0.5 * skin_) continue;
-          for (std::size_t k = a; k < r.trajectory.size(); k += m) {
-            if (box_.separation(reference_position_[i], r.trajectory[k]).norm() > 0.5 * skin_) {
-              left.store(true, std::memory_order_relaxed);
-              break;
-            }
-          }
-        }
-      }
-    });
+    // Did any particle leave the region the candidate list covers? The cluster members were checked
+    // as they were integrated (note_motion); now the free particles.
     pool_->parallel_for(n, [&](std::size_t begin, std::size_t end) {
       for (std::size_t i = begin; i < end && !left.load(std::memory_order_relaxed); ++i) {
         if (cluster_of[i] < 0 &&
@@ -1165,9 +1191,12 @@ void System::advance() {
       if (existing == static_cast<bool>(r.has_history[p])) continue;
       const Candidate& c = candidates_[r.pairs[p]];
       if (r.has_history[p]) {
-        histories_[key(c.i, c.j)] = r.history[p];
+        ContactHistory& created = histories_[key(c.i, c.j)];
+        created = r.history[p];
+        candidate_history_[r.pairs[p]] = &created;
       } else {
         histories_.erase(key(c.i, c.j));
+        candidate_history_[r.pairs[p]] = nullptr;
       }
     }
     raw.insert(raw.end(), r.events.begin(), r.events.end());

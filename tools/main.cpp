@@ -9,6 +9,7 @@
 #include "agglo_version.hpp"
 #include "tools/cli.hpp"
 #include "tools/command_registry.hpp"
+#include "tools/huge_pages.hpp"
 
 namespace {
 void print_usage(std::ostream& out) {
@@ -26,6 +27,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   const std::string name = argv[1];
+  // The two commands that run for hours; the others start faster without the second exec.
+  if (name == "dnsdem" || name == "flow") agglo::tools::restart_with_huge_pages(argv);
   if (name == "--help" || name == "-h" || name == "help") {
     print_usage(std::cout);
     return 0;
