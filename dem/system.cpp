@@ -1388,6 +1388,8 @@ void System::restore(const SystemState& s) {
   volume_fraction_ = s.volume_fraction;
   last_hit_time_ = s.last_hit_time;
   histories_.clear();
+  candidate_history_.clear();  // pointed into the old map; rebuilt with the candidates
+  candidates_.clear();
   for (const auto& c : s.contacts) histories_[key(c.i, c.j)] = c.history;
   events_.restore(s.events);
   fluid_forces_stale_ = s.fluid_forces_stale;
