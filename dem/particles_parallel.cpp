@@ -75,25 +75,21 @@ void ThreadPool::worker_loop(int worker) {
 
 void ThreadPool::parallel_for(std::size_t count, const std::function<void(std::size_t, std::size_t)>& body,
                               std::size_t serial_below) {
-  if (count == 0) return;
-  if (threads_ == 1 || count < serial_below) {
-    body(0, count);
-    return;
-  }
-  run(count, body, 0);
+  run(count, body, 0, serial_below);
 }
 
 void ThreadPool::parallel_for_dynamic(std::size_t count, const std::function<void(std::size_t, std::size_t)>& body,
                                       std::size_t chunk, std::size_t serial_below) {
+  run(count, body, std::max<std::size_t>(chunk, 1), serial_below);
+}
+
+void ThreadPool::run(std::size_t count, const std::function<void(std::size_t, std::size_t)>& body, std::size_t chunk,
+                     std::size_t serial_below) {
   if (count == 0) return;
   if (threads_ == 1 || count < serial_below) {
     body(0, count);
     return;
   }
-  run(count, body, std::max<std::size_t>(chunk, 1));
-}
-
-void ThreadPool::run(std::size_t count, const std::function<void(std::size_t, std::size_t)>& body, std::size_t chunk) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     body_ = &body;

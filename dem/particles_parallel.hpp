@@ -1,7 +1,7 @@
 #pragma once
-// A small persistent thread pool for the DEM force loops. Work is split into contiguous index
-// ranges; callers write results into per-index slots (never shared accumulators), so every result
-// is bit-identical for any thread count. std::thread only: no build change, no OpenMP runtime.
+// A small persistent thread pool for the DEM force loops. Work is split into disjoint index ranges
+// (one per thread, or fixed-size chunks taken as threads become free); callers write results into
+// per-index slots (never shared accumulators), so every result is bit-identical for any thread count. std::thread only: no build change, no OpenMP runtime.
 #include <atomic>
 #include <condition_variable>
 #include <cstddef>
@@ -36,7 +36,9 @@ class ThreadPool {
 
  private:
   void worker_loop(int worker);
-  void run(std::size_t count, const std::function<void(std::size_t, std::size_t)>& body, std::size_t chunk);
+  // chunk 0: one contiguous range per thread.
+  void run(std::size_t count, const std::function<void(std::size_t, std::size_t)>& body, std::size_t chunk,
+           std::size_t serial_below);
   void run_share(int part, std::size_t count, std::size_t chunk, const std::function<void(std::size_t, std::size_t)>& body);
 
   int threads_;

@@ -1032,19 +1032,14 @@ void System::advance() {
       }
     };
     std::vector<char> redone(members.size(), 0), rigid(members.size(), 0);
-    auto integrate_only = [&](std::size_t c, ThreadPool* pool) {
+    auto integrate = [&](std::size_t c, ThreadPool* pool) {
       if (settled[c] && use_rigid && integrate_rigid_cluster(members[c], cluster_pairs[c], results[c])) {
         rigid[c] = 1;
-        return;
+      } else if (!(settled[c] && use_bonded_step &&
+                   integrate_cluster(members[c], cluster_pairs[c], results[c], pool, bonded_substeps))) {
+        redone[c] = settled[c] && use_bonded_step;
+        integrate_cluster(members[c], cluster_pairs[c], results[c], pool, substeps);
       }
-      if (settled[c] && use_bonded_step &&
-          integrate_cluster(members[c], cluster_pairs[c], results[c], pool, bonded_substeps))
-        return;
-      redone[c] = settled[c] && use_bonded_step;
-      integrate_cluster(members[c], cluster_pairs[c], results[c], pool, substeps);
-    };
-    auto integrate = [&](std::size_t c, ThreadPool* pool) {
-      integrate_only(c, pool);
       note_motion(results[c]);
     };
     results.resize(members.size());  // slots keep their capacity; integrate_cluster rewrites every field
