@@ -5,6 +5,7 @@ find_package(GSL REQUIRED)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(ZLIB REQUIRED)  # gzip-compressed event logs of the campaign runs (model/compressed_text.hpp)
 
 # Debian's libfftw3-dev ships pkg-config files but no CMake package.
 find_package(PkgConfig REQUIRED)

@@ -501,41 +501,15 @@ void DnsDemRun::annotate_new_events(std::size_t first_collision, std::size_t fir
     stats_.last_collision_of[c.particle_j] = static_cast<std::int64_t>(k);
   }
   if (first_breakage == breakages.size()) return;
-  const Agglomerates& agglomerates = dem_->agglomerates();
   for (std::size_t k = first_breakage; k < breakages.size(); ++k) {
     BreakageEvent& b = breakages[k];
     b.q = normalised_q(evaluate_spectral(flow_->grid(), flow_->velocity_hat(), b.contact_point).velocity_gradient,
                        kolmogorov_time_);
-    std::int64_t trigger = -1;
-    std::int64_t hitter = -1;
-    if (b.mechanism == BreakageMechanism::collision) {
-      // The hit: the latest collision, at the agglomerate's last hit time, of a particle that
-      // belonged to the broken agglomerate (now one of the two fragments); the hitter is the other body.
-      const std::uint32_t la = agglomerates.label[b.particle_i], lb = agglomerates.label[b.particle_j];
-      auto member = [&](std::uint32_t p) { return agglomerates.label[p] == la || agglomerates.label[p] == lb; };
-      for (std::size_t p = 0; p < agglomerates.label.size(); ++p) {
-        if (!member(static_cast<std::uint32_t>(p))) continue;
-        const std::int64_t c = stats_.last_collision_of[p];
-        if (c >= 0 && c > trigger && collisions[static_cast<std::size_t>(c)].time == b.last_hit_time) {
-          trigger = c;
-          const CollisionEvent& e = collisions[static_cast<std::size_t>(c)];
-          hitter = e.particle_i == p ? e.size_j : e.size_i;
-        }
-      }
-      for (std::size_t c = collisions.size(); trigger < 0 && c-- > 0;) {
-        if (collisions[c].time < b.last_hit_time) break;
-        if (collisions[c].time != b.last_hit_time) continue;
-        if (member(collisions[c].particle_i)) {
-          trigger = static_cast<std::int64_t>(c);
-          hitter = collisions[c].size_j;
-        } else if (member(collisions[c].particle_j)) {
-          trigger = static_cast<std::int64_t>(c);
-          hitter = collisions[c].size_i;
-        }
-      }
-    }
-    stats_.breakage_hitter_size.push_back(hitter);
-    stats_.breakage_trigger.push_back(trigger);
+    const std::int64_t hint = b.hit_particle == no_particle ? -1 : stats_.last_collision_of[b.hit_particle];
+    const BreakageAttribution a = attribute_breakage(b, collisions, hint);
+    stats_.breakage_target_size.push_back(a.target_size);
+    stats_.breakage_hitter_size.push_back(a.hitter_size);
+    stats_.breakage_trigger.push_back(a.trigger);
   }
 }
 
@@ -704,7 +678,7 @@ void DnsDemRun::write_events_csv(std::ostream& out) const {
 
 void DnsDemRun::write_breakages_csv(std::ostream& out) const {
   out << std::setprecision(10);
-  out << "t,id_i,id_j,size_before,size_fragment_1,size_fragment_2,mechanism,v_n_trigger,size_hitter,bond_age,Q\n";
+  out << "t,id_i,id_j,size_target,size_before,size_fragment_1,size_fragment_2,mechanism,v_n_trigger,size_hitter,bond_age,Q\n";
   const auto& collisions = dem_->events().collisions();
   const auto& breakages = dem_->events().breakages();
   for (std::size_t k = 0; k < breakages.size(); ++k) {
@@ -713,7 +687,8 @@ void DnsDemRun::write_breakages_csv(std::ostream& out) const {
     double v = -1.0;
     const std::int64_t hitter = k < stats_.breakage_hitter_size.size() ? stats_.breakage_hitter_size[k] : -1;
     if (trigger >= 0) v = collisions[static_cast<std::size_t>(trigger)].impact_normal_velocity;
-    out << b.time << ',' << b.particle_i << ',' << b.particle_j << ',' << b.size_before << ',' << b.fragment_i << ','
+    out << b.time << ',' << b.particle_i << ',' << b.particle_j << ',' << target_size(k) << ',' << b.size_before << ','
+        << b.fragment_i << ','
         << b.fragment_j << ',' << to_string(b.mechanism) << ',' << v << ',' << hitter << ','
         << b.time - b.bond_formed_at << ',' << b.q << '\n';
   }
@@ -729,13 +704,18 @@ void DnsDemRun::write_counts_csv(std::ostream& out) const {
   }
 }
 
+std::uint32_t DnsDemRun::target_size(std::size_t k) const {
+  const std::int64_t a = k < stats_.breakage_target_size.size() ? stats_.breakage_target_size[k] : -1;
+  return a > 0 ? static_cast<std::uint32_t>(a) : dem_->events().breakages()[k].size_before;
+}
+
 bool DnsDemRun::is_singlet_doublet_breakage(std::size_t k) const {
   const std::int64_t trigger = stats_.breakage_trigger[k];
   if (trigger < 0) return false;
   const BreakageEvent& b = dem_->events().breakages()[k];
   const CollisionEvent& c = dem_->events().collisions()[static_cast<std::size_t>(trigger)];
-  const bool sizes = std::min(c.size_i, c.size_j) == 1 && std::max(c.size_i, c.size_j) == 2;
-  return sizes && b.bond_formed_at < c.time;  // the doublet's own bond broke, not the new contact
+  // A doublet hit by a singlet, and the doublet's own bond broke (not the new contact).
+  return target_size(k) == 2 && stats_.breakage_hitter_size[k] == 1 && b.bond_formed_at < c.time;
 }
 
 DnsDemRun::PdfBins DnsDemRun::pdf_bins() const {
@@ -815,9 +795,11 @@ void DnsDemRun::write_breakage_by_size_csv(std::ostream& out) const {
   const double covered = std::min(time(), config_.size_window.end) - config_.size_window.begin;
   if (!(covered > 0.0) || stats_.size_samples == 0) return;
   std::map<std::uint32_t, std::pair<std::uint64_t, std::uint64_t>> broken;
-  for (const BreakageEvent& b : dem_->events().breakages()) {
+  const auto& breakages = dem_->events().breakages();
+  for (std::size_t k = 0; k < breakages.size(); ++k) {
+    const BreakageEvent& b = breakages[k];
     if (!config_.size_window.contains(b.time)) continue;
-    auto& e = broken[b.size_before];
+    auto& e = broken[target_size(k)];  // the agglomerate that broke, as the census counts it
     ++e.first;
     if (b.mechanism == BreakageMechanism::collision) ++e.second;
   }

@@ -144,6 +144,7 @@ struct DnsDemStatistics {
   // event annotations
   std::vector<std::int64_t> breakage_trigger;   // collision index that triggered breakage k, or -1
   std::vector<std::int64_t> breakage_hitter_size;  // size of the body that hit (before the hit), or -1
+  std::vector<std::int64_t> breakage_target_size;  // size of the agglomerate that broke (events.hpp)
   std::vector<std::int64_t> last_collision_of;  // latest collision of each particle, or -1
   bool operator==(const DnsDemStatistics&) const = default;
 };
@@ -242,6 +243,7 @@ class DnsDemRun {
   DnsDemRun() = default;
   void build(const Log& log);  // solver-independent set-up of the DEM and the coupling
   void annotate_new_events(std::size_t first_collision, std::size_t first_breakage);
+  std::uint32_t target_size(std::size_t breakage) const;  // the agglomerate that broke (breakages.csv size_target)
   void check_contacts() const;
   void sample_statistics();
   void sample_output_rows();

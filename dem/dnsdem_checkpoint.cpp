@@ -13,7 +13,8 @@
 //   /events      counters (attributes); collisions/*, breakages/* (every field of the logs);
 //                undecided_key/event, open_key/event
 //   /statistics  counts [R][7], agglomerates [R][3], flow [R][9], singlet sums, size window sums
-//                (size_A, size_sum), breakage_trigger, breakage_hitter_size, last_collision_of
+//                (size_A, size_sum), breakage_trigger, breakage_hitter_size, breakage_target_size,
+//                last_collision_of
 // The only random numbers of a run are drawn at start-up (flow_seed, seed in the config), so the
 // configuration is the complete random state. Values are stored bit-exactly (native doubles, NaN
 // and infinities included). The file is written under a temporary name and renamed when complete;
@@ -36,7 +37,7 @@ namespace agglo::dem {
 
 namespace {
 constexpr const char* kFormat = "agglo-dnsdem-checkpoint";
-constexpr std::int64_t kVersion = 1;
+constexpr std::int64_t kVersion = 2;  // 2: breakages/hit_particle, statistics/breakage_target_size
 
 using flow::hdf5::Handle;
 using flow::hdf5::check;
@@ -293,6 +294,7 @@ void write_events(hid_t file, const EventLogState& e) {
     write_vector(b, "fragment_j", column<std::uint32_t>(m, [&](std::size_t q) { return v[q].fragment_j; }));
     write_vector(b, "mechanism", column<std::uint8_t>(m, [&](std::size_t q) { return static_cast<std::uint8_t>(v[q].mechanism); }));
     write_vector(b, "last_hit_time", column<double>(m, [&](std::size_t q) { return v[q].last_hit_time; }));
+    write_vector(b, "hit_particle", column<std::uint32_t>(m, [&](std::size_t q) { return v[q].hit_particle; }));
     write_vec3(b, "contact_point", column<Vec3>(m, [&](std::size_t q) { return v[q].contact_point; }));
     write_vector(b, "q", column<double>(m, [&](std::size_t q) { return v[q].q; }));
   }
@@ -359,11 +361,12 @@ EventLogState read_events(hid_t file) {
     const auto fj = read_vector<std::uint32_t>(b, "fragment_j");
     const auto mechanism = read_vector<std::uint8_t>(b, "mechanism");
     const auto hit = read_vector<double>(b, "last_hit_time");
+    const auto hit_particle = read_vector<std::uint32_t>(b, "hit_particle");
     const auto point = read_vec3(b, "contact_point");
     const auto q = read_vector<double>(b, "q");
     const std::size_t m = time.size();
     for (const std::size_t size : {pi.size(), pj.size(), formed.size(), before.size(), fi.size(), fj.size(),
-                                   mechanism.size(), hit.size(), point.size(), q.size()}) {
+                                   mechanism.size(), hit.size(), hit_particle.size(), point.size(), q.size()}) {
       if (size != m) throw std::runtime_error("checkpoint: the breakage arrays have different lengths");
     }
     e.breakages.resize(m);
@@ -378,6 +381,7 @@ EventLogState read_events(hid_t file) {
       x.fragment_j = fj[k];
       x.mechanism = static_cast<BreakageMechanism>(mechanism[k]);
       x.last_hit_time = hit[k];
+      x.hit_particle = hit_particle[k];
       x.contact_point = point[k];
       x.q = q[k];
     }
@@ -414,6 +418,7 @@ void write_statistics(hid_t file, const DnsDemStatistics& s) {
   write_vector(g, "size_sum", sums);
   write_vector(g, "breakage_trigger", s.breakage_trigger);
   write_vector(g, "breakage_hitter_size", s.breakage_hitter_size);
+  write_vector(g, "breakage_target_size", s.breakage_target_size);
   write_vector(g, "last_collision_of", s.last_collision_of);
 }
 
@@ -433,6 +438,7 @@ DnsDemStatistics read_statistics(hid_t file) {
   for (std::size_t k = 0; k < sizes.size(); ++k) s.size_sum[sizes[k]] = sums[k];
   s.breakage_trigger = read_vector<std::int64_t>(g, "breakage_trigger");
   s.breakage_hitter_size = read_vector<std::int64_t>(g, "breakage_hitter_size");
+  s.breakage_target_size = read_vector<std::int64_t>(g, "breakage_target_size");
   s.last_collision_of = read_vector<std::int64_t>(g, "last_collision_of");
   return s;
 }
@@ -539,7 +545,8 @@ std::unique_ptr<DnsDemRun> DnsDemRun::restore(const std::filesystem::path& check
                 H5Fclose);
     Handle g = group(file, "dnsdem", false);
     if (read_text(g, "format") != kFormat || read_attribute<std::int64_t>(g, "version") != kVersion)
-      throw std::runtime_error(checkpoint.string() + " is not an agglo dnsdem checkpoint of version 1");
+      throw std::runtime_error(checkpoint.string() + " is not an agglo dnsdem checkpoint of version " +
+                               std::to_string(kVersion) + " (written by another agglo version or not a checkpoint)");
     run->config_ = DnsDemConfig::from_json(nlohmann::json::parse(read_text(g, "config")));
     run->fluid_step_ = read_attribute<std::int64_t>(g, "fluid_step");
     run->kolmogorov_time_ = read_attribute<double>(g, "kolmogorov_time");
@@ -569,7 +576,8 @@ std::unique_ptr<DnsDemRun> DnsDemRun::restore(const std::filesystem::path& check
   }
   if (run->stats_.last_collision_of.size() != run->dem_->size() ||
       run->stats_.breakage_trigger.size() != run->dem_->events().breakages().size() ||
-      run->stats_.breakage_hitter_size.size() != run->dem_->events().breakages().size())
+      run->stats_.breakage_hitter_size.size() != run->dem_->events().breakages().size() ||
+      run->stats_.breakage_target_size.size() != run->dem_->events().breakages().size())
     throw std::runtime_error(checkpoint.string() + ": the statistics do not match the particle state");
   std::ostringstream m;
   m << "restart from " << checkpoint.string() << " at t = " << run->time() << " (fluid step " << run->fluid_step_

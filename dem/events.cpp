@@ -49,7 +49,38 @@ bool BreakageEvent::operator==(const BreakageEvent& o) const {
   return time == o.time && particle_i == o.particle_i && particle_j == o.particle_j &&
          bond_formed_at == o.bond_formed_at && size_before == o.size_before && fragment_i == o.fragment_i &&
          fragment_j == o.fragment_j && mechanism == o.mechanism && last_hit_time == o.last_hit_time &&
-         contact_point == o.contact_point && same_double(q, o.q);
+         hit_particle == o.hit_particle && contact_point == o.contact_point && same_double(q, o.q);
+}
+
+BreakageAttribution attribute_breakage(const BreakageEvent& b, const std::vector<CollisionEvent>& collisions,
+                                       std::int64_t latest_collision) {
+  BreakageAttribution a;
+  a.target_size = b.size_before;
+  if (b.mechanism != BreakageMechanism::collision || b.hit_particle == no_particle) return a;
+  const std::uint32_t h = b.hit_particle;
+  auto involves = [&](std::size_t c) { return collisions[c].particle_i == h || collisions[c].particle_j == h; };
+  std::int64_t trigger = -1;
+  if (latest_collision >= 0 && static_cast<std::size_t>(latest_collision) < collisions.size() &&
+      involves(static_cast<std::size_t>(latest_collision)) &&
+      collisions[static_cast<std::size_t>(latest_collision)].time <= b.time) {
+    trigger = latest_collision;
+  } else {
+    // No hint, or h was hit again after the break within the same step: search back.
+    for (std::size_t c = collisions.size(); c-- > 0;) {
+      if (collisions[c].time < b.bond_formed_at) break;
+      if (collisions[c].time <= b.time && involves(c)) {
+        trigger = static_cast<std::int64_t>(c);
+        break;
+      }
+    }
+  }
+  if (trigger < 0) return a;
+  const CollisionEvent& c = collisions[static_cast<std::size_t>(trigger)];
+  const bool target_is_i = c.particle_i == h;
+  a.trigger = trigger;
+  a.target_size = target_is_i ? c.size_i : c.size_j;
+  a.hitter_size = target_is_i ? c.size_j : c.size_i;
+  return a;
 }
 
 EventRecorder::EventRecorder(const EventOptions& options) : options_(options) { options.validate(); }
@@ -115,6 +146,7 @@ void EventRecorder::record(const RawContactEvent& e, std::vector<std::size_t>* n
     b.contact_point = e.contact_point;
     const bool hit = e.last_hit_time > e.formed_at && e.last_hit_time >= e.time - options_.collision_window;
     b.mechanism = hit ? BreakageMechanism::collision : BreakageMechanism::shear;
+    b.hit_particle = hit ? e.hit_particle : no_particle;
     ++state_.counters.breakages;
     ++(hit ? state_.counters.collision_breakages : state_.counters.shear_breakages);
     if (new_breakages) new_breakages->push_back(state_.breakages.size());

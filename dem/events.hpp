@@ -16,6 +16,13 @@
 //    after the broken bond formed and no longer than `collision_window` before the breakage;
 //    shear-induced otherwise. Default window: tau_C (= 0.005, the longest a rebound contact can
 //    last, i.e. the time scale of one impact).
+//  * The agglomerate that broke (paper Sec. 3.3-3.4: "a collision-induced breakage of an
+//    agglomerate hit by another body"): for a collision-induced breakage, the body the broken bond
+//    belonged to when it was hit — its component in the graph of the contacts that formed before
+//    the latest hit, so that a hitter still attached to it is not part of it. `hit_particle` is a
+//    particle of that body taken by the latest hit; the trigger collision of that particle gives
+//    the target's and the hitter's sizes at the hit (dem/dnsdem.cpp). For a shear-induced
+//    breakage, the target is the whole body at the break (`size_before`).
 //  Q at the contact point: a slot the system fills when the fluid field provides the gradient
 //  (unnormalised Q = (|R|^2 - |S|^2)/2; NaN otherwise).
 #include <cstdint>
@@ -39,6 +46,8 @@ enum class BreakageMechanism { collision, shear };
 std::string to_string(ContactOutcome);
 std::string to_string(BreakageMechanism);
 
+inline constexpr std::uint32_t no_particle = std::numeric_limits<std::uint32_t>::max();
+
 struct CollisionEvent {
   double time = 0.0;
   std::uint32_t particle_i = 0, particle_j = 0;
@@ -55,10 +64,12 @@ struct BreakageEvent {
   double time = 0.0;
   std::uint32_t particle_i = 0, particle_j = 0;  // the broken bond
   double bond_formed_at = 0.0;
-  std::uint32_t size_before = 0;                  // A of the agglomerate that broke
+  std::uint32_t size_before = 0;                  // A of the body holding the bond right before the break
+                                                  // (the target plus a hitter still attached to it)
   std::uint32_t fragment_i = 0, fragment_j = 0;   // sizes of the two fragments
   BreakageMechanism mechanism = BreakageMechanism::shear;
   double last_hit_time = -std::numeric_limits<double>::infinity();  // latest hit of the agglomerate
+  std::uint32_t hit_particle = no_particle;        // a particle of the target taken by its latest hit
   Vec3 contact_point = Vec3::Zero();
   double q = std::numeric_limits<double>::quiet_NaN();
   bool operator==(const BreakageEvent&) const;
@@ -79,6 +90,7 @@ struct RawContactEvent {
   bool splits = false;  // i and j disconnected after the break (and not already counted this step)
   std::uint32_t size_before = 0, fragment_i = 0, fragment_j = 0;
   double last_hit_time = -std::numeric_limits<double>::infinity();  // latest hit of the agglomerate
+  std::uint32_t hit_particle = no_particle;  // a particle of the target taken by the latest hit (above)
 };
 
 struct EventCounters {
@@ -108,6 +120,21 @@ struct EventLogState {
   std::vector<PendingContact> open;        // collisions whose contact still lasts (sorted by key)
   bool operator==(const EventLogState&) const = default;
 };
+
+// The trigger collision of a breakage (index into the collision log, or -1) and the sizes, just
+// before that collision, of the agglomerate that broke and of the body that hit it. The trigger is
+// the latest collision, up to the break, of b.hit_particle (a particle of the target): its side of
+// the collision is the target as it was hit, the other side the hitter. Shear-induced breakages (and
+// a collision-induced one whose trigger is not in the log) have no trigger and no hitter (-1), and
+// the body at the break as their target. `latest_collision` is a hint: the latest collision of
+// b.hit_particle if the caller keeps it (else -1: the log is searched back to the bond's formation).
+struct BreakageAttribution {
+  std::int64_t trigger = -1;
+  std::uint32_t target_size = 0;
+  std::int64_t hitter_size = -1;
+};
+BreakageAttribution attribute_breakage(const BreakageEvent& b, const std::vector<CollisionEvent>& collisions,
+                                       std::int64_t latest_collision = -1);
 
 class EventRecorder {
  public:

@@ -585,6 +585,22 @@ bool System::integrate_cluster(const std::vector<std::uint32_t>& members, const 
       const std::size_t root = before.find(a);
       latest_hit[root] = std::max(latest_hit[root], out.last_hit[a]);
     }
+    // The bodies as they were at their latest hit (events.hpp, the agglomerate that broke): the
+    // contacts that formed before it. A hitter still attached to its target is not part of it.
+    UnionFind at_hit(n);
+    for (std::size_t p = 0; p < np; ++p) {
+      if (was_in_contact[p] && formed_before[p] < latest_hit[before.find(pa[p])]) at_hit.unite(pa[p], pb[p]);
+    }
+    // The member of a broken bond's target that was hit last (the first of several).
+    auto hit_member = [&](std::size_t a) {
+      const std::size_t target = at_hit.find(a);
+      std::size_t best = n;
+      for (std::size_t m = 0; m < n; ++m) {
+        if (at_hit.find(m) != target) continue;
+        if (best == n || out.last_hit[m] > out.last_hit[best]) best = m;
+      }
+      return best < n && std::isfinite(out.last_hit[best]) ? members[best] : no_particle;
+    };
     std::vector<std::pair<std::size_t, std::size_t>> split_counted;
     for (std::size_t p = 0; p < np; ++p) {
       if (pair_event[p] != PairEvent::contact_broken) continue;
@@ -607,6 +623,7 @@ bool System::integrate_cluster(const std::vector<std::uint32_t>& members, const 
       e.fragment_i = static_cast<std::uint32_t>(after.size_of(pa[p]));
       e.fragment_j = static_cast<std::uint32_t>(after.size_of(pb[p]));
       e.last_hit_time = latest_hit[before.find(pa[p])];
+      if (e.splits) e.hit_particle = hit_member(pa[p]);
       out.events.push_back(e);
     }
   }

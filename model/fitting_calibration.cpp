@@ -151,15 +151,16 @@ RunMeasurement measure_run(const RunFolder& run, const CalibrationOptions& optio
     const double n2 = mean_number_in_window(*run.agglomerates, 2, t0, t1, &samples);
     // Doublet breakages by singlets: the singlet-doublet class of pdf_breakage.csv (a singlet-doublet
     // collision broke the doublet's own bond), the same events as the numerator of Psi, so that f_br(2)
-    // and Psi Gamma(1,2) n(1) (eq_col_bdl2) count alike. breakages.csv alone misses the breakages in
-    // which the hitter was still attached when the doublet's bond broke (size_before 3 there: in the
-    // paper-scale run half of them), so it is only the fallback.
+    // and Psi Gamma(1,2) n(1) (eq_col_bdl2) count alike; breakages.csv rows with size_target 2 and
+    // size_hitter 1 are the same events (the fallback when the pdf file is absent).
     double nb2 = 0.0;
     if (const auto* h = run.breakage_histogram("singlet-doublet")) {
       nb2 = h->normalisation_count();
     } else if (run.breakages) {
       for (const auto& b : *run.breakages)
-        if (b.size_before == 2 && b.mechanism == BreakageMechanism::collision && b.t >= t0 && b.t <= t1) nb2 += 1.0;
+        if (b.size_target == 2 && b.size_hitter == 1 && b.mechanism == BreakageMechanism::collision && b.t >= t0 &&
+            b.t <= t1)
+          nb2 += 1.0;
     }
     double n1 = info.singlet_density_pdf_window;
     if (!(n1 > 0.0) && info.volume > 0.0) n1 = mean_number_in_window(*run.agglomerates, 1, t0, t1) / info.volume;

@@ -1,5 +1,7 @@
 #include "model/run_folder.hpp"
 
+#include "model/compressed_text.hpp"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -44,8 +46,7 @@ std::vector<std::string> split(const std::string& line) {
 class CsvTable {
  public:
   CsvTable(const std::string& file, const std::vector<std::string>& required) : file_(file) {
-    std::ifstream in(file);
-    if (!in) file_error(file, "cannot be read");
+    std::istringstream in(read_text_file(file));  // plain or .gz
     std::string line;
     if (!std::getline(in, line)) file_error(file, "is empty (expected a header row)");
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -193,6 +194,8 @@ RunInfo read_run_json(const std::string& file) {
   r.size_window = json_window(j, "size", file);
   r.stokes = json_number(j, {"derived", "stokes"}, file, true);
   r.adhesion = json_number(j, {"derived", "adhesion"}, file, true);
+  r.configured_stokes = json_number(j, {"configuration", "options", "stokes", "value"}, file, false);
+  r.configured_adhesion = json_number(j, {"configuration", "options", "adhesion", "value"}, file, false);
   r.impact_adhesion = json_number(j, {"derived", "impact_adhesion"}, file, true);
   r.mean_impact_velocity = json_number(j, {"derived", "mean_impact_velocity"}, file, true);
   r.kolmogorov_time = json_number(j, {"derived", "kolmogorov_time"}, file, true);
@@ -302,7 +305,7 @@ std::vector<CollisionEvent> read_events_csv(const std::string& file) {
 }
 
 std::vector<BreakageEvent> read_breakages_csv(const std::string& file) {
-  CsvTable t(file, {"t", "id_i", "id_j", "size_before", "size_fragment_1", "size_fragment_2", "mechanism", "v_n_trigger",
+  CsvTable t(file, {"t", "id_i", "id_j", "size_target", "size_before", "size_fragment_1", "size_fragment_2", "mechanism", "v_n_trigger",
                     "size_hitter", "bond_age", "Q"});
   std::vector<BreakageEvent> out;
   double previous = -std::numeric_limits<double>::infinity();
@@ -312,6 +315,7 @@ std::vector<BreakageEvent> read_breakages_csv(const std::string& file) {
     require_non_decreasing_time(t, i, b.t, previous);
     b.id_i = t.integer(i, "id_i");
     b.id_j = t.integer(i, "id_j");
+    b.size_target = t.integer(i, "size_target");
     b.size_before = t.integer(i, "size_before");
     b.fragment_1 = t.integer(i, "size_fragment_1");
     b.fragment_2 = t.integer(i, "size_fragment_2");
@@ -320,6 +324,7 @@ std::vector<BreakageEvent> read_breakages_csv(const std::string& file) {
     // rebounding), so the two can sum to less than size_before.
     if (b.size_before < 2 || b.fragment_1 < 1 || b.fragment_2 < 1 || b.fragment_1 + b.fragment_2 > b.size_before)
       line_error(file, t.line(i), "sizes must satisfy 1 <= size_fragment_1, size_fragment_2 and size_fragment_1 + size_fragment_2 <= size_before");
+    if (b.size_target < 2) line_error(file, t.line(i), "size_target must be >= 2 (an agglomerate breaks)");
     const std::string& m = t.text(i, "mechanism");
     if (m == "collision") b.mechanism = BreakageMechanism::collision;
     else if (m == "shear") b.mechanism = BreakageMechanism::shear;
@@ -403,8 +408,10 @@ RunFolder read_run_folder(const std::string& path, const RunFolderReadOptions& o
   run.collision_pdf = read_velocity_pdf_csv(required("pdf_collision.csv"));
   run.breakage_pdf = read_velocity_pdf_csv(required("pdf_breakage.csv"));
   auto present = [&](const char* name) { return fs::is_regular_file(dir / name); };
-  if (options.events && present("events.csv")) run.events = read_events_csv(file("events.csv"));
-  if (present("breakages.csv")) run.breakages = read_breakages_csv(file("breakages.csv"));
+  // The event logs may be kept gzip-compressed (validation data: events.csv.gz, breakages.csv.gz).
+  const std::string events = plain_or_gzip(file("events.csv")), breakages = plain_or_gzip(file("breakages.csv"));
+  if (options.events && !events.empty()) run.events = read_events_csv(events);
+  if (!breakages.empty()) run.breakages = read_breakages_csv(breakages);
   if (present("agglomerates.csv")) run.agglomerates = read_agglomerates_csv(file("agglomerates.csv"));
   if (present("breakage_by_size.csv")) run.breakage_by_size = read_breakage_by_size_csv(file("breakage_by_size.csv"));
   if (present("flow_stats.csv")) run.flow_statistics = read_flow_stats_csv(file("flow_stats.csv"));

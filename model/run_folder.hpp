@@ -29,6 +29,9 @@ struct RunInfo {
   std::array<double, 2> pdf_window{0.0, 0.0}, size_window{0.0, 0.0};
   // derived (run.json "derived"; NaN when the run did not write a key)
   double stokes = 0.0, adhesion = 0.0, impact_adhesion = 0.0, mean_impact_velocity = 0.0;
+  // St and Ad as configured (run.json configuration.options: against the reference flow of the case
+  // file, the names a campaign run goes by); NaN when the run gave density/surface energy instead.
+  double configured_stokes = 0.0, configured_adhesion = 0.0;
   double kolmogorov_time = 0.0, shear_rate = 0.0, u_rms = 0.0, dissipation = 0.0;
   double gamma0_11 = 0.0, gamma11_measured = 0.0, gamma11_over_gamma0 = 0.0;
   double singlet_density_pdf_window = 0.0, volume = 0.0;
@@ -56,7 +59,10 @@ struct CollisionEvent {
 struct BreakageEvent {
   double t = 0.0;
   long id_i = 0, id_j = 0;
-  long size_before = 0, fragment_1 = 0, fragment_2 = 0;
+  // size_target: the agglomerate that broke (collision-induced: as it was when hit, without its
+  // hitter; shear: the body at the break); size_before: the body holding the bond right before the
+  // break (a hitter still attached included); fragments: the pieces holding id_i and id_j after it.
+  long size_target = 0, size_before = 0, fragment_1 = 0, fragment_2 = 0;
   BreakageMechanism mechanism = BreakageMechanism::collision;
   double v_n_trigger = -1.0;
   long size_hitter = -1;

@@ -131,7 +131,7 @@ RunChecksOutput check_runs(CheckTable& table, const std::vector<m::RunFolder>& r
                                   {"zeta_sigma", std::sqrt(r.size_fit->var_slope)}};
       j["size"] = s;
     }
-    // Q at singlet-doublet collisions and at doublet breakages (fig_vortex b, c).
+    // Q at singlet-doublet collisions and at the breakages of doublets hit by singlets (fig_vortex b, c).
     auto mean_q = [](const std::vector<double>& q) -> nlohmann::json {
       if (q.size() < 2) return nullptr;
       const double mean = std::accumulate(q.begin(), q.end(), 0.0) / static_cast<double>(q.size());
@@ -149,7 +149,8 @@ RunChecksOutput check_runs(CheckTable& table, const std::vector<m::RunFolder>& r
     if (run.breakages) {
       std::vector<double> q;
       for (const auto& b : *run.breakages)
-        if (b.size_before == 2) q.push_back(b.q);
+        if (b.mechanism == m::BreakageMechanism::collision && b.size_target == 2 && b.size_hitter == 1)
+          q.push_back(b.q);
       j["Q_breakage"] = mean_q(q);
     }
     fig["runs"].push_back(j);
@@ -417,16 +418,31 @@ RunChecksOutput check_runs(CheckTable& table, const std::vector<m::RunFolder>& r
       }
     }
   }
+  // Gamma(1,1)/Gamma_0 by the St a run was configured with (the measured flow's St differs by a few
+  // per cent: 5.32 for a configured 5.8), else by the measured St; runs at one St pooled (weighted).
   const double paper_st[] = {1.4, 2.9, 5.8, 12.0}, paper_ratio[] = {7.0, 10.2, 11.1, 11.0};
   for (int k = 0; k < 4; ++k) {
-    const auto it = std::find_if(rep.kernel_ratio.begin(), rep.kernel_ratio.end(),
-                                 [&](const m::StokesPoint& p) { return std::abs(p.stokes / paper_st[k] - 1.0) < 0.05; });
+    double sum = 0.0, weights = 0.0;
+    std::size_t count = 0;
+    for (const auto& r : rep.runs) {
+      double configured = NAN;
+      for (const auto& f : runs)
+        if (f.path == r.path) configured = f.info.configured_stokes;
+      const double st = std::isfinite(configured) ? configured : r.stokes;
+      if (!r.kernel_ratio || !(std::abs(st / paper_st[k] - 1.0) < 0.05) || !(r.kernel_ratio->sigma > 0.0)) continue;
+      const double w = 1.0 / (r.kernel_ratio->sigma * r.kernel_ratio->sigma);
+      sum += w * r.kernel_ratio->value;
+      weights += w;
+      ++count;
+    }
     const std::string name = "Gamma(1,1)/Gamma_0 at St = " + fmt(paper_st[k]);
-    if (it != rep.kernel_ratio.end())
-      table.add(kConstants, name, it->value.value, paper_ratio[k], tol(it->value.sigma, 0.15, paper_ratio[k]),
-                "paper Sec. 3.2; " + tol_text(0.15));
-    else
-      table.not_run(kConstants, name, "no run at this Stokes number", "paper Sec. 3.2");
+    if (count > 0) {
+      const double value = sum / weights, sigma = 1.0 / std::sqrt(weights);
+      table.add(kConstants, name + " (" + std::to_string(count) + " run" + (count > 1 ? "s" : "") + ")", value,
+                paper_ratio[k], tol(sigma, 0.15, paper_ratio[k]), "paper Sec. 3.2; " + tol_text(0.15));
+    } else {
+      table.not_run(kConstants, name, "no run at this Stokes number (configured or measured)", "paper Sec. 3.2");
+    }
   }
 
   // constants for the figures

@@ -159,10 +159,10 @@ void write_synthetic_run(const std::filesystem::path& dir, const SyntheticRunSpe
   });
   write_file_atomically(dir / "breakages.csv", [&](std::ostream& out) {
     out.precision(10);
-    out << "t,id_i,id_j,size_before,size_fragment_1,size_fragment_2,mechanism,v_n_trigger,size_hitter,bond_age,Q\n";
+    out << "t,id_i,id_j,size_target,size_before,size_fragment_1,size_fragment_2,mechanism,v_n_trigger,size_hitter,bond_age,Q\n";
     long id = 0;
     for (const auto& b : breakages) {
-      out << b.t << "," << id << "," << id + 1 << "," << b.size << ",1," << b.size - 1 << ",collision," << b.v << ","
+      out << b.t << "," << id << "," << id + 1 << "," << b.size << "," << b.size << ",1," << b.size - 1 << ",collision," << b.v << ","
           << b.hitter << ",0.5,-0.2\n";
       id += 2;
     }

@@ -112,6 +112,56 @@ TEST(Events, InternalContactsAreNotCollisions) {
   EXPECT_EQ(r.check_consistency(), "");
 }
 
+// The agglomerate that broke is the side of the trigger collision holding hit_particle, whichever
+// index the collision gave it; its sizes are those just before the hit.
+TEST(Events, BreakageIsAttributedToTheSideThatWasHit) {
+  EventRecorder r;
+  r.record(formed(2.0, 4, 9, 1, 3));  // a singlet (4) hits a triplet (9 is its member)
+  RawContactEvent e = broken(2.004, 9, 10, 1.0, true, 4, 2.0);
+  e.hit_particle = 9;
+  r.record(e);
+  ASSERT_EQ(r.breakages().size(), 1u);
+  const BreakageEvent& b = r.breakages()[0];
+  EXPECT_EQ(b.mechanism, BreakageMechanism::collision);
+  EXPECT_EQ(b.hit_particle, 9u);
+  BreakageAttribution a = attribute_breakage(b, r.collisions());
+  EXPECT_EQ(a.trigger, 0);
+  EXPECT_EQ(a.target_size, 3u);  // not size_before = 4 (the singlet still attached)
+  EXPECT_EQ(a.hitter_size, 1);
+  // a stale hint (a collision of another particle) is not trusted
+  a = attribute_breakage(b, r.collisions(), 5);
+  EXPECT_EQ(a.trigger, 0);
+}
+
+TEST(Events, TriggerIsTheLatestHitUpToTheBreak) {
+  EventRecorder r;
+  r.record(formed(2.0, 3, 7, 2, 1));  // 3 of a doublet hit by singlet 7: the trigger
+  RawContactEvent e = broken(2.003, 3, 8, 1.0, true, 3, 2.0);
+  e.hit_particle = 3;
+  r.record(e);
+  r.record(formed(2.0035, 3, 11, 2, 1));  // hit again after the break, in the same step
+  const BreakageEvent& b = r.breakages()[0];
+  const BreakageAttribution a = attribute_breakage(b, r.collisions(), 1);  // the hint is the later hit
+  EXPECT_EQ(a.trigger, 0);
+  EXPECT_EQ(a.target_size, 2u);
+  EXPECT_EQ(a.hitter_size, 1);
+}
+
+TEST(Events, ShearBreakageHasNoTriggerAndTheWholeBodyAsTarget) {
+  EventRecorder r;
+  r.record(formed(1.0, 0, 5, 1, 2));
+  RawContactEvent e = broken(2.0, 5, 6, 1.5, true, 3, 1.0);  // last hit 1.0 before the bond formed
+  e.hit_particle = 5;
+  r.record(e);
+  const BreakageEvent& b = r.breakages()[0];
+  EXPECT_EQ(b.mechanism, BreakageMechanism::shear);
+  EXPECT_EQ(b.hit_particle, no_particle);
+  const BreakageAttribution a = attribute_breakage(b, r.collisions());
+  EXPECT_EQ(a.trigger, -1);
+  EXPECT_EQ(a.target_size, 3u);
+  EXPECT_EQ(a.hitter_size, -1);
+}
+
 TEST(Events, OptionsAreValidated) {
   EventOptions o;
   o.critical_contact_time = 0.0;

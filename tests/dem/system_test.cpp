@@ -96,6 +96,38 @@ TEST(SystemEvents, ThirdParticleBreaksADoubletByCollision) {
   EXPECT_EQ(dem.events().check_consistency(), "");
 }
 
+// A singlet hits the end of a doublet head-on and stays stuck to it while the far particle is
+// knocked off (momentum passes through the chain, as in Newton's cradle): the body holding the
+// broken bond is 3 particles at the break, but the agglomerate that broke is the doublet that was
+// hit, and the hitter is the singlet (events.hpp, the agglomerate that broke).
+// (e0 = 0.6 and 0.125: a slow, fairly elastic hit, found by scanning speeds and restitutions.)
+TEST(SystemEvents, HitterStillAttachedIsNotPartOfTheBrokenAgglomerate) {
+  SystemParameters p = no_fluid(0.1);
+  p.contact.restitution = 0.6;
+  System dem = doublet(p);
+  const double x1 = dem.particles().position[1].x();
+  dem.add_particle(Vec3(x1 + 2 * kRadius + 0.003, 0.5, 0.5), Vec3(-0.125, 0, 0), Vec3::Zero(), kRadius, kDensity);
+  dem.advance_to(0.05);
+  const auto& c = dem.events().counters();
+  ASSERT_EQ(c.collisions, 1u);
+  ASSERT_EQ(c.breakages, 1u);
+  EXPECT_EQ(c.collision_breakages, 1u);
+  const BreakageEvent& b = dem.events().breakages().at(0);
+  EXPECT_EQ(b.particle_i, 0u);
+  EXPECT_EQ(b.particle_j, 1u);
+  EXPECT_EQ(b.size_before, 3u);    // the hitter is still attached at the break
+  EXPECT_EQ(b.hit_particle, 1u);   // the doublet's particle that was hit, not the hitter
+  const BreakageAttribution a = attribute_breakage(b, dem.events().collisions());
+  EXPECT_EQ(a.trigger, 0);
+  EXPECT_EQ(a.target_size, 2u);
+  EXPECT_EQ(a.hitter_size, 1);
+  // and the hitter is indeed still stuck: particles 1 and 2 form a doublet, 0 flew off alone
+  const Agglomerates& g = dem.agglomerates();
+  EXPECT_EQ(g.label[1], g.label[2]);
+  EXPECT_NE(g.label[0], g.label[1]);
+  EXPECT_EQ(dem.events().check_consistency(), "");
+}
+
 TEST(SystemEvents, DoubletTornApartWithoutAHitIsShearInduced) {
   System dem = doublet(no_fluid(0.1));
   SystemState s = dem.state();

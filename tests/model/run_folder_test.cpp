@@ -38,6 +38,10 @@ TEST(RunFolder, ReadsEveryFileOfTheSmallFolder) {
   ASSERT_TRUE(run.breakages);
   EXPECT_EQ(run.breakages->size(), 3u);
   EXPECT_EQ((*run.breakages)[1].mechanism, BreakageMechanism::shear);
+  // a doublet hit by a singlet still attached at the break: the target is the doublet
+  EXPECT_EQ((*run.breakages)[2].size_target, 2);
+  EXPECT_EQ((*run.breakages)[2].size_before, 3);
+  EXPECT_EQ((*run.breakages)[2].size_hitter, 1);
   ASSERT_EQ(run.counts.size(), 3u);
   EXPECT_DOUBLE_EQ(run.counts.back().collisions, 6.0);
   ASSERT_TRUE(run.flow_statistics);
@@ -76,7 +80,7 @@ TEST(RunFolder, MeasurementsForCalibration) {
   const auto m = measure_run(run, o, notes);
   ASSERT_TRUE(m.doublet_rate);
   // Doublet breakages by singlets are the singlet-doublet class of pdf_breakage.csv (8 in the
-  // window, the numerator of Psi = 8/41), not the single size_before = 2 row of breakages.csv.
+  // window, the numerator of Psi = 8/41), not the single size_target = 2 row of breakages.csv there.
   EXPECT_NEAR(m.doublet_rate->value, 8.0 / (8.0 * 10.0), 1e-15);
   EXPECT_NEAR(m.doublet_rate_normalised->value, 0.1 * 0.31 / (1e-6 * 80.6), 1e-9);
   EXPECT_NEAR(m.doublet_rate->sigma, m.doublet_rate->value / std::sqrt(8.0), 1e-15);  // Poisson
@@ -153,9 +157,11 @@ TEST(RunFolder, ErrorsNameFileLineAndProblem) {
          {"pdf_collision.csv, line 1", "no column 'class'"});
   expect(error_after("pdf_breakage.csv", [](std::string& s) { replace(s, "singlet-doublet,0.2,0.3", "singlet-doublet,0.25,0.3"); }),
          {"pdf_breakage.csv, line 4", "contiguous"});
-  expect(error_after("breakages.csv", [](std::string& s) { replace(s, "33.0,14,15,3,1,2", "33.0,14,15,3,2,2"); }),
+  expect(error_after("breakages.csv", [](std::string& s) { replace(s, "33.0,14,15,2,3,1,2", "33.0,14,15,2,3,2,2"); }),
          {"breakages.csv, line 4", "size_fragment_1 + size_fragment_2 <= size_before"});
-  expect(error_after("breakages.csv", [](std::string& s) { replace(s, "33.0,14,15,3,1,2", "33.0,14,15,3,0,2"); }),
+  expect(error_after("breakages.csv", [](std::string& s) { replace(s, "33.0,14,15,2,3", "33.0,14,15,1,3"); }),
+         {"breakages.csv, line 4", "size_target must be >= 2"});
+  expect(error_after("breakages.csv", [](std::string& s) { replace(s, "33.0,14,15,2,3,1,2", "33.0,14,15,2,3,0,2"); }),
          {"breakages.csv, line 4", "1 <= size_fragment_1"});
   expect(error_after("agglomerates.csv", [](std::string& s) { replace(s, "30,3,2", "30,3,nan"); }),
          {"agglomerates.csv, line 9", "not finite"});

@@ -90,7 +90,7 @@ TEST(DnsDemCli, RunFolderAndRestartThatContinuesExactly) {
   const std::map<std::string, std::string> headers = {
       {"events.csv", "t,id_i,id_j,size_i,size_j,v_n,outcome,contact_duration,Q"},
       {"breakages.csv",
-       "t,id_i,id_j,size_before,size_fragment_1,size_fragment_2,mechanism,v_n_trigger,size_hitter,bond_age,Q"},
+       "t,id_i,id_j,size_target,size_before,size_fragment_1,size_fragment_2,mechanism,v_n_trigger,size_hitter,bond_age,Q"},
       {"counts.csv", "t,N_C,N_S,N_R,N_B,N_B_collision,N_B_shear"},
       {"pdf_collision.csv", "class,v_lo,v_hi,count,pdf"},
       {"pdf_breakage.csv", "class,v_lo,v_hi,count,pdf"},

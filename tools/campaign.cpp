@@ -1,0 +1,180 @@
+#include "tools/campaign.hpp"
+
+#include <fcntl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <regex>
+#include <set>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "model/compressed_text.hpp"
+#include "tools/cli.hpp"
+#include "tools/interrupt.hpp"
+#include "tools/output.hpp"
+
+namespace agglo::tools {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+[[noreturn]] void manifest_error(const fs::path& file, std::size_t line, const std::string& what) {
+  throw UsageError("--manifest " + file.string() + ", line " + std::to_string(line) + ": " + what);
+}
+
+std::vector<std::string> words(const std::string& line) {
+  std::vector<std::string> w;
+  std::istringstream in(line.substr(0, line.find('#')));
+  for (std::string s; in >> s;) w.push_back(s);
+  return w;
+}
+
+}  // namespace
+
+std::vector<CampaignRun> read_campaign_manifest(const fs::path& manifest) {
+  std::ifstream in(manifest);
+  if (!fs::is_regular_file(manifest) || !in) reject("manifest", manifest.string(), "must be a readable manifest file");
+  const fs::path folder = fs::absolute(manifest).parent_path();
+  static const std::regex name_pattern("[A-Za-z0-9._-]+");
+  std::vector<CampaignRun> runs;
+  std::set<std::string> names;
+  std::string line;
+  for (std::size_t number = 1; std::getline(in, line); ++number) {
+    const auto w = words(line);
+    if (w.empty()) continue;
+    if (w.size() < 2) manifest_error(manifest, number, "expected NAME CASE [OPTION VALUE]...");
+    CampaignRun r;
+    r.name = w[0];
+    r.line = number;
+    if (!std::regex_match(r.name, name_pattern))
+      manifest_error(manifest, number, "run name '" + r.name + "' must be letters, digits, '.', '_' or '-'");
+    if (!names.insert(r.name).second) manifest_error(manifest, number, "run name '" + r.name + "' appears twice");
+    r.case_file = fs::weakly_canonical(folder / w[1]);
+    if (!fs::is_regular_file(r.case_file))
+      manifest_error(manifest, number, "case file " + r.case_file.string() + " does not exist");
+    r.options.assign(w.begin() + 2, w.end());
+    for (const auto& o : r.options) {
+      for (const char* forbidden : {"--out", "--restart", "--config", "--flow-field", "--threads"})
+        if (o == forbidden)
+          manifest_error(manifest, number, std::string(forbidden) + " is set by agglo campaign, not by the manifest");
+    }
+    runs.push_back(std::move(r));
+  }
+  if (runs.empty()) reject("manifest", manifest.string(), "lists no run");
+  return runs;
+}
+
+RunState run_state(const fs::path& run_dir) {
+  std::ifstream in(run_dir / "run.json");
+  if (in) {
+    try {
+      nlohmann::json j;
+      in >> j;
+      if (j.value("completed", false)) return RunState::finished;
+    } catch (const std::exception&) {
+    }
+  }
+  return fs::exists(run_dir / "checkpoint" / "latest") ? RunState::resumable : RunState::fresh;
+}
+
+std::string to_string(RunState s) {
+  switch (s) {
+    case RunState::finished: return "finished";
+    case RunState::resumable: return "resumable";
+    case RunState::fresh: return "not started";
+  }
+  return "?";
+}
+
+fs::path this_program() {
+  std::error_code ec;
+  const auto p = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? fs::path("agglo") : p;
+}
+
+int launch_run(const CampaignRun& run, const fs::path& run_dir, const LaunchOptions& options) {
+  std::vector<std::string> args = {options.program.string(), "dnsdem"};
+  if (run_state(run_dir) == RunState::resumable) {
+    args.insert(args.end(), {"--restart", run_dir.string()});
+  } else {
+    args.insert(args.end(), {"--config", run.case_file.string(), "--out", run_dir.string()});
+    if (!options.flow_field.empty()) args.insert(args.end(), {"--flow-field", options.flow_field.string()});
+    args.insert(args.end(), run.options.begin(), run.options.end());
+  }
+  args.insert(args.end(), {"--threads", std::to_string(options.threads), "--quiet"});
+  const fs::path log = run_dir.string() + ".log";
+  install_interrupt_handlers();
+  const pid_t child = fork();
+  if (child < 0) throw std::runtime_error(std::string("cannot start agglo dnsdem: ") + std::strerror(errno));
+  if (child == 0) {
+    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    if (fd >= 0) {
+      dup2(fd, STDOUT_FILENO);
+      dup2(fd, STDERR_FILENO);
+      close(fd);
+    }
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  bool forwarded = false;
+  int status = 0;
+  for (;;) {
+    const pid_t r = waitpid(child, &status, 0);
+    if (r == child) break;
+    if (r < 0 && errno != EINTR) throw std::runtime_error(std::string("waiting for agglo dnsdem: ") + std::strerror(errno));
+    if (stop_requested() && !forwarded) {
+      kill(child, SIGTERM);  // the run checkpoints and stops
+      forwarded = true;
+    }
+  }
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  return 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+}
+
+const std::vector<std::string>& collected_files() {
+  static const std::vector<std::string> files = {"run.json", "counts.csv", "pdf_collision.csv", "pdf_breakage.csv",
+                                                 "breakage_by_size.csv", "agglomerates.csv", "flow_stats.csv", "log.txt"};
+  return files;
+}
+
+const std::vector<std::string>& compressed_files() {
+  static const std::vector<std::string> files = {"events.csv", "breakages.csv"};
+  return files;
+}
+
+void collect_run(const CampaignRun& run, const fs::path& run_dir, const fs::path& dest, const fs::path& flow_field) {
+  const fs::path staging = dest.string() + ".collecting";
+  fs::remove_all(staging);
+  fs::create_directories(staging);
+  for (const auto& f : collected_files()) {
+    if (!fs::is_regular_file(run_dir / f)) throw std::runtime_error(run_dir.string() + " has no " + f + " to collect");
+    fs::copy_file(run_dir / f, staging / f);
+  }
+  for (const auto& f : compressed_files()) {
+    if (!fs::is_regular_file(run_dir / f)) throw std::runtime_error(run_dir.string() + " has no " + f + " to collect");
+    model::write_gzip_file((staging / (f + ".gz")).string(), model::read_text_file((run_dir / f).string()));
+  }
+  nlohmann::json j = {{"name", run.name},
+                      {"case", run.case_file.filename().string()},
+                      {"options", run.options},
+                      {"flow_field", flow_field.empty() ? std::string() : flow_field.filename().string()},
+                      {"files", collected_files()},
+                      {"compressed", compressed_files()}};
+  write_json_atomically(staging / "campaign.json", j);
+  const fs::path old = dest.string() + ".replaced";
+  fs::remove_all(old);
+  if (fs::exists(dest)) fs::rename(dest, old);
+  fs::rename(staging, dest);
+  fs::remove_all(old);
+}
+
+}  // namespace agglo::tools

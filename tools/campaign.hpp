@@ -1,0 +1,53 @@
+#pragma once
+// The DNS-DEM campaign (issue 13): a manifest of runs, each an `agglo dnsdem` case file plus options,
+// run one after another from one stationary flow field, resumably, and the statistics of each
+// finished run collected into a folder kept as validation data.
+//
+// Manifest (validation/campaign/campaign.txt): one run per line, `NAME CASE [OPTION VALUE]...`;
+// `#` starts a comment. NAME is [A-Za-z0-9._-]+ and unique; CASE is an `agglo dnsdem` INI file
+// relative to the manifest's folder; the options are `agglo dnsdem` options added to the case's
+// (command-line options win over the INI's). Runs go in manifest order.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace agglo::tools {
+
+struct CampaignRun {
+  std::string name;
+  std::filesystem::path case_file;     // absolute
+  std::vector<std::string> options;    // extra `agglo dnsdem` arguments
+  std::size_t line = 0;                // in the manifest
+};
+
+// Parses and checks a manifest; throws UsageError naming the file, line and what is wrong.
+std::vector<CampaignRun> read_campaign_manifest(const std::filesystem::path& manifest);
+
+enum class RunState { finished, resumable, fresh };
+// finished: run.json says completed; resumable: a checkpoint exists; fresh: neither.
+RunState run_state(const std::filesystem::path& run_dir);
+std::string to_string(RunState);
+
+struct LaunchOptions {
+  std::filesystem::path program;       // the agglo executable
+  std::filesystem::path flow_field;    // start field (`agglo dnsdem --flow-field`), may be empty
+  int threads = 2;
+};
+// Runs (or resumes from its checkpoint) one run into RUN_DIR, its output going to RUN_DIR.log
+// beside it. SIGINT/SIGTERM received meanwhile are passed to the run, which checkpoints and stops.
+// Returns the exit status of `agglo dnsdem` (0: completed).
+int launch_run(const CampaignRun& run, const std::filesystem::path& run_dir, const LaunchOptions& options);
+
+// The files of a finished run kept as validation data: statistics and event logs (the logs
+// gzip-compressed), never checkpoints or fields. Copies them from RUN_DIR into DEST (replaced
+// atomically: DEST is complete or absent) with campaign.json (name, case, options, flow field).
+void collect_run(const CampaignRun& run, const std::filesystem::path& run_dir, const std::filesystem::path& dest,
+                 const std::filesystem::path& flow_field);
+// The file names collect_run copies as they are, and those it compresses.
+const std::vector<std::string>& collected_files();
+const std::vector<std::string>& compressed_files();
+
+// The agglo executable of this process (/proc/self/exe).
+std::filesystem::path this_program();
+
+}  // namespace agglo::tools
