@@ -3,9 +3,10 @@
 // report.html, summary.json and the figures (DESIGN.md §7, issue 6 item 2).
 //
 // --quick (default): small sizes, and the CI DNS-DEM case validation/cases/dnsdem-small.ini run by
-// `agglo dnsdem` (minutes). --full: the paper campaign validation/cases/paper-*.ini, resumable: a
-// finished run folder (run.json with "completed": true) is reused, an unfinished one with a
-// checkpoint is continued with `agglo dnsdem --restart`. --runs: validate existing run folders and
+// `agglo dnsdem` (minutes). --full: the DNS-DEM campaign validation/campaign/campaign.txt through
+// the campaign runner (tools/campaign.hpp), resumable: a finished run folder (run.json with
+// "completed": true) is reused, an unfinished one with a checkpoint is continued with
+// `agglo dnsdem --restart`. --runs: validate existing run folders and
 // run nothing. Exit status 1 if any check fails; checks that cannot be made are listed as
 // "not run: <reason>" and never count as passed.
 #include <unistd.h>
@@ -21,6 +22,7 @@
 #include <vector>
 
 #include "model/run_folder.hpp"
+#include "tools/campaign.hpp"
 #include "tools/cli.hpp"
 #include "tools/command_registry.hpp"
 #include "tools/output.hpp"
@@ -40,12 +42,6 @@ std::string quote(const std::string& s) {
   return q + "'";
 }
 
-fs::path this_program() {
-  std::error_code ec;
-  const auto p = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? fs::path("agglo") : p;
-}
-
 // The project folder holding validation/: --source-dir, $AGGLO_SOURCE_DIR, the program's parent
 // folders, or the current folder.
 fs::path find_source_dir(const std::string& given) {
@@ -63,43 +59,24 @@ fs::path find_source_dir(const std::string& given) {
   return {};
 }
 
-bool completed_run(const fs::path& dir) {
-  std::ifstream in(dir / "run.json");
-  if (!in) return false;
-  try {
-    nlohmann::json j;
-    in >> j;
-    return j.value("completed", false);
-  } catch (const std::exception&) {
-    return false;
-  }
-}
-
-// Runs (or resumes) one DNS-DEM case; returns the run folder, or an empty path with `why` set.
-fs::path run_case(const fs::path& ini, const fs::path& runs_dir, int threads, std::string& why) {
-  const auto name = ini.stem().string();
-  const auto dir = runs_dir / name;
-  if (completed_run(dir)) {
+// Runs (or resumes) one DNS-DEM run of the campaign runner (tools/campaign.hpp) into RUNS_DIR/NAME;
+// returns the run folder, or an empty path with `why` set.
+fs::path run_case(const CampaignRun& run, const fs::path& runs_dir, const LaunchOptions& launch, std::string& why) {
+  const auto dir = runs_dir / run.name;
+  if (run_state(dir) == RunState::finished) {
     std::cout << "[validate] reusing the finished run " << dir.string() << "\n";
     return dir;
   }
-  const auto log = runs_dir / (name + ".log");
-  std::string command = quote(this_program().string()) + " dnsdem ";
-  if (fs::exists(dir / "checkpoint" / "latest"))
-    command += "--restart " + quote(dir.string());
-  else
-    command += "--config " + quote(ini.string()) + " --out " + quote(dir.string());
-  command += " --threads " + std::to_string(threads) + " --quiet > " + quote(log.string()) + " 2>&1";
-  std::cout << "[validate] running " << name << " (log: " << log.string() << ")\n" << std::flush;
+  std::cout << "[validate] running " << run.name << " (log: " << dir.string() << ".log)\n" << std::flush;
   const auto start = std::chrono::steady_clock::now();
-  const int status = std::system(command.c_str());
+  const int status = launch_run(run, dir, launch);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (status != 0 || !completed_run(dir)) {
-    why = "agglo dnsdem --config " + ini.string() + " did not complete (status " + std::to_string(status) + ", see " +
-          log.string() + ")";
+  if (run_state(dir) != RunState::finished) {
+    why = "agglo dnsdem --config " + run.case_file.string() + " did not complete (status " + std::to_string(status) +
+          ", see " + dir.string() + ".log)";
     return {};
   }
-  std::cout << "[validate] " << name << " finished in " << std::fixed << std::setprecision(0) << seconds << " s\n"
+  std::cout << "[validate] " << run.name << " finished in " << std::fixed << std::setprecision(0) << seconds << " s\n"
             << std::defaultfloat;
   return dir;
 }
@@ -118,7 +95,10 @@ int run_validate(const std::vector<std::string>& args) {
   options.add_options()
       ("out", po::value<std::string>(), "report folder: report.html, summary.json, figures, runs/ (required)")
       ("quick", po::bool_switch()->default_value(false), "small verification sizes and the CI DNS-DEM case (default)")
-      ("full", po::bool_switch()->default_value(false), "full sizes and the paper campaign validation/cases/paper-*.ini (resumable)")
+      ("full", po::bool_switch()->default_value(false),
+       "full sizes and the DNS-DEM campaign validation/campaign/campaign.txt (resumable; `agglo campaign` runs it too)")
+      ("flow-field", po::value<std::string>()->default_value(""),
+       "--full: stationary flow-state file every campaign run starts from (validation/campaign/field.md); empty: each spins up its own")
       ("runs", po::value<std::vector<std::string>>()->multitoken(), "validate these DNS-DEM run folders; run no DNS-DEM case")
       ("no-dnsdem", po::bool_switch()->default_value(false), "run no DNS-DEM case (model-vs-DNS-DEM checks need --runs then)")
       ("no-figures", po::bool_switch()->default_value(false), "do not make the matplotlib figures")
@@ -164,27 +144,27 @@ int run_validate(const std::vector<std::string>& args) {
     } else if (source.empty()) {
       no_runs_reason = "the agglo source folder (validation/cases) was not found; give --source-dir";
     } else {
-      std::vector<fs::path> cases;
+      std::vector<CampaignRun> cases;
       const auto case_dir = source / "validation" / "cases";
       if (full) {
-        if (fs::is_directory(case_dir))
-          for (const auto& e : fs::directory_iterator(case_dir)) {
-            const auto n = e.path().filename().string();
-            if (n.rfind("paper-St", 0) == 0 && e.path().extension() == ".ini") cases.push_back(e.path());
-          }
-        std::sort(cases.begin(), cases.end());
-        if (cases.empty()) no_runs_reason = "no validation/cases/paper-St*-Ad*.ini found";
+        const auto manifest = source / "validation" / "campaign" / "campaign.txt";
+        if (fs::exists(manifest)) cases = read_campaign_manifest(manifest);
+        else no_runs_reason = "validation/campaign/campaign.txt (the campaign manifest) not found";
       } else {
-        if (fs::exists(case_dir / "dnsdem-small.ini")) cases.push_back(case_dir / "dnsdem-small.ini");
+        if (fs::exists(case_dir / "dnsdem-small.ini")) cases.push_back(CampaignRun{"dnsdem-small", case_dir / "dnsdem-small.ini", {}, 0});
         else no_runs_reason = "validation/cases/dnsdem-small.ini (the CI DNS-DEM case of agglo dnsdem) does not exist yet";
       }
+      const std::string field = get<std::string>(*cl, "flow-field");
+      if (!field.empty() && !fs::is_regular_file(field))
+        reject("flow-field", field, "must be a flow-state file written by `agglo flow`");
+      const LaunchOptions launch{this_program(), full && !field.empty() ? fs::absolute(field) : fs::path(), threads};
       const auto runs_dir = out / "runs";
       fs::create_directories(runs_dir);
       std::string why;
       for (const auto& c : cases) {
-        const auto dir = run_case(c, runs_dir, threads, why);
+        const auto dir = run_case(c, runs_dir, launch, why);
         if (dir.empty()) {
-          table.add("model vs DNS-DEM", "DNS-DEM case " + c.stem().string() + " completes", NAN, 0.0, 0.0, why);
+          table.add("model vs DNS-DEM", "DNS-DEM case " + c.name + " completes", NAN, 0.0, 0.0, why);
         } else {
           run_paths.push_back(dir.string());
         }
