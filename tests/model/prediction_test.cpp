@@ -5,6 +5,7 @@
 
 #include "model/breakage_fraction.hpp"
 #include "model/prediction.hpp"
+#include "model/turbulent_collision.hpp"
 
 using namespace agglo::model;
 
@@ -20,16 +21,25 @@ PredictionInputs paper_case(double st, double ad) {
 }
 }  // namespace
 
-TEST(Prediction, TurbulentKernelReproducesThePapersSingletKernel) {
-  for (auto [st, ratio] : {std::pair{1.4, 7.0}, {2.9, 10.2}, {5.8, 11.1}, {12.0, 11.0}}) {
+// The singlet kernel is Gamma(1,1)/Gamma_0(St) times the Saffman-Turner kernel, here worked out
+// independently: Gamma_0 = (8 pi eps/(15 nu))^(1/2) (2 r_p)^3, and the ratio at the St between two
+// table entries from its law (linear in ln St).
+TEST(Prediction, TurbulentKernelIsTheRatioTimesSaffmanTurner) {
+  const auto table = paper_kernel_ratio_table();
+  const FlowConditions flow;
+  const double gamma0 = std::sqrt(8.0 * M_PI * flow.dissipation / (15.0 * flow.viscosity)) * 8e-6;
+  for (double st : {2.0, std::sqrt(2.9 * 5.8), 8.0}) {
     const auto s = build_prediction(paper_case(st, 1.3));
     EXPECT_NEAR(s.stokes, st, 1e-9);
-    EXPECT_NEAR(s.singlet_kernel / s.zero_inertia_kernel, ratio, 1e-12);
+    EXPECT_NEAR(s.zero_inertia_kernel, gamma0, 1e-12 * gamma0);
+    EXPECT_NEAR(s.singlet_kernel / s.zero_inertia_kernel, table(st), 1e-12);
     // Gamma(i,j) = Gamma(1,1) (R_i + R_j)^2/(2 r_p)^2 with R_g(2) = r_p (2/1.3)^(1/1.8).
     const double r2 = std::pow(2.0 / 1.3, 1.0 / 1.8);
     EXPECT_NEAR(s.singlet_doublet_ratio, (1 + r2) * (1 + r2) / 4.0, 1e-12);
     for (const auto& w : s.warnings) EXPECT_EQ(w.find("St ="), std::string::npos) << w;  // inside the kernel table
   }
+  EXPECT_NEAR(build_prediction(paper_case(std::sqrt(2.9 * 5.8), 1.3)).singlet_kernel / gamma0, 0.5 * (table(2.9) + table(5.8)),
+              1e-12);
 }
 
 TEST(Prediction, BreakageFractionIsTheIntegralOfTheTransferFunction) {

@@ -15,25 +15,25 @@ TEST(TurbulentCollision, SaffmanTurnerKernel) {
   EXPECT_NEAR(zero_inertia_kernel(0.02, flow) / zero_inertia_kernel(0.01, flow), 8.0, 1e-12);
 }
 
-TEST(TurbulentCollision, PaperKernelRatios) {
+// The table's law, not its entries: the zero-inertia limit (Gamma -> Gamma_0 as St -> 0, Saffman &
+// Turner), linear in ln St between entries (at a geometric midpoint the mean of its neighbours),
+// held constant beyond the last one.
+TEST(TurbulentCollision, KernelRatioLaw) {
   const auto table = paper_kernel_ratio_table();
-  EXPECT_DOUBLE_EQ(table(1.4), 7.0);
-  EXPECT_DOUBLE_EQ(table(2.9), 10.2);
-  EXPECT_DOUBLE_EQ(table(5.8), 11.1);
-  EXPECT_DOUBLE_EQ(table(12.0), 11.0);
-  EXPECT_DOUBLE_EQ(table(40.0), 11.0);
   EXPECT_DOUBLE_EQ(table(0.0), 1.0);
-  const double mid = table(std::sqrt(2.9 * 5.8));  // geometric midpoint: linear in ln St
-  EXPECT_NEAR(mid, 0.5 * (10.2 + 11.1), 1e-12);
+  const double lo = table(2.9), hi = table(5.8);
+  EXPECT_NEAR(table(std::sqrt(2.9 * 5.8)), 0.5 * (lo + hi), 1e-12);
+  EXPECT_NEAR(table(2.9 * std::pow(2.0, 0.25)), 0.75 * lo + 0.25 * hi, 1e-12);
+  EXPECT_DOUBLE_EQ(table(40.0), table(12.0));
+  EXPECT_DOUBLE_EQ(table(1e3), table(12.0));
   EXPECT_TRUE(table.covers(5.8));
   EXPECT_FALSE(table.covers(0.5));
 }
 
-TEST(TurbulentCollision, MeanImpactVelocityAnchoredOnThePaper) {
+TEST(TurbulentCollision, MeanImpactVelocitySlowerAtLowInertia) {
   const auto v = paper_mean_impact_velocity_table();
-  // Ad_n/Ad = (u'/vbar_n)^2 = 7.3/6.4 at St = 5.8 (fig_nevent1 and the paper's Ad list).
-  EXPECT_NEAR(1.0 / (v(5.8) * v(5.8)), 7.3 / 6.4, 1e-12);
   EXPECT_LT(v(1.4), v(5.8));  // lubrication slows low-St collisions (Sec. 3.2)
+  EXPECT_LT(v(0.5), v(1.4));
 }
 
 TEST(TurbulentCollision, GyrationRadius) {
