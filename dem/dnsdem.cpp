@@ -133,6 +133,11 @@ void DnsDemConfig::validate() const {
     a << "must be a positive multiple of --dt-fluid = " << dt_fluid;
     reject("output-interval", output_interval, a.str());
   }
+  if (snapshot_interval != 0.0 && integer_ratio(snapshot_interval, dt_fluid) < 1) {
+    std::ostringstream a;
+    a << "must be 0 (no snapshots) or a positive multiple of --dt-fluid = " << dt_fluid;
+    reject("snapshot-interval", snapshot_interval, a.str());
+  }
   if (integer_ratio(checkpoint_interval, dt_fluid) < 1) {
     std::ostringstream a;
     a << "must be a positive multiple of --dt-fluid = " << dt_fluid;
@@ -206,6 +211,7 @@ nlohmann::json DnsDemConfig::to_json() const {
           {"t_end", t_end},
           {"output_interval", output_interval},
           {"checkpoint_interval", checkpoint_interval},
+          {"snapshot_interval", snapshot_interval},
           {"keep_checkpoints", keep_checkpoints},
           {"pdf_window", {pdf_window.begin, pdf_window.end}},
           {"size_window", {size_window.begin, size_window.end}},
@@ -269,6 +275,7 @@ DnsDemConfig DnsDemConfig::from_json(const nlohmann::json& j) {
   c.t_end = j.at("t_end").get<double>();
   c.output_interval = j.at("output_interval").get<double>();
   c.checkpoint_interval = j.at("checkpoint_interval").get<double>();
+  c.snapshot_interval = j.value("snapshot_interval", 0.0);  // absent before the option existed
   c.keep_checkpoints = j.at("keep_checkpoints").get<int>();
   c.pdf_window = {j.at("pdf_window").at(0).get<double>(), j.at("pdf_window").at(1).get<double>()};
   c.size_window = {j.at("size_window").at(0).get<double>(), j.at("size_window").at(1).get<double>()};
@@ -638,6 +645,12 @@ DnsDemRun::Outcome DnsDemRun::run(const Hooks& hooks) {
   while (!finished()) {
     step();
     if (hooks.on_progress) hooks.on_progress(*this);
+    if (hooks.on_snapshot && config_.snapshot_interval > 0.0 &&
+        fluid_step_ % config_.fluid_steps(config_.snapshot_interval) == 0) {
+      const auto a = std::chrono::steady_clock::now();
+      hooks.on_snapshot(*this);
+      timing_.output += std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
+    }
     const bool stop = hooks.stop && hooks.stop();
     if ((fluid_step_ % checkpoint_every == 0 || stop || finished()) && hooks.on_checkpoint) {
       const auto a = std::chrono::steady_clock::now();

@@ -103,6 +103,7 @@ struct DnsDemConfig {
   double t_end = 40.0;
   double output_interval = 0.1;
   double checkpoint_interval = 1.0;
+  double snapshot_interval = 0.0;         // particle + flow snapshots for ParaView (0: none)
   int keep_checkpoints = 2;
   TimeWindow pdf_window{15.0, 25.0};
   TimeWindow size_window{30.0, 40.0};
@@ -184,6 +185,7 @@ class DnsDemRun {
     std::optional<double> dt_bonded;
     std::optional<double> bond_settle_time;
     std::optional<double> rigid_load_fraction;
+    std::optional<double> snapshot_interval;
   };
   static std::unique_ptr<DnsDemRun> restore(const std::filesystem::path& checkpoint, const RestartChanges& changes,
                                             const Log& log = {});
@@ -196,6 +198,7 @@ class DnsDemRun {
     std::function<bool()> stop;
     std::function<void(DnsDemRun&)> on_checkpoint;
     std::function<void(const DnsDemRun&)> on_progress;
+    std::function<void(DnsDemRun&)> on_snapshot;  // every snapshot interval (config.snapshot_interval > 0)
   };
   enum class Outcome { completed, stopped };
   Outcome run(const Hooks& hooks);

@@ -532,12 +532,12 @@ std::string DnsDemRun::stored_record(const std::filesystem::path& checkpoint) {
 
 std::unique_ptr<DnsDemRun> DnsDemRun::restore(const std::filesystem::path& checkpoint, std::optional<double> t_end,
                                               std::optional<int> threads, const Log& log) {
-  return restore(checkpoint, RestartChanges{t_end, threads, std::nullopt, std::nullopt, std::nullopt}, log);
+  return restore(checkpoint, RestartChanges{t_end, threads, std::nullopt, std::nullopt, std::nullopt, std::nullopt}, log);
 }
 
 std::unique_ptr<DnsDemRun> DnsDemRun::restore(const std::filesystem::path& checkpoint, const RestartChanges& changes,
                                               const Log& log) {
-  const auto& [t_end, threads, dt_bonded, bond_settle_time, rigid_load_fraction] = changes;
+  const auto& [t_end, threads, dt_bonded, bond_settle_time, rigid_load_fraction, snapshot_interval] = changes;
   std::unique_ptr<DnsDemRun> run(new DnsDemRun());
   {
     QuietErrors quiet;
@@ -561,6 +561,7 @@ std::unique_ptr<DnsDemRun> DnsDemRun::restore(const std::filesystem::path& check
     if (dt_bonded) run->config_.dt_bonded = *dt_bonded;
     if (bond_settle_time) run->config_.bond_settle_time = *bond_settle_time;
     if (rigid_load_fraction) run->config_.rigid_load_fraction = *rigid_load_fraction;
+    if (snapshot_interval) run->config_.snapshot_interval = *snapshot_interval;
     run->config_.validate();
     const SystemState state = [&] {
       SystemState s = read_dem(file);

@@ -5,6 +5,7 @@
 // Writes the run folder of the pinned format (run.json, events.csv, breakages.csv, counts.csv,
 // pdf_collision.csv, pdf_breakage.csv, agglomerates.csv, breakage_by_size.csv, flow_stats.csv,
 // checkpoint/, log.txt). Every file is rewritten complete at every checkpoint and at the end.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <ctime>
@@ -14,6 +15,8 @@
 #include <sstream>
 
 #include "dem/dnsdem.hpp"
+#include "dem/particle_snapshot.hpp"
+#include "flow/field_io.hpp"
 #include "tools/cli.hpp"
 #include "tools/command_registry.hpp"
 #include "tools/interrupt.hpp"
@@ -82,6 +85,9 @@ po::options_description make_options() {
       ("checkpoint-interval", po::value<double>()->default_value(d.checkpoint_interval),
        "interval of checkpoints and file rewrites (multiple of --dt-fluid)")
       ("keep-checkpoints", po::value<int>()->default_value(d.keep_checkpoints), "checkpoint files kept")
+      ("snapshot-interval", po::value<double>()->default_value(d.snapshot_interval),
+       "interval of the ParaView snapshots in OUT/snapshots: particles, agglomerates and bonds, and the "
+       "flow (HDF5 + XDMF; series.xdmf opens them all as one time series); multiple of --dt-fluid, 0: none")
       ("pdf-window", po::value<std::string>()->default_value("15:25"), "T0:T1 of the v_n PDFs and Gamma(1,1)")
       ("size-window", po::value<std::string>()->default_value("30:40"), "T0:T1 of N_mean(A) and f_br(A)")
       ("pdf-bins", po::value<int>()->default_value(d.pdf_bins), "number of v_n bins")
@@ -169,11 +175,39 @@ po::options_description make_options() {
   return all;
 }
 
+// Snapshot of the current state into FOLDER: particles_<step>.{h5,xdmf} (dem/particle_snapshot.hpp),
+// flow_<step>.{h5,xdmf} (flow/field_io.hpp) and series.xdmf over every snapshot in the folder (so
+// a restarted run's series continues the earlier one).
+void write_snapshots(const std::filesystem::path& folder, DnsDemRun& run) {
+  std::filesystem::create_directories(folder);
+  const std::string step = std::to_string(run.fluid_step());
+  dem::write_particle_snapshot(folder / ("particles_" + step), run.dem());
+  flow::write_snapshot(folder / ("flow_" + step), run.flow());
+  std::vector<std::pair<std::int64_t, dem::SnapshotSeriesEntry>> entries;
+  for (const auto& e : std::filesystem::directory_iterator(folder)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("particles_", 0) != 0 || e.path().extension() != ".xdmf") continue;
+    const std::string digits = name.substr(10, name.size() - 10 - 5);
+    if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos) continue;
+    const std::int64_t k = std::stoll(digits);
+    dem::SnapshotSeriesEntry s;
+    s.time = static_cast<double>(k) * run.config().dt_fluid;
+    s.particles = name;
+    if (std::filesystem::exists(folder / ("flow_" + digits + ".xdmf"))) s.flow = "flow_" + digits + ".xdmf";
+    entries.emplace_back(k, s);
+  }
+  std::sort(entries.begin(), entries.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<dem::SnapshotSeriesEntry> series;
+  for (const auto& [k, s] : entries) series.push_back(s);
+  dem::write_snapshot_series(folder / "series.xdmf", series);
+}
+
 DnsDemConfig config_from(const CommandLine& cl) {
   DnsDemConfig c;
   c.t_end = get<double>(cl, "t-end");
   c.output_interval = get<double>(cl, "output-interval");
   c.checkpoint_interval = get<double>(cl, "checkpoint-interval");
+  c.snapshot_interval = get<double>(cl, "snapshot-interval");
   c.keep_checkpoints = get<int>(cl, "keep-checkpoints");
   c.pdf_window = parse_window(cl, "pdf-window");
   c.size_window = parse_window(cl, "size-window");
@@ -307,10 +341,11 @@ int run_dnsdem(const std::vector<std::string>& args) {
     for (const auto& [name, value] : cl.values) {
       if (value.defaulted() || name == "restart" || name == "t-end" || name == "threads" || name == "quiet" ||
           name == "progress-interval" || name == "config" || name == "dt-bonded" || name == "bond-settle-time" ||
-          name == "rigid-load-fraction")
+          name == "rigid-load-fraction" || name == "snapshot-interval")
         continue;
       throw UsageError("--" + name +
-                       " cannot be changed on --restart (only --t-end, --threads, --dt-bonded, --bond-settle-time and --rigid-load-fraction can)");
+                       " cannot be changed on --restart (only --t-end, --threads, --dt-bonded, --bond-settle-time, "
+                       "--rigid-load-fraction and --snapshot-interval can)");
     }
     const std::filesystem::path dir = get<std::string>(cl, "restart");
     if (!std::filesystem::is_directory(dir)) reject("restart", dir.string(), "no such run folder");
@@ -324,6 +359,7 @@ int run_dnsdem(const std::vector<std::string>& args) {
     if (given(cl, "dt-bonded")) changes.dt_bonded = get<double>(cl, "dt-bonded");
     if (given(cl, "bond-settle-time")) changes.bond_settle_time = get<double>(cl, "bond-settle-time");
     if (given(cl, "rigid-load-fraction")) changes.rigid_load_fraction = get<double>(cl, "rigid-load-fraction");
+    if (given(cl, "snapshot-interval")) changes.snapshot_interval = get<double>(cl, "snapshot-interval");
     run = DnsDemRun::restore(checkpoint, changes, [&](const std::string& s) { folder->log(s); });
     record = nlohmann::json::parse(DnsDemRun::stored_record(checkpoint));
     record["restarts"].push_back({{"started_utc", utc_now()}, {"arguments", cl.arguments},
@@ -377,8 +413,13 @@ int run_dnsdem(const std::vector<std::string>& args) {
     last_checkpoint = r.write_checkpoint(checkpoints, record.dump());
     folder->write_files(r, record, {{"last_checkpoint", last_checkpoint.filename().string()}});
   };
-  // The start itself is a checkpoint, so that a failure in the first interval still leaves one.
-  if (!has(cl, "restart")) hooks.on_checkpoint(*run);
+  hooks.on_snapshot = [&](DnsDemRun& r) { write_snapshots(folder->dir() / "snapshots", r); };
+  // The start itself is a checkpoint (and a snapshot), so that a failure in the first interval
+  // still leaves one.
+  if (!has(cl, "restart")) {
+    hooks.on_checkpoint(*run);
+    if (run->config().snapshot_interval > 0.0) hooks.on_snapshot(*run);
+  }
 
   DnsDemRun::Outcome outcome;
   try {

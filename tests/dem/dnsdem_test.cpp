@@ -253,7 +253,7 @@ TEST(DnsDemRun, RestartWithSettledClustersIsBitIdentical) {
   auto head = run_until(c, 0.075);
   const auto dir = scratch("restart_settled");
   const auto file = head->write_checkpoint(dir, "{}");
-  auto tail = DnsDemRun::restore(file, DnsDemRun::RestartChanges{0.15, std::nullopt, std::nullopt, std::nullopt, std::nullopt});
+  auto tail = DnsDemRun::restore(file, DnsDemRun::RestartChanges{0.15, std::nullopt, std::nullopt, std::nullopt, std::nullopt, std::nullopt});
   EXPECT_EQ(tail->config().dt_bonded, c.dt_bonded);  // stored in the checkpoint's configuration
   EXPECT_EQ(tail->config().rigid_load_fraction, c.rigid_load_fraction);
   while (!tail->finished()) tail->step();
@@ -265,16 +265,16 @@ TEST(DnsDemRun, RestartWithSettledClustersIsBitIdentical) {
   off.rigid_load_fraction = 0.0;
   auto plain = run_until(off, 0.075);
   const auto file_off = plain->write_checkpoint(dir, "{}");
-  auto switched = DnsDemRun::restore(file_off, DnsDemRun::RestartChanges{0.15, std::nullopt, c.dt_bonded, 0.002, 0.25});
+  auto switched = DnsDemRun::restore(file_off, DnsDemRun::RestartChanges{0.15, std::nullopt, c.dt_bonded, 0.002, 0.25, std::nullopt});
   EXPECT_EQ(switched->config().dt_bonded, c.dt_bonded);
   EXPECT_EQ(switched->config().rigid_load_fraction, 0.25);
   while (!switched->finished()) switched->step();
   EXPECT_GT(switched->dem().advance_timing().settled_particle_steps, 0u);
   EXPECT_GT(switched->dem().advance_timing().rigid_particle_steps, 0u);
   EXPECT_EQ(switched->dem().events().check_consistency(), "");
-  EXPECT_THROW(DnsDemRun::restore(file_off, DnsDemRun::RestartChanges{std::nullopt, std::nullopt, 1e-5, std::nullopt, std::nullopt}),
+  EXPECT_THROW(DnsDemRun::restore(file_off, DnsDemRun::RestartChanges{std::nullopt, std::nullopt, 1e-5, std::nullopt, std::nullopt, std::nullopt}),
                std::invalid_argument);
-  EXPECT_THROW(DnsDemRun::restore(file_off, DnsDemRun::RestartChanges{std::nullopt, std::nullopt, std::nullopt, std::nullopt, 1.0}),
+  EXPECT_THROW(DnsDemRun::restore(file_off, DnsDemRun::RestartChanges{std::nullopt, std::nullopt, std::nullopt, std::nullopt, 1.0, std::nullopt}),
                std::invalid_argument);
   std::filesystem::remove_all(dir);
 }

@@ -55,6 +55,7 @@ TEST(DnsDemCli, SettingsThatCannotWorkExitWithStatus2NamingTheOption) {
       {{"--bond-settle-time", "-1"}, "--bond-settle-time"},
       {{"--rigid-load-fraction", "1"}, "--rigid-load-fraction"},
       {{"--rigid-load-fraction", "-0.5"}, "--rigid-load-fraction"},
+      {{"--snapshot-interval", "0.0051"}, "--snapshot-interval"},
       {{"--no-such-option", "1"}, "no-such-option"},
   };
   for (const auto& c : cases) {
@@ -174,4 +175,30 @@ TEST(DnsDemCli, SigtermWritesACheckpointAndExitsCleanly) {
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_TRUE(read_json(dir / "run.json")["completed"].get<bool>());
   std::filesystem::remove_all(dir);
+}
+
+// Snapshots for ParaView: particles/bonds and flow at every interval (from t = 0), one series file
+// over all of them, and nothing else changes (the same events as without snapshots).
+TEST(DnsDemCli, SnapshotsWriteATimeSeriesAndChangeNothing) {
+  const auto with = fresh_directory("dnsdem_snap"), without = fresh_directory("dnsdem_nosnap");
+  const auto a = tiny_run(with, "0.1", "--snapshot-interval", "0.05");
+  ASSERT_EQ(a.status, 0) << a.output;
+  const auto b = tiny_run(without, "0.1");
+  ASSERT_EQ(b.status, 0) << b.output;
+  EXPECT_EQ(read_text(with / "events.csv"), read_text(without / "events.csv"));
+  EXPECT_EQ(read_text(with / "counts.csv"), read_text(without / "counts.csv"));
+  for (const char* step : {"0", "10", "20"}) {
+    for (const char* kind : {"particles_", "flow_"}) {
+      EXPECT_TRUE(std::filesystem::exists(with / "snapshots" / (std::string(kind) + step + ".h5"))) << kind << step;
+      EXPECT_TRUE(std::filesystem::exists(with / "snapshots" / (std::string(kind) + step + ".xdmf"))) << kind << step;
+    }
+  }
+  const std::string series = read_text(with / "snapshots" / "series.xdmf");
+  for (const char* t : {"<Time Value=\"0\"/>", "<Time Value=\"0.05\"/>", "<Time Value=\"0.1\"/>"})
+    EXPECT_NE(series.find(t), std::string::npos) << t;
+  EXPECT_NE(series.find("particles_20.h5:/particles/position"), std::string::npos);
+  EXPECT_NE(series.find("flow_20.h5:/u"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(without / "snapshots"));
+  std::filesystem::remove_all(with);
+  std::filesystem::remove_all(without);
 }
