@@ -17,7 +17,12 @@ import sys
 import matplotlib
 
 matplotlib.use("Agg")
+import matplotlib.lines  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
+
+V_UNIT = "v_n (U0 = 10 m/s)"
+T_UNIT = "t (T0 = 0.1 ms)"
 
 MARKERS = {1.4: "s", 2.9: "o", 5.8: "^", 12.0: "v"}
 
@@ -25,6 +30,31 @@ MARKERS = {1.4: "s", 2.9: "o", 5.8: "^", 12.0: "v"}
 def marker(st):
     best = min(MARKERS, key=lambda s: abs(math.log(st / s)))
     return MARKERS[best] if abs(math.log(st / best)) < 0.1 else "D"
+
+
+def log_axis(ax, axis="x"):
+    """A log axis that reads: ticks at 1-2-5 of each decade as plain numbers (no 1.8x10^0 band); a
+    range narrower than a factor 3 gets a linear axis instead (log ticks cannot label it)."""
+    lo, hi = (ax.get_xlim() if axis == "x" else ax.get_ylim())
+    if lo > 0 and hi / lo < 3.0:
+        return
+    (ax.set_xscale if axis == "x" else ax.set_yscale)("log")
+    a = ax.xaxis if axis == "x" else ax.yaxis
+    a.set_major_locator(matplotlib.ticker.LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    a.set_minor_locator(matplotlib.ticker.NullLocator())
+    a.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:g}"))
+
+
+def st_legend(ax, stokes, loc="best"):
+    """Legend of the marker shapes by Stokes number (the paper's: squares 1.4, circles 2.9, upward
+    triangles 5.8, downward triangles 12)."""
+    handles = [matplotlib.lines.Line2D([], [], ls="", marker=marker(s), mfc="none", color="k", label=f"St {s:.3g}")
+               for s in sorted(set(stokes))]
+    return handles
+
+
+def panel(ax, letter):
+    ax.set_title(f"({letter})", loc="left", fontsize=10)
 
 
 def save(fig, out, name, caption, made):
@@ -60,7 +90,7 @@ def main():
             for key, col in (("N_C", "k"), ("N_S", "tab:blue"), ("N_R", "tab:red"), ("N_B", "tab:purple")):
                 ax.plot(c["t"], c[key], color=col, label=key)
             ax.set_title(f"St = {r['stokes']:.3g}, Ad_n = {r['impact_adhesion']:.3g}")
-            ax.set_xlabel("t (T0)")
+            ax.set_xlabel(T_UNIT)
             ax.legend(fontsize=8)
         axes[0][0].set_ylabel("cumulative events")
         save(fig, out, "fig_nevent1.png", "Event counts N_C, N_S, N_R, N_B in time (paper fig_nevent1).", made)
@@ -76,9 +106,15 @@ def main():
             ax.plot(r["impact_adhesion"], r["N_B"] / r["N_C"], m, color="tab:purple", mfc="none")
         for b in (1.5, 35.0):
             ax.axvline(b, ls="--", color="grey", lw=0.8)
-        ax.set_xscale("log")
-        ax.set_xlabel("Ad_n")
-        ax.set_ylabel("N_S/N_C (blue), N_R/N_C (red), N_B/N_C (purple)")
+        log_axis(ax, "x")
+        ax.set_xlabel("Ad_n = Ad u'^2 / vbar_n^2")
+        ax.set_ylabel("fraction of the collisions N_C")
+        ax.set_ylim(-0.03, 1.03)
+        handles = [matplotlib.lines.Line2D([], [], color=c, lw=2, label=l) for c, l in
+                   (("tab:blue", "N_S/N_C sticking"), ("tab:red", "N_R/N_C rebound"), ("tab:purple", "N_B/N_C breakage"))]
+        handles += st_legend(ax, [r["stokes"] for r in frac])
+        handles.append(matplotlib.lines.Line2D([], [], ls="--", color="grey", label="paper: regime bounds 1.5, 35"))
+        ax.legend(handles=handles, fontsize=7, loc="center left")
         save(fig, out, "fig_nevent2.png",
              "Event fractions versus Ad_n; dashed: the paper's regime boundaries 1.5 and 35 (paper fig_nevent2).", made)
 
@@ -93,10 +129,12 @@ def main():
             pb = r["pdf_breakage"]
             if pb["v"] and sum(pb["count"]) > 0:
                 axes[1].plot(pb["v"], pb["pdf"], marker(r["stokes"]) + "-", ms=3, label=lab)
-        axes[0].set_title("P_C(v_n), singlet-doublet collisions")
-        axes[1].set_title("P_B(v_n), collisions breaking a doublet")
+        axes[0].set_title("(a) P_C(v_n), singlet-doublet collisions", fontsize=10)
+        axes[1].set_title("(b) P_B(v_n), collisions breaking a doublet", fontsize=10)
         for ax in axes:
-            ax.set_xlabel("v_n (U0)")
+            ax.set_ylabel("pdf (1/U0)")
+        for ax in axes:
+            ax.set_xlabel(V_UNIT)
             ax.legend(fontsize=7)
         save(fig, out, "fig_pdf_vn.png", "Normal impact velocity PDFs over the pdf window (paper fig_pdf_vn).", made)
 
@@ -111,13 +149,16 @@ def main():
             if "slope" in g:
                 v1, s = g["vc1"], g["slope"]
                 axes[0].plot([v1, v1 + 1.0 / s], [0, 1], "--", color=line[0].get_color(), lw=1)
-        axes[0].set_xlabel("v_n (U0)")
-        axes[0].set_ylabel("psi(v_n)")
+        axes[0].set_xlabel(V_UNIT)
+        axes[0].set_ylabel("transfer function psi(v_n)")
         axes[0].set_ylim(-0.05, 1.1)
+        axes[0].plot([], [], "--", color="grey", label="eq_psi_fitting, fitted per run")
         axes[0].legend(fontsize=7)
+        panel(axes[0], "a")
         if fitted_psi:
             ad = [g["adhesion"] for g in fitted_psi]
-            grid = [min(ad) * (max(ad) / min(ad) * 1.2) ** (i / 50) * 0.9 for i in range(51)]
+            lo, hi = min(min(ad), 0.64) * 0.8, max(max(ad), 12.0) * 1.25  # the data and the paper's Ad range
+            grid = [lo * (hi / lo) ** (i / 60) for i in range(61)]
             for g in fitted_psi:
                 axes[1].errorbar(g["adhesion"], g["slope"], yerr=g.get("slope_sigma", 0.0), fmt=marker(g["stokes"]),
                                  mfc="none", color="k")
@@ -134,13 +175,19 @@ def main():
             if "onset_prefactor" in fitted:
                 axes[2].plot(grid, [fitted["onset_prefactor"] * a * a for a in grid], "-", color="tab:blue",
                              label=f"fit: {fitted['onset_prefactor']:.3g} Ad^2")
-            axes[1].set_xscale("log")
-            axes[1].set_xlabel("Ad")
-            axes[1].set_ylabel("(v_C2 - v_C1)^-1")
-            axes[2].set_xlabel("Ad")
-            axes[2].set_ylabel("v_C1")
-            axes[1].legend(fontsize=7)
-            axes[2].legend(fontsize=7)
+            for ax in axes[1:]:
+                ax.set_xlim(lo, hi)
+                log_axis(ax, "x")
+                ax.set_xlabel("Ad = gamma / (rho_p u'^2 r_p)")
+            axes[1].set_ylabel("slope (v_C2 - v_C1)^-1 (1/U0)")
+            axes[2].set_ylabel("onset v_C1 (U0)")
+            pts = st_legend(axes[1], [g["stokes"] for g in fitted_psi])
+            for ax in axes[1:]:
+                h, _ = ax.get_legend_handles_labels()
+                ax.legend(handles=[matplotlib.lines.Line2D([], [], ls="", marker="o", mfc="none", color="k",
+                                                           label="DNS-DEM (agglo), 1 sigma")] + h + pts, fontsize=7)
+            panel(axes[1], "b")
+            panel(axes[2], "c")
         save(fig, out, "fig_transformation.png",
              "psi(v_n) = Psi P_B/P_C with binomial errors and the piecewise-linear fits (a); the slope and v_C1 "
              "versus Ad with the paper's and the fitted laws (b, c) (paper fig_transformation).", made)
@@ -156,10 +203,14 @@ def main():
                 ax.plot(g["adhesion"], g["Psi_calibrated"], m, color="tab:blue")
             if "Psi_paper" in g:
                 ax.plot(g["adhesion"], g["Psi_paper"], m, color="tab:orange")
-        ax.set_xscale("log")
-        ax.set_xlabel("Ad")
-        ax.set_ylabel("Psi")
-        ax.set_title("black: measured; green: own psi fit; blue: calibrated laws; orange: paper laws", fontsize=8)
+        log_axis(ax, "x")
+        ax.set_xlabel("Ad = gamma / (rho_p u'^2 r_p)")
+        ax.set_ylabel("breakage fraction Psi (singlet-doublet)")
+        handles = [matplotlib.lines.Line2D([], [], ls="", marker="o", mfc="none", color="k", label="DNS-DEM (agglo), 1 sigma"),
+                   matplotlib.lines.Line2D([], [], ls="", marker="o", color="tab:green", label="int P_C psi, psi fitted per run"),
+                   matplotlib.lines.Line2D([], [], ls="", marker="o", color="tab:blue", label="int P_C psi, Ad laws fitted across runs"),
+                   matplotlib.lines.Line2D([], [], ls="", marker="o", color="tab:orange", label="int P_C psi, the paper's Ad laws")]
+        ax.legend(handles=handles + st_legend(ax, [g["stokes"] for g in psi]), fontsize=7)
         save(fig, out, "fig_psi.png", "Breakage fraction Psi of singlet-doublet collisions versus Ad: measured "
              "and int P_C psi (eq_Psi) with the measured P_C (paper fig_psi b).", made)
 
@@ -171,7 +222,7 @@ def main():
             ax.errorbar(r["impact_adhesion"], r["doublet"]["normalised"], yerr=r["doublet"]["sigma"],
                         fmt=marker(r["stokes"]), color="k", mfc="none")
         x = [r["impact_adhesion"] for r in fb]
-        grid = [min(x) + (max(x) - min(x)) * i / 50 for i in range(51)]
+        grid = [0.5 * min(x) + (1.2 * max(x) - 0.5 * min(x)) * i / 50 for i in range(51)]
         ax.plot(grid, [paper["doublet_prefactor"] * math.exp(-paper["doublet_exponent"] * a) for a in grid], "--",
                 color="grey", label="paper: 86 exp(-0.12 Ad_n)")
         if "doublet_prefactor" in fitted:
@@ -179,9 +230,13 @@ def main():
                     color="tab:blue",
                     label=f"fit: {fitted['doublet_prefactor']:.3g} exp(-{fitted['doublet_exponent']:.3g} Ad_n)")
         ax.set_yscale("log")
-        ax.set_xlabel("Ad_n")
+        ax.yaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:g}"))
+        ax.set_xlabel("Ad_n = Ad u'^2 / vbar_n^2")
         ax.set_ylabel("f_br(2) tau_k / (r_p^3 n(1))")
-        ax.legend(fontsize=8)
+        h, _ = ax.get_legend_handles_labels()
+        ax.legend(handles=[matplotlib.lines.Line2D([], [], ls="", marker="o", mfc="none", color="k",
+                                                   label="DNS-DEM (agglo), 1 sigma")] + h + st_legend(ax, [r["stokes"] for r in fb]),
+                  fontsize=7)
         save(fig, out, "fig_fbrcompare.png", "Normalised doublet breakage rate versus Ad_n (paper fig_fbrcompare b, "
              "eq_fbr_vs_adn).", made)
 
@@ -226,9 +281,11 @@ def main():
                 axes[2].plot(a, [s["fit"]["zeta"] * x + s["fit"]["chi"] for x in a], "--", color=line[0].get_color())
                 axes[3].errorbar(r["impact_adhesion"], s["fit"]["zeta"], yerr=s["fit"]["zeta_sigma"], fmt=marker(r["stokes"]),
                                  color="k", mfc="none")
-        axes[0].set_ylabel("N_mean(A)")
-        axes[1].set_ylabel("N_breakages(A)")
+        axes[0].set_ylabel("N_mean(A) over the size window")
+        axes[1].set_ylabel("breakages N_br(A) in the size window")
         axes[2].set_ylabel("f_br(A)/G (sizes with > 20 breakages)")
+        for ax, letter in zip(axes, "abcd"):
+            panel(ax, letter)
         for ax in axes[:3]:
             ax.set_xlabel("A")
         axes[0].legend(fontsize=7)
@@ -262,9 +319,11 @@ def main():
                              color="k", mfc="none")
             axes[2].errorbar(r["adhesion"], r["Q_breakage"]["mean"], yerr=r["Q_breakage"]["sigma"], fmt=marker(r["stokes"]),
                              color="k", mfc="none")
-        axes[0].set_title("<Q> at singlet-doublet collisions")
-        axes[1].set_title("<Q> at doublet breakages")
-        axes[2].set_title("<Q> at doublet breakages")
+        axes[0].set_title("(b) <Q> at singlet-doublet collisions", fontsize=10)
+        axes[1].set_title("(c) <Q> at doublet breakages by singlets", fontsize=10)
+        axes[2].set_title("(d) <Q> at doublet breakages by singlets", fontsize=10)
+        for ax in axes:
+            ax.set_ylabel("<Q> (tau_k-normalised), 1 sigma")
         axes[0].set_xlabel("St")
         axes[1].set_xlabel("St")
         axes[2].set_xlabel("Ad")
@@ -285,10 +344,16 @@ def main():
             axes[1].plot(p["t"], p["N2_model"], "-", color=col)
             axes[2].plot(p["t"], p["NB_dns"], "o", ms=3, mfc="none", color=col)
             axes[2].plot(p["t"], p["NB_model"], "-", color=col)
-        for ax, lab in zip(axes, ("N(1)", "N(2)", "N_B (cumulative)")):
-            ax.set_xlabel("t (T0)")
+        for ax, lab, letter in zip(axes, ("singlets N(1)", "doublets N(2)", "breakages N_B (cumulative)"), "abc"):
+            ax.set_xlabel(T_UNIT)
             ax.set_ylabel(lab)
-        axes[0].legend(fontsize=7)
+            panel(ax, letter)
+        handles, labels = axes[0].get_legend_handles_labels()
+        handles = [matplotlib.lines.Line2D([], [], ls="", marker="o", mfc="none", color="k", label="DNS-DEM (agglo)"),
+                   matplotlib.lines.Line2D([], [], color="k", label="population balance (agglo predict)")] + \
+            [matplotlib.lines.Line2D([], [], ls="-", marker="o", mfc="none", color=h.get_color(), label=l)
+             for h, l in zip(handles, labels)]
+        axes[0].legend(handles=handles, fontsize=7)
         save(fig, out, "fig_prediction.png", "Population-balance prediction (lines) against the DNS-DEM (points): "
              "singlets, doublets and cumulative breakages.", made)
 
