@@ -4,10 +4,13 @@
 #include <cctype>
 #include <cmath>
 #include <fstream>
+#include <istream>
 #include <map>
 #include <functional>
 #include <sstream>
 #include <stdexcept>
+
+#include "model/csv.hpp"
 
 namespace agglo::model {
 
@@ -58,6 +61,7 @@ TabulatedImpactVelocity::TabulatedImpactVelocity(std::vector<double> edges, std:
     total += weights[i] * (edges_[i + 1] - edges_[i]);
   }
   if (!(total > 0.0)) throw std::invalid_argument("tabulated impact-velocity PDF: all bins are empty");
+  if (!std::isfinite(total)) throw std::invalid_argument("tabulated impact-velocity PDF: the total probability overflows");
   density_.resize(weights.size());
   double second_moment = 0.0;
   for (std::size_t i = 0; i < weights.size(); ++i) {
@@ -87,17 +91,16 @@ double TabulatedImpactVelocity::survival(double v) const {
 TabulatedImpactVelocity TabulatedImpactVelocity::read_csv(const std::string& path, const std::string& collision_class) {
   std::ifstream in(path);
   if (!in) throw std::invalid_argument("impact-velocity PDF file '" + path + "' cannot be read");
+  return read_csv(in, path, collision_class);
+}
+
+TabulatedImpactVelocity TabulatedImpactVelocity::read_csv(std::istream& in, const std::string& path,
+                                                          const std::string& collision_class) {
+  const std::string file = "impact-velocity PDF file '" + path + "'";
   std::string line;
-  if (!std::getline(in, line)) throw std::invalid_argument("impact-velocity PDF file '" + path + "' is empty");
-  std::vector<std::string> header;
-  {
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) {
-      cell.erase(std::remove_if(cell.begin(), cell.end(), [](unsigned char c) { return std::isspace(c); }), cell.end());
-      header.push_back(cell);
-    }
-  }
+  if (!std::getline(in, line)) throw std::invalid_argument(file + " is empty");
+  strip_byte_order_mark(line);
+  const std::vector<std::string> header = split_csv_line(line);
   auto column = [&](const std::string& name) -> int {
     const auto it = std::find(header.begin(), header.end(), name);
     return it == header.end() ? -1 : static_cast<int>(it - header.begin());
@@ -105,38 +108,29 @@ TabulatedImpactVelocity TabulatedImpactVelocity::read_csv(const std::string& pat
   const int lo = column("v_lo"), hi = column("v_hi"), pdf = column("pdf"), count = column("count"),
             klass = column("class");
   if (lo < 0 || hi < 0 || (pdf < 0 && count < 0))
-    throw std::invalid_argument("impact-velocity PDF file '" + path +
-                                "' needs a header with columns v_lo, v_hi and pdf or count");
+    throw std::invalid_argument(file + " needs a header with columns v_lo, v_hi and pdf or count");
   std::vector<double> edges, weights;
-  int row = 1;
-  while (std::getline(in, line)) {
-    ++row;
-    if (line.empty()) continue;
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) cells.push_back(cell);
-    if (cells.size() < header.size())
-      throw std::invalid_argument("impact-velocity PDF file '" + path + "', line " + std::to_string(row) + ": too few columns");
+  for (int row = 2; std::getline(in, line); ++row) {
+    const std::string where = file + ", line " + std::to_string(row) + ": ";
+    const std::vector<std::string> cells = split_csv_line(line);
+    if (cells.size() == 1 && cells[0].empty()) continue;
+    if (cells.size() < header.size()) throw std::invalid_argument(where + "too few columns");
     if (klass >= 0 && !collision_class.empty() && cells[static_cast<std::size_t>(klass)] != collision_class) continue;
-    double a = 0, b = 0, w = 0;
-    try {
-      a = std::stod(cells[static_cast<std::size_t>(lo)]);
-      b = std::stod(cells[static_cast<std::size_t>(hi)]);
-      w = std::stod(cells[static_cast<std::size_t>(pdf >= 0 ? pdf : count)]);
-    } catch (const std::exception&) {
-      throw std::invalid_argument("impact-velocity PDF file '" + path + "', line " + std::to_string(row) + ": not a number");
-    }
-    if (count >= 0 && pdf < 0) w /= (b - a);  // counts -> density (normalised below)
-    if (!edges.empty() && std::abs(edges.back() - a) > 1e-12 * std::max(1.0, std::abs(a)))
-      throw std::invalid_argument("impact-velocity PDF file '" + path + "', line " + std::to_string(row) +
-                                  ": bins must be contiguous and increasing");
-    if (edges.empty()) edges.push_back(a);
-    edges.push_back(b);
-    weights.push_back(w);
+    const auto a = parse_number(cells[static_cast<std::size_t>(lo)]);
+    const auto b = parse_number(cells[static_cast<std::size_t>(hi)]);
+    const auto w = parse_number(cells[static_cast<std::size_t>(pdf >= 0 ? pdf : count)]);
+    if (!a || !b || !w) throw std::invalid_argument(where + "not a number (v_lo, v_hi and pdf or count must be finite decimal numbers)");
+    if (!(*b > *a) || *a < 0.0) throw std::invalid_argument(where + "a bin needs 0 <= v_lo < v_hi");
+    if (!(*w >= 0.0)) throw std::invalid_argument(where + "pdf and count must be >= 0");
+    if (!edges.empty() && std::abs(edges.back() - *a) > 1e-12 * std::max(1.0, std::abs(*a)))
+      throw std::invalid_argument(where + "bins must be contiguous and increasing");
+    if (edges.empty()) edges.push_back(*a);
+    edges.push_back(*b);
+    weights.push_back(count >= 0 && pdf < 0 ? *w / (*b - *a) : *w);  // counts -> density (normalised below)
   }
-  if (weights.empty()) throw std::invalid_argument("impact-velocity PDF file '" + path + "' has no bins" +
-                                                   (collision_class.empty() ? "" : " of class " + collision_class));
+  if (in.bad()) throw std::invalid_argument(file + ": read error");
+  if (weights.empty())
+    throw std::invalid_argument(file + " has no bins" + (collision_class.empty() ? "" : " of class " + collision_class));
   return TabulatedImpactVelocity(std::move(edges), std::move(weights));
 }
 

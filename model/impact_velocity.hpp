@@ -12,6 +12,7 @@
 //               particles at contact (Bhatnagar, Gustavsson & Mitra 2018, PRE 97; Saw et al. 2014).
 //  exponential  P = (1/b) exp(-v/b),             b = vbar/sqrt(2).  Verification model.
 //  tabulated    a histogram (bin edges and densities), e.g. measured by `agglo dnsdem`.
+#include <iosfwd>
 #include <memory>
 #include <string>
 #include <vector>
@@ -72,7 +73,11 @@ class TabulatedImpactVelocity final : public ImpactVelocityDistribution {
   // Reads a CSV with a header naming v_lo, v_hi and one of pdf or count (other columns ignored;
   // if a column `class` exists only rows whose class equals `collision_class` are used, unless it
   // is empty). Throws std::invalid_argument naming the file and the problem.
+  // Numbers must be finite decimal numbers filling their cell (model/csv.hpp).
   static TabulatedImpactVelocity read_csv(const std::string& path, const std::string& collision_class = "");
+  // The same from a stream; `path` names it in the messages.
+  static TabulatedImpactVelocity read_csv(std::istream& in, const std::string& path,
+                                          const std::string& collision_class = "");
 
   double pdf(double v) const override;
   double survival(double v) const override;

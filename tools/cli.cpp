@@ -3,9 +3,163 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <iostream>
+#include <map>
+
+#include "model/csv.hpp"
 
 namespace agglo::tools {
+
+namespace {
+
+// Text for a message: bytes outside printable ASCII as \xNN, so that a message never carries the
+// bad bytes it complains about.
+std::string printable(std::string_view text) {
+  std::ostringstream out;
+  for (const unsigned char c : text) {
+    if (c >= 0x20 && c < 0x7f) {
+      out << static_cast<char>(c);
+    } else {
+      out << "\\x" << std::hex << std::setw(2) << std::setfill('0') << static_cast<int>(c) << std::dec;
+    }
+  }
+  return out.str();
+}
+
+std::string trim_blanks(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r\n");
+  if (b == std::string::npos) return {};
+  return s.substr(b, s.find_last_not_of(" \t\r\n") - b + 1);
+}
+
+bool is_unsigned_option(const po::option_description& d) {
+  const po::value_semantic* s = d.semantic().get();
+  return dynamic_cast<const po::typed_value<unsigned>*>(s) != nullptr ||
+         dynamic_cast<const po::typed_value<unsigned long>*>(s) != nullptr ||
+         dynamic_cast<const po::typed_value<unsigned long long>*>(s) != nullptr;
+}
+
+// The checks every value gets wherever it comes from; `where` prefixes the message ("FILE, line N: ").
+void check_tokens(const po::option_description& d, const std::string& key, const std::vector<std::string>& tokens,
+                  const std::string& where) {
+  for (const auto& token : tokens) {
+    if (!is_utf8(token))
+      throw UsageError(where + "--" + key + " = " + printable(token) +
+                       " is not allowed: not valid UTF-8 text (names and values are recorded in run.json)");
+    // Boost converts "-1" to 2^64 - 1 for an unsigned option.
+    if (is_unsigned_option(d) && trim_blanks(token).rfind('-', 0) == 0)
+      throw UsageError(where + "--" + key + " = " + token + " is not allowed: must be a whole number >= 0");
+  }
+}
+
+// Every stored double (or list of doubles) must be finite: nan and inf are accepted by the parser but
+// are never a meaningful setting (and nan would pass every `x < limit` test).
+void check_finite(const po::variables_map& values) {
+  for (const auto& [name, v] : values) {
+    if (v.empty()) continue;
+    if (const auto* x = boost::any_cast<double>(&v.value()); x && !std::isfinite(*x))
+      reject(name, *x, "must be a finite number");
+    if (const auto* list = boost::any_cast<std::vector<double>>(&v.value()))
+      for (double x : *list)
+        if (!std::isfinite(x)) reject(name, x, "must be a list of finite numbers");
+  }
+}
+
+}  // namespace
+
+bool is_utf8(std::string_view text) {
+  std::size_t i = 0;
+  while (i < text.size()) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    std::size_t length = 0;
+    std::uint32_t code = 0;
+    if (c < 0x80) {
+      ++i;
+      continue;
+    } else if (c >= 0xc2 && c <= 0xdf) {
+      length = 2;
+      code = c & 0x1fu;
+    } else if (c >= 0xe0 && c <= 0xef) {
+      length = 3;
+      code = c & 0x0fu;
+    } else if (c >= 0xf0 && c <= 0xf4) {
+      length = 4;
+      code = c & 0x07u;
+    } else {
+      return false;
+    }
+    if (i + length > text.size()) return false;
+    for (std::size_t k = 1; k < length; ++k) {
+      const auto cc = static_cast<unsigned char>(text[i + k]);
+      if ((cc & 0xc0) != 0x80) return false;
+      code = (code << 6) | (cc & 0x3f);
+    }
+    if ((length == 3 && code < 0x800) || (length == 4 && (code < 0x10000 || code > 0x10ffff)) ||
+        (code >= 0xd800 && code <= 0xdfff))
+      return false;
+    i += length;
+  }
+  return true;
+}
+
+std::vector<IniEntry> read_ini(std::istream& in, const std::string& file) {
+  std::vector<IniEntry> entries;
+  std::string line, prefix;
+  for (std::size_t number = 1; std::getline(in, line); ++number) {
+    if (number == 1) model::strip_byte_order_mark(line);
+    if (const auto hash = line.find('#'); hash != std::string::npos) line.erase(hash);
+    const std::string s = trim_blanks(line);
+    if (s.empty()) continue;
+    const std::string where = file + ", line " + std::to_string(number) + ": ";
+    if (s.front() == '[' && s.back() == ']') {
+      prefix = trim_blanks(s.substr(1, s.size() - 2));
+      if (prefix.empty()) throw UsageError(where + "empty section name '" + printable(s) + "'");
+      if (prefix.back() != '.') prefix += '.';
+      continue;
+    }
+    const auto equals = s.find('=');
+    if (equals == std::string::npos)
+      throw UsageError(where + "'" + printable(s) + "' is not 'key = value', '[section]' or a '#' comment");
+    IniEntry e{prefix + trim_blanks(s.substr(0, equals)), trim_blanks(s.substr(equals + 1)), number};
+    if (e.key == prefix) throw UsageError(where + "'" + printable(s) + "' has no key before '='");
+    entries.push_back(std::move(e));
+  }
+  if (in.bad()) throw UsageError(file + ": read error");
+  return entries;
+}
+
+void store_ini(const std::vector<IniEntry>& entries, const std::string& file, const po::options_description& options,
+               po::variables_map& values) {
+  po::parsed_options parsed(&options);
+  std::map<std::string, std::size_t> first_line;
+  for (const auto& e : entries) {
+    const std::string where = file + ", line " + std::to_string(e.line) + ": ";
+    const po::option_description* d = options.find_nothrow(e.key, /*approx=*/false);
+    if (d == nullptr) throw UsageError(where + "unknown option '" + printable(e.key) + "'");
+    const auto [seen, fresh] = first_line.emplace(e.key, e.line);
+    if (!fresh && !d->semantic()->is_composing())
+      throw UsageError(where + "'" + e.key + "' is given again (first on line " + std::to_string(seen->second) + ")");
+    check_tokens(*d, e.key, {e.value}, where);
+    po::basic_option<char> option(e.key, {e.value});
+    option.original_tokens = {e.key, e.value};
+    // Convert this line alone first, so that a bad value is reported with its line.
+    try {
+      po::parsed_options one(&options);
+      one.options.push_back(option);
+      po::variables_map scratch;
+      po::store(one, scratch);
+      check_finite(scratch);
+    } catch (const po::error& err) {
+      throw UsageError(where + err.what());
+    } catch (const UsageError& err) {
+      throw UsageError(where + err.what());
+    }
+    parsed.options.push_back(std::move(option));
+  }
+  // Values already stored from the command line are kept: po::store never overwrites.
+  po::store(parsed, values);
+}
 
 std::optional<CommandLine> parse_command_line(const std::string& command, const std::string& usage,
                                               const std::vector<std::string>& args,
@@ -21,10 +175,22 @@ std::optional<CommandLine> parse_command_line(const std::string& command, const 
 
   CommandLine cl;
   cl.arguments = args;
+  const std::string see_help = " (see agglo " + command + " --help)";
   try {
     auto parser = po::command_line_parser(args).options(all);
     if (positional != nullptr) parser.positional(*positional);
-    po::store(parser.run(), cl.values);
+    const po::parsed_options parsed = parser.run();
+    for (const auto& o : parsed.options) {
+      if (o.string_key.empty()) {
+        const std::string text = o.original_tokens.empty() ? std::string() : o.original_tokens.front();
+        throw UsageError("unexpected argument '" + printable(text) + "': every value follows its --option" + see_help);
+      }
+      if (const auto* d = all.find_nothrow(o.string_key, false)) check_tokens(*d, o.string_key, o.value, "");
+    }
+    for (const auto& a : args)  // anything the options did not cover (the run record holds every argument)
+      if (!is_utf8(a))
+        throw UsageError("the argument '" + printable(a) + "' is not valid UTF-8 text (arguments are recorded in run.json)");
+    po::store(parsed, cl.values);
 
     if (cl.values.count("help")) {
       std::cout << "Usage: agglo " << command << " " << usage << "\n\n" << all << "\n";
@@ -32,23 +198,19 @@ std::optional<CommandLine> parse_command_line(const std::string& command, const 
     }
     if (cl.values.count("config")) {
       for (const auto& file : cl.values["config"].as<std::vector<std::string>>()) {
-        if (!std::filesystem::is_regular_file(file))
-          throw UsageError("--config = " + file + ": no such file");
-        std::ifstream in(file);
+        std::ifstream in(require_input_file("config", file));
         if (!in) throw UsageError("--config = " + file + ": cannot be read");
-        // Values already stored from the command line are kept: po::store never overwrites.
-        po::store(po::parse_config_file(in, options, /*allow_unregistered=*/false), cl.values);
+        store_ini(read_ini(in, file), file, options, cl.values);
         cl.config_files.push_back(file);
       }
     }
     po::notify(cl.values);
   } catch (const po::unknown_option& e) {
-    throw UsageError("unknown option '" + e.get_option_name() + "' (see agglo " + command + " --help)");
-  } catch (const po::invalid_option_value& e) {
-    throw UsageError(std::string(e.what()) + " (see agglo " + command + " --help)");
+    throw UsageError("unknown option '" + printable(e.get_option_name()) + "'" + see_help);
   } catch (const po::error& e) {
-    throw UsageError(std::string(e.what()) + " (see agglo " + command + " --help)");
+    throw UsageError(std::string(e.what()) + see_help);
   }
+  check_finite(cl.values);
   return cl;
 }
 
@@ -100,6 +262,51 @@ std::string require_one_of(const CommandLine& cl, const std::string& option,
   std::string list;
   for (const auto& a : allowed) list += (list.empty() ? "" : "|") + a;
   reject(option, value, "must be one of " + list);
+}
+
+std::string given_values(const CommandLine& cl, const std::vector<std::string>& names) {
+  std::vector<std::string> parts;
+  for (const auto& name : names) {
+    if (!cl.values.count(name) || cl.values[name].defaulted()) continue;
+    std::ostringstream part;
+    part << "--" << name << " ";
+    const boost::any& v = cl.values[name].value();
+    if (const auto* d = boost::any_cast<double>(&v)) part << *d;
+    else if (const auto* t = boost::any_cast<std::string>(&v)) part << *t;
+    else if (const auto* i = boost::any_cast<int>(&v)) part << *i;
+    else if (const auto* l = boost::any_cast<long>(&v)) part << *l;
+    else part << "(given)";
+    parts.push_back(part.str());
+  }
+  if (parts.empty()) return "the defaults";
+  std::string text;
+  for (std::size_t i = 0; i < parts.size(); ++i) text += (i == 0 ? "" : i + 1 == parts.size() ? " and " : ", ") + parts[i];
+  return text;
+}
+
+std::int64_t steps_in(const std::string& option, double span, const std::string& dt_option, double dt) {
+  const double steps = span / dt;
+  if (!(std::abs(steps) <= kMaxSteps)) {
+    std::ostringstream allowed;
+    allowed << "it spans " << steps << " steps of --" << dt_option << " = " << dt << "; at most " << kMaxSteps
+            << " are allowed";
+    reject(option, span, allowed.str());
+  }
+  return std::llround(steps);
+}
+
+std::string require_input_file(const std::string& option, const std::string& path) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(status)) reject(option, path, "no such file");
+  if (!std::filesystem::is_regular_file(status))
+    reject(option, path, "is not a regular file (a folder, device or pipe cannot be read as input)");
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec) reject(option, path, "cannot be read (" + ec.message() + ")");
+  if (size > kMaxInputFileBytes)
+    reject(option, path, "is " + std::to_string(size) + " bytes; input files of at most " +
+                             std::to_string(kMaxInputFileBytes) + " bytes are read");
+  return path;
 }
 
 }  // namespace agglo::tools

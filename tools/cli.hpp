@@ -1,16 +1,24 @@
 #pragma once
 // Shared command-line handling for every `agglo` command (DESIGN.md §5):
-//  * options come from an INI file given with --config (Boost.Program_options format) and from the
-//    command line, which wins;
-//  * unknown options, in either place, are errors;
+//  * options come from an INI file given with --config (Boost.Program_options format: key = value,
+//    '#' comments, [section] prefixes; a UTF-8 byte-order mark is skipped) and from the command
+//    line, which wins;
+//  * unknown options and positional arguments (unless the command declares them), in either
+//    place, are errors; errors in an INI file name the file and the line;
+//  * every numeric value must be finite, an unsigned one must not be negative, and every text
+//    value must be valid UTF-8 (it is recorded in run.json): checked here, for every command;
 //  * --help prints the command's options with units and defaults;
 //  * a bad value throws UsageError, which main() turns into exit status 2 with the message.
 #include <boost/program_options.hpp>
 
+#include <cstdint>
+#include <filesystem>
+#include <iosfwd>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace agglo::tools {
@@ -31,11 +39,29 @@ struct CommandLine {
 
 // Parses args against `options`. Adds --help and --config FILE itself. Returns std::nullopt after
 // printing help (the caller returns 0). Positional arguments are allowed only when `positional`
-// is given. Throws UsageError for unknown options, malformed values or a missing config file.
+// is given. Throws UsageError for unknown options, positional arguments, malformed or non-finite
+// values, text that is not UTF-8, a missing config file or a bad line in it.
 std::optional<CommandLine> parse_command_line(const std::string& command, const std::string& usage,
                                               const std::vector<std::string>& args,
                                               const po::options_description& options,
                                               const po::positional_options_description* positional = nullptr);
+
+// One `key = value` line of an INI file (key with its [section] prefix).
+struct IniEntry {
+  std::string key, value;
+  std::size_t line = 0;
+};
+
+// Reads an INI file: '#' starts a comment, blank lines are skipped, "[name]" makes the following keys
+// "name.key", every other line is "key = value"; a UTF-8 byte-order mark before the first line is
+// skipped. Throws UsageError "FILE, line N: ..." for any other line.
+std::vector<IniEntry> read_ini(std::istream& in, const std::string& file);
+
+// Stores INI entries into `values`; values already there (from the command line) win. Each key must
+// be an option of `options`, given once unless the option is composing, and each value must parse as
+// the option's type (finite, not negative for an unsigned option, UTF-8): UsageError "FILE, line N: ..."
+void store_ini(const std::vector<IniEntry>& entries, const std::string& file, const po::options_description& options,
+               po::variables_map& values);
 
 // "--name value is bad: <what is allowed>" in one consistent format.
 template <class T>
@@ -58,5 +84,28 @@ double require_non_negative(const CommandLine& cl, const std::string& option);
 double require_in_range(const CommandLine& cl, const std::string& option, double lo, double hi);
 std::string require_one_of(const CommandLine& cl, const std::string& option,
                            const std::vector<std::string>& allowed);
+
+// "--a 1, --b 2 and --c 3" for those of `names` that the user gave (on the command line or in an
+// INI file), for messages about a quantity derived from them; "the defaults" if none.
+std::string given_values(const CommandLine& cl, const std::vector<std::string>& names);
+
+// The most time steps a run may take: far beyond any run that could finish, and small enough that a
+// step count and step * dt stay exact in double precision and in 64-bit integers.
+inline constexpr double kMaxSteps = 1e12;
+
+// The number of steps of length dt (the value of `dt_option`) in the time `span` (the value of
+// `option`), rounded to the nearest whole step. Refuses a span of more than kMaxSteps steps, naming
+// both options, so that no step count derived from them overflows.
+std::int64_t steps_in(const std::string& option, double span, const std::string& dt_option, double dt);
+
+// Input files that are read whole (CSV tables, INI, JSON) are at most this large.
+inline constexpr std::uintmax_t kMaxInputFileBytes = std::uintmax_t{256} << 20;
+
+// The value of `option`, checked to name a regular file of at most kMaxInputFileBytes (so that a
+// device such as /dev/zero, a FIFO or a huge file is refused before it is read).
+std::string require_input_file(const std::string& option, const std::string& path);
+
+// True if `text` is valid UTF-8 (no overlong forms, no surrogates, at most U+10FFFF).
+bool is_utf8(std::string_view text);
 
 }  // namespace agglo::tools

@@ -14,6 +14,8 @@
 #include <sstream>
 
 #include "dem/dnsdem.hpp"
+#include "dem/particles.hpp"
+#include "model/csv.hpp"
 #include "tools/cli.hpp"
 #include "tools/command_registry.hpp"
 #include "tools/interrupt.hpp"
@@ -29,17 +31,11 @@ dem::TimeWindow parse_window(const CommandLine& cl, const std::string& option) {
   const std::string text = get<std::string>(cl, option);
   const auto colon = text.find(':');
   dem::TimeWindow w;
-  try {
-    if (colon == std::string::npos) throw std::invalid_argument("no colon");
-    std::size_t used = 0;
-    w.begin = std::stod(text.substr(0, colon), &used);
-    if (used != colon) throw std::invalid_argument("trailing characters");
-    const std::string rest = text.substr(colon + 1);
-    w.end = std::stod(rest, &used);
-    if (used != rest.size()) throw std::invalid_argument("trailing characters");
-  } catch (const std::exception&) {
-    reject(option, text, "must be T0:T1 (two times separated by a colon)");
-  }
+  const auto begin = colon == std::string::npos ? std::nullopt : model::parse_number(text.substr(0, colon));
+  const auto end = colon == std::string::npos ? std::nullopt : model::parse_number(text.substr(colon + 1));
+  if (!begin || !end) reject(option, text, "must be T0:T1 (two finite times separated by a colon)");
+  w.begin = *begin;
+  w.end = *end;
   if (!(w.begin >= 0.0 && w.end > w.begin)) reject(option, text, "must be T0:T1 with 0 <= T0 < T1");
   return w;
 }
@@ -169,6 +165,64 @@ po::options_description make_options() {
   return all;
 }
 
+// Settings whose derived quantities would leave the double or integer range, refused with the
+// options the user typed (the remaining checks are DnsDemConfig::validate and the start-up checks).
+void check_ranges(const DnsDemConfig& c) {
+  // Times as step counts (DnsDemConfig::fluid_steps rounds them to 64-bit integers).
+  if (c.dt_fluid > 0.0) {
+    for (const auto& [option, time] : {std::pair{"t-end", c.t_end}, {"spin-up", c.spin_up},
+                                       {"output-interval", c.output_interval},
+                                       {"checkpoint-interval", c.checkpoint_interval}})
+      if (time > 0.0) steps_in(option, time, "dt-fluid", c.dt_fluid);
+  }
+  if (c.dt_collision > 0.0) {
+    if (c.t_end > 0.0) steps_in("t-end", c.t_end, "dt-collision", c.dt_collision);
+    if (c.dt_fluid > 0.0) steps_in("dt-fluid", c.dt_fluid, "dt-collision", c.dt_collision);
+  }
+  // St and Ad become rho_p and gamma through the reference flow (model/units.hpp).
+  for (const auto& [option, value] : {std::pair{"radius", c.radius}, {"viscosity", c.viscosity},
+                                      {"reference-dissipation", c.reference_dissipation},
+                                      {"reference-u-rms", c.reference_u_rms}})
+    if (!(value > 0.0)) reject(option, value, "must be a finite number > 0");
+  if (!std::isnan(c.stokes) && !(c.stokes > 0.0)) reject("stokes", c.stokes, "must be a finite number > 0");
+  if (!std::isnan(c.adhesion) && !(c.adhesion >= 0.0)) reject("adhesion", c.adhesion, "must be a finite number >= 0");
+  DnsDemConfig resolved = c;
+  resolved.resolve();
+  std::ostringstream inputs;
+  inputs << "--radius " << c.radius << ", --viscosity " << c.viscosity << " and --reference-dissipation "
+         << c.reference_dissipation;
+  if (!std::isnan(c.stokes) && !(std::isfinite(resolved.density) && resolved.density > 0.0)) {
+    std::ostringstream m;
+    m << "--stokes " << c.stokes << " with " << inputs.str() << " gives a particle density rho_p = " << resolved.density
+      << " (9 nu St tau_k / (2 r_p^2)), which must be finite and > 0";
+    throw UsageError(m.str());
+  }
+  if (!std::isnan(c.adhesion) && !std::isfinite(resolved.surface_energy)) {
+    std::ostringstream m;
+    m << "--adhesion " << c.adhesion << " with --reference-u-rms " << c.reference_u_rms << ", --radius " << c.radius
+      << " and the particle density " << resolved.density << " gives a surface energy gamma = " << resolved.surface_energy
+      << " (Ad rho_p u'^2 r_p), which must be finite";
+    throw UsageError(m.str());
+  }
+  // The contact time at --max-impact-speed must be a positive number for dt_C to resolve it.
+  try {
+    const dem::PairInteraction pair(dem::contact_parameters(resolved));
+    const double mass = dem::sphere_mass(resolved.radius, resolved.density);
+    const double largest_dt = pair.recommended_collision_time_step(resolved.radius, resolved.radius, mass, mass,
+                                                                   resolved.max_impact_speed, resolved.steps_per_contact);
+    if (!(largest_dt > 0.0) || !std::isfinite(largest_dt)) {
+      std::ostringstream m;
+      m << "--young " << c.young << " with --radius " << c.radius << ", particle density " << resolved.density
+        << " and --max-impact-speed " << c.max_impact_speed << " gives a contact time of "
+        << largest_dt * resolved.steps_per_contact << " that no --dt-collision resolves (the contact law leaves the "
+        << "double range): use a Young's modulus of a real material";
+      throw UsageError(m.str());
+    }
+  } catch (const std::invalid_argument&) {
+    // bad contact parameters: validate() names them
+  }
+}
+
 DnsDemConfig config_from(const CommandLine& cl) {
   DnsDemConfig c;
   c.t_end = get<double>(cl, "t-end");
@@ -231,6 +285,7 @@ DnsDemConfig config_from(const CommandLine& cl) {
   c.two_way = on_off(cl, "two-way");
   c.interpolation = get<int>(cl, "interpolation");
   c.fluid_sampling = get<std::string>(cl, "fluid-sampling");
+  check_ranges(c);
   return c;
 }
 
@@ -325,6 +380,7 @@ int run_dnsdem(const std::vector<std::string>& args) {
     if (given(cl, "bond-settle-time")) changes.bond_settle_time = get<double>(cl, "bond-settle-time");
     if (given(cl, "rigid-load-fraction")) changes.rigid_load_fraction = get<double>(cl, "rigid-load-fraction");
     run = DnsDemRun::restore(checkpoint, changes, [&](const std::string& s) { folder->log(s); });
+    if (t_end) steps_in("t-end", *t_end, "dt-fluid (of the run)", run->config().dt_fluid);
     record = nlohmann::json::parse(DnsDemRun::stored_record(checkpoint));
     record["restarts"].push_back({{"started_utc", utc_now()}, {"arguments", cl.arguments},
                                   {"checkpoint", checkpoint.filename().string()}});
@@ -387,7 +443,16 @@ int run_dnsdem(const std::vector<std::string>& args) {
     const std::string where = last_checkpoint.empty() ? std::string("none") : last_checkpoint.string();
     folder->log(std::string("FAILED: ") + e.what() + "; the last good checkpoint is " + where);
     folder->write_run_json(*run, record, {{"error", e.what()}, {"last_checkpoint", where}, {"completed", false}});
-    throw std::runtime_error(std::string(e.what()) + " (last good checkpoint: " + where + ")");
+    // A new run names the physical inputs it was given: an extreme one is the likely cause.
+    const std::string inputs =
+        has(cl, "restart") ? std::string()
+                           : "; inputs given: " + given_values(cl, {"flow-field", "grid", "viscosity", "forcing",
+                                                                    "forcing-band", "forcing-power", "target-energy",
+                                                                    "forcing-relaxation", "initial-energy",
+                                                                    "peak-wavenumber", "dt-fluid", "dt-particle",
+                                                                    "dt-collision", "young", "radius", "density",
+                                                                    "stokes", "surface-energy", "adhesion"});
+    throw std::runtime_error(std::string(e.what()) + " (last good checkpoint: " + where + inputs + ")");
   }
   folder->log(progress_line(*run));
   const auto& t = run->timing();

@@ -209,6 +209,19 @@ int run_flow(const std::vector<std::string>& args) {
     reject("restart", restart, "an existing agglo flow checkpoint file (HDF5)");
   if (forcing_mode == "auto") forcing_mode = initial == "taylor-green" ? "off" : "on";
   const std::string wisdom_file = get<std::string>(cl, "fftw-wisdom");
+  // Times and intervals as step counts; steps_in refuses those that would overflow.
+  struct Cadence {
+    std::int64_t stats = 0, checkpoint = 0, snapshot = 0;
+  };
+  const auto cadence_for = [&](double step, const std::string& dt_name) {
+    const auto every = [&](const char* option, double interval) -> std::int64_t {
+      return interval > 0 ? std::max<std::int64_t>(1, steps_in(option, interval, dt_name, step)) : 0;
+    };
+    steps_in("t-end", t_end, dt_name, step);
+    return Cadence{every("stats-interval", stats_interval), every("checkpoint-interval", checkpoint_interval),
+                   every("snapshot-interval", snapshot_interval)};
+  };
+  if (restart.empty()) cadence_for(dt, "dt");  // before any work; a restart checks with the checkpoint's dt
 
   const auto out = prepare_output_folder(get<std::string>(cl, "out"));
 
@@ -250,6 +263,9 @@ int run_flow(const std::vector<std::string>& args) {
   fl::NavierStokesSolver& s = *solver;
   const double run_dt = s.dt();
   if (t_end <= s.time() + 0.5 * run_dt) reject("t-end", t_end, "later than the start time " + std::to_string(s.time()));
+  const Cadence cadence = cadence_for(run_dt, restart.empty() ? "dt" : "dt (of the checkpoint)");
+  const std::int64_t stats_every = cadence.stats, checkpoint_every = cadence.checkpoint,
+                     snapshot_every = cadence.snapshot;
 
   s.update_physical_fields();
   const double cfl0 = fl::cfl_number(s);
@@ -293,12 +309,6 @@ int run_flow(const std::vector<std::string>& args) {
     if (with_spectrum) write_csv(spectrum_file, "t,k,E_k", spectrum_rows);
   };
 
-  const auto steps_of = [&](double interval) -> std::int64_t {
-    return interval > 0 ? std::max<std::int64_t>(1, std::llround(interval / run_dt)) : 0;
-  };
-  const std::int64_t stats_every = steps_of(stats_interval);
-  const std::int64_t checkpoint_every = steps_of(checkpoint_interval);
-  const std::int64_t snapshot_every = steps_of(snapshot_interval);
   const std::int64_t first_step = s.step_count();
   const std::int64_t last_step = first_step + std::llround((t_end - s.time()) / run_dt);
   const double average_start = average_from >= 0 ? average_from : s.time() + 0.5 * (t_end - s.time());
@@ -342,8 +352,12 @@ int run_flow(const std::vector<std::string>& args) {
       spectrum_rows.push_back(sp.str());
     }
     if (st.time >= average_start - 0.5 * run_dt) averages.add(st, std::isnan(eps_budget) ? st.dissipation : eps_budget);
-    if (!std::isfinite(st.energy)) throw std::runtime_error("the flow blew up (energy is not finite) at t = " +
-                                                            std::to_string(st.time) + "; reduce --dt");
+    if (!std::isfinite(st.energy))
+      throw std::runtime_error("the flow blew up (energy is not finite) at t = " + std::to_string(st.time) +
+                               "; reduce --dt, or check the inputs " +
+                               given_values(cl, {"viscosity", "dt", "initial", "initial-energy", "initial-peak",
+                                                 "tg-velocity", "forcing", "forcing-scheme", "forcing-wavenumber",
+                                                 "forcing-energy", "forcing-power", "forcing-relaxation-time"}));
     last = st;
   };
 

@@ -18,6 +18,7 @@
 #include "model/units.hpp"
 #include "tools/cli.hpp"
 #include "tools/command_registry.hpp"
+#include "tools/initial_distribution.hpp"
 #include "tools/interrupt.hpp"
 #include "tools/output.hpp"
 
@@ -101,50 +102,34 @@ po::options_description predict_options() {
   return all;
 }
 
-std::vector<double> read_initial_distribution(const std::string& path, std::size_t max_size, double number_density_factor) {
-  std::ifstream in(path);
-  if (!in) throw UsageError("--initial = " + path + ": no such file or it cannot be read");
-  std::string line;
-  std::getline(in, line);
-  if (line.rfind("A,n", 0) != 0) throw UsageError("--initial = " + path + ": the first line must be the header A,n");
-  std::vector<double> n(max_size + 1, 0.0);
-  std::vector<bool> seen(max_size + 1, false);
-  int row = 1;
-  while (std::getline(in, line)) {
-    ++row;
-    if (line.empty()) continue;
-    std::istringstream ss(line);
-    double a = 0, value = 0;
-    char comma = 0;
-    std::string rest;
-    if (!(ss >> a >> comma >> value) || comma != ',' || (ss >> rest))
-      throw UsageError("--initial = " + path + ", line " + std::to_string(row) + ": expected exactly 'A,n'");
-    if (a < 1 || a != std::floor(a) || a > static_cast<double>(max_size))
-      throw UsageError("--initial = " + path + ", line " + std::to_string(row) + ": size A = " + std::to_string(a) +
-                       " must be a whole number in [1, --max-size]");
-    if (!(value >= 0.0) || !std::isfinite(value))
-      throw UsageError("--initial = " + path + ", line " + std::to_string(row) + ": n must be finite and >= 0");
-    if (seen[static_cast<std::size_t>(a)])
-      throw UsageError("--initial = " + path + ", line " + std::to_string(row) + ": size A = " + std::to_string(static_cast<long>(a)) +
-                       " appears twice");
-    seen[static_cast<std::size_t>(a)] = true;
-    n[static_cast<std::size_t>(a)] = value * number_density_factor;
-  }
-  double total = 0;
-  for (double x : n) total += x;
-  if (!(total > 0.0)) throw UsageError("--initial = " + path + ": the distribution is empty");
-  return n;
+// A positive option converted to the paper's units; the conversion must stay in the double range.
+double positive_converted(const CommandLine& cl, const std::string& name, double factor) {
+  const double value = require_positive(cl, name);
+  const double converted = value * factor;
+  if (!std::isfinite(converted) || !(converted > 0.0))
+    reject(name, value, "leaves the double range when converted to the paper's units");
+  return converted;
 }
 
 std::optional<double> optional_positive(const CommandLine& cl, const std::string& name, double factor) {
   if (!has(cl, name)) return std::nullopt;
-  return require_positive(cl, name) * factor;
+  return positive_converted(cl, name, factor);
 }
 
 // A dimensional option: the given value converted to the paper's units, or the dimensionless
 // default (so `--units si` never reads a dimensionless default as an SI number).
 double positive_or_default(const CommandLine& cl, const std::string& name, double factor, double dimensionless_default) {
-  return has(cl, name) ? require_positive(cl, name) * factor : dimensionless_default;
+  return has(cl, name) ? positive_converted(cl, name, factor) : dimensionless_default;
+}
+
+// A material property derived from St or Ad with the flow (model/units.hpp) must be finite.
+void require_finite_property(double value, bool zero_allowed, const std::string& what, const std::string& formula,
+                             const CommandLine& cl, const std::vector<std::string>& inputs) {
+  if (std::isfinite(value) && (value > 0.0 || (zero_allowed && value == 0.0))) return;
+  std::ostringstream m;
+  m << given_values(cl, inputs) << ": " << what << " = " << value << " (" << formula << ") is not "
+    << (zero_allowed ? "finite" : "a finite number > 0") << "; the combination is out of range";
+  throw UsageError(m.str());
 }
 
 std::string format_number(double x, int precision = 4) {
@@ -170,13 +155,17 @@ int run_predict(const std::vector<std::string>& args) {
   in.particles.radius = positive_or_default(cl, "radius", u.length, 0.01);
   if (has(cl, "density") && has(cl, "stokes")) throw UsageError("--density and --stokes both given: give one of them");
   if (has(cl, "surface-energy") && has(cl, "adhesion")) throw UsageError("--surface-energy and --adhesion both given: give one of them");
-  in.particles.density = has(cl, "density") ? require_positive(cl, "density") * u.density
+  in.particles.density = has(cl, "density") ? positive_converted(cl, "density", u.density)
                                             : m::density_for_stokes(has(cl, "stokes") ? require_positive(cl, "stokes") : 5.8,
                                                                     in.particles.radius, in.flow);
+  require_finite_property(in.particles.density, false, "a particle density rho_p", "9 nu St tau_k / (2 r_p^2)", cl,
+                          {"stokes", "radius", "viscosity", "dissipation"});
   in.particles.surface_energy = has(cl, "surface-energy")
                                     ? require_non_negative(cl, "surface-energy") * u.surface_energy
                                     : m::surface_energy_for_adhesion(has(cl, "adhesion") ? require_non_negative(cl, "adhesion") : 6.4,
                                                                      in.particles.radius, in.particles.density, in.flow);
+  require_finite_property(in.particles.surface_energy, true, "a surface energy gamma", "Ad rho_p u'^2 r_p", cl,
+                          {"surface-energy", "adhesion", "density", "stokes", "radius", "u-rms", "viscosity", "dissipation"});
   in.fractal_dimension = require_in_range(cl, "fractal-dimension", 1.0, 3.0);
   in.fractal_prefactor = require_positive(cl, "fractal-prefactor");
 
@@ -191,7 +180,7 @@ int run_predict(const std::vector<std::string>& args) {
   in.mean_impact_velocity = optional_positive(cl, "mean-impact-velocity", u.velocity);
   in.impact_velocity_model = require_one_of(cl, "impact-pdf", m::impact_velocity_models());
   if (has(cl, "impact-pdf-file")) {
-    in.impact_velocity_file = get<std::string>(cl, "impact-pdf-file");
+    in.impact_velocity_file = require_input_file("impact-pdf-file", get<std::string>(cl, "impact-pdf-file"));
     if (u.si) throw UsageError("--impact-pdf-file is read in the paper's units (U0): use it with --units dimensionless");
   }
   if (has(cl, "sticking-probability")) in.sticking_probability = require_in_range(cl, "sticking-probability", 0.0, 1.0);
@@ -208,7 +197,8 @@ int run_predict(const std::vector<std::string>& args) {
   in.shear_breakage = require_one_of(cl, "shear-breakage", {"on", "off"}) == "on";
   in.effective_shear_rate = optional_positive(cl, "effective-shear-rate", u.rate);
   in.fragments = require_one_of(cl, "fragments", m::fragment_keywords());
-  if (has(cl, "calibration")) in.calibration = m::Calibration::read(get<std::string>(cl, "calibration"));
+  if (has(cl, "calibration"))
+    in.calibration = m::Calibration::read(require_input_file("calibration", get<std::string>(cl, "calibration")));
 
   const long max_size = get<long>(cl, "max-size");
   if (max_size < 2 || max_size > 1'000'000) reject("max-size", max_size, "must be a whole number in [2, 1000000]");
@@ -217,7 +207,7 @@ int run_predict(const std::vector<std::string>& args) {
   std::vector<double> n_initial;
   if (has(cl, "initial")) {
     if (has(cl, "n0")) throw UsageError("--n0 and --initial both given: give one of them");
-    n_initial = read_initial_distribution(get<std::string>(cl, "initial"), in.max_size, u.number_density);
+    n_initial = read_initial_distribution_file(get<std::string>(cl, "initial"), in.max_size, u.number_density);
   } else {
     n_initial = m::monodisperse_distribution(in.max_size,
                                              positive_or_default(cl, "n0", u.number_density, 40000.0 / std::pow(2.0 * std::numbers::pi, 3)));
@@ -237,12 +227,31 @@ int run_predict(const std::vector<std::string>& args) {
   integrator.scheme = require_one_of(cl, "scheme", {"imex", "rk8pd"}) == "imex" ? m::TimeScheme::imex_ark436 : m::TimeScheme::explicit_rk8pd;
   const bool quiet = cl.values["quiet"].as<bool>();
 
+  // The physical inputs; a quantity derived from them that build_prediction refuses is reported with them.
+  const std::vector<std::string> physical_inputs{
+      "viscosity", "dissipation", "u-rms", "radius", "density", "surface-energy", "stokes", "adhesion",
+      "fractal-dimension", "fractal-prefactor", "kernel-scale", "kernel-ratio", "mean-impact-velocity",
+      "sticking-probability", "breakage-fraction", "breakage-scale", "effective-shear-rate", "n0"};
   m::PredictionSetup setup;
   try {
     setup = m::build_prediction(in);
-  } catch (const std::domain_error& e) {
-    throw UsageError(e.what());
+  } catch (const std::exception& e) {
+    const std::string what = e.what();
+    if (what.rfind("--", 0) == 0) throw UsageError(what);  // names its option already
+    throw UsageError(given_values(cl, physical_inputs) + ": " + what);
   }
+  m::PopulationBalanceSolver solver(setup.problem, m::FftPlanning::estimate);
+  m::PopulationRates initial_rates = solver.rates(n_initial);
+  // Inputs whose rates overflow (a huge kernel or number density) would integrate to nan.
+  const std::vector<std::string> rate_inputs{"kernel-scale", "kernel-ratio", "n0", "initial", "breakage-scale",
+                                             "effective-shear-rate", "mean-impact-velocity", "radius", "density",
+                                             "stokes", "viscosity", "dissipation", "u-rms"};
+  bool finite_rates = std::isfinite(initial_rates.collision_rate) && std::isfinite(initial_rates.lost_mass_rate);
+  for (double x : initial_rates.dndt) finite_rates = finite_rates && std::isfinite(x);
+  if (!finite_rates)
+    throw UsageError(given_values(cl, rate_inputs) + ": the initial collision and breakage rates are not finite "
+                     "(collision rate " + format_number(initial_rates.collision_rate) +
+                     "); the kernel or the number density is out of range");
   const auto out_dir = prepare_output_folder(get<std::string>(cl, "out"));
 
   // Output in the unit system of the inputs.
@@ -259,16 +268,24 @@ int run_predict(const std::vector<std::string>& args) {
   moments.stream().precision(15);
   rates_file.stream().precision(10);
 
-  m::PopulationBalanceSolver solver(setup.problem, m::FftPlanning::estimate);
-  m::PopulationRates initial_rates = solver.rates(n_initial);
   auto total_breakage = [](const m::PopulationRates& r) {
     double b = 0;
     for (double x : r.breakage_loss) b += x;
     return b;
   };
 
+  // A state that is no longer finite ends the run as a failure: nothing is written, nothing claimed.
+  auto require_finite = [&](const m::PopulationState& st, const m::Moments& mo) {
+    if (std::isfinite(mo.m0) && std::isfinite(mo.m1) && std::isfinite(mo.m2) && std::isfinite(st.lost_mass)) return;
+    std::ostringstream m;
+    m << "the population balance is no longer finite at t = " << st.time * t_out << " (M0 = " << mo.m0
+      << ", M1 = " << mo.m1 << "); the inputs (" << given_values(cl, rate_inputs)
+      << ") drive it out of the double range; no results were written";
+    throw std::runtime_error(m.str());
+  };
   auto write_state = [&](const m::PopulationState& st) {
     const double t = st.time * t_out;
+    require_finite(st, m::compute_moments(st.n));
     for (std::size_t k = 1; k < st.n.size(); ++k)
       if (st.n[k] > 0.0) sizes.stream() << t << ',' << k << ',' << st.n[k] * n_out << '\n';
     const auto mo = m::compute_moments(st.n);
@@ -310,11 +327,21 @@ int run_predict(const std::vector<std::string>& args) {
 
   m::PopulationState state{0.0, n_initial, 0.0};
   write_state(state);
-  const auto stats = solver.integrate(state, t_end, integrator, output_times, write_state, on_progress);
+  m::IntegrationStatistics stats;
+  try {
+    stats = solver.integrate(state, t_end, integrator, output_times, write_state, on_progress);
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    if (what.rfind("the population balance is no longer finite", 0) == 0) throw;
+    std::vector<std::string> inputs = physical_inputs;
+    inputs.insert(inputs.end(), {"initial", "rtol", "atol", "scheme"});
+    throw std::runtime_error(what + " (inputs: " + given_values(cl, inputs) + "; no results were written)");
+  }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   if (progress_shown) std::fprintf(stderr, "\n");
 
   const auto final_moments = m::compute_moments(state.n);
+  require_finite(state, final_moments);
   nlohmann::json summary = run_record("predict", cl, std::nullopt);
   const std::string scales = "L0 = 1 mm, U0 = 10 m/s, T0 = 1e-4 s, M0 = 1e-9 kg";
   summary["units"] = {{"inputs_and_csv", u.si ? "si" : "dimensionless"},
