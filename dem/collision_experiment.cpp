@@ -159,6 +159,25 @@ void CollisionSetup::validate() const {
   if (!(sticking_time > 0.0) || !std::isfinite(sticking_time))
     reject("sticking time", sticking_time, "must be a finite number > 0");
   if (!(steps_per_contact >= 1.0)) reject("steps per contact", steps_per_contact, "must be >= 1");
+  if (!(max_overlap > 0.0 && max_overlap <= 1.0)) reject("maximum overlap", max_overlap, "must lie in (0, 1] (a fraction of r_p)");
+  if (!(max_steps >= 1.0)) reject("maximum number of steps", max_steps, "must be >= 1");
+  const CollisionBudget budget = collision_budget(*this);
+  if (!(budget.steps <= max_steps)) {
+    std::ostringstream allowed;
+    allowed << "the collision may take " << budget.steps << " steps of dt_C (approach over " << 1.5 * budget.interaction_range
+            << " at speed " << normal_impact_speed << ", then up to 5 sticking times); at most " << max_steps << " are allowed";
+    reject("time step", time_step, allowed.str());
+  }
+}
+
+CollisionBudget collision_budget(const CollisionSetup& setup) {
+  const PairInteraction interaction(setup.contact);
+  CollisionBudget b;
+  b.interaction_range = interaction.interaction_gap(setup.radius, setup.radius);
+  b.approach_time = 1.5 * b.interaction_range / setup.normal_impact_speed;
+  b.time = 4.0 * b.approach_time + 5.0 * setup.sticking_time;
+  b.steps = b.time / setup.time_step + 2.0;
+  return b;
 }
 
 namespace {
@@ -232,9 +251,10 @@ CollisionResult run_collision(const CollisionSetup& setup) {
   result.angular_momentum_before = system.angular_momentum();
   result.kinetic_energy_before = system.kinetic_energy();
 
-  // Time limits: the free approach, then at most the sticking time in contact, then the departure.
+  // Time limits (collision_budget): the free approach, then at most the sticking time in contact,
+  // then the departure.
   const double dt = setup.time_step;
-  const double approach_time = 1.5 * reach / setup.normal_impact_speed;
+  const double approach_time = collision_budget(setup).approach_time;
   const double give_up_without_contact = 4.0 * approach_time + setup.sticking_time;
   double first_contact_time = 0.0;
   double contact_end_time = 0.0;
@@ -244,6 +264,10 @@ CollisionResult run_collision(const CollisionSetup& setup) {
   std::size_t struck = 1;
 
   while (true) {
+    if (setup.stop && setup.stop()) {
+      result.interrupted = true;
+      break;
+    }
     system.step(dt);
     ++result.steps;
     for (const auto& ev : system.last_events()) {
@@ -323,9 +347,22 @@ double bisect_critical_sticking_velocity(const CollisionSetup& setup, double sti
   while (std::abs(hi - lo) > relative_tolerance * std::abs(hi)) {
     trial.normal_impact_speed = 0.5 * (lo + hi);
     const CollisionResult r = run_collision(trial);
+    if (r.interrupted) return std::numeric_limits<double>::quiet_NaN();
     (r.outcome == CollisionOutcome::stick ? lo : hi) = trial.normal_impact_speed;
   }
   return 0.5 * (lo + hi);
+}
+
+std::string contact_resolution(const CollisionSetup& setup, const CollisionResult& result) {
+  if (!result.contact_formed || result.interrupted) return {};
+  std::ostringstream why;
+  const double steps = result.contact_duration / setup.time_step;
+  if (steps < setup.steps_per_contact * (1.0 - 1e-9))
+    why << "the contact lasted " << steps << " steps of dt_C, fewer than the " << setup.steps_per_contact << " required";
+  if (result.max_overlap > setup.max_overlap * setup.radius)
+    why << (why.tellp() > 0 ? "; " : "") << "the overlap reached " << result.max_overlap / setup.radius
+        << " r_p, beyond the " << setup.max_overlap << " r_p of the small-deformation contact laws";
+  return why.str();
 }
 
 SweepResult sweep_impact_speeds(const CollisionSetup& setup, double min_speed, double max_speed, int count,
@@ -337,13 +374,22 @@ SweepResult sweep_impact_speeds(const CollisionSetup& setup, double min_speed, d
   CollisionSetup trial = setup;
   for (int k = 0; k < count; ++k) {
     trial.normal_impact_speed = count == 1 ? min_speed : min_speed + (max_speed - min_speed) * k / (count - 1);
-    sweep.points.push_back({trial.normal_impact_speed, run_collision(trial)});
+    const CollisionResult r = run_collision(trial);
+    if (r.interrupted) {
+      sweep.interrupted = true;
+      return sweep;
+    }
+    sweep.points.push_back({trial.normal_impact_speed, r});
   }
   for (std::size_t k = 0; k + 1 < sweep.points.size(); ++k) {
     if (sweep.points[k].result.outcome == CollisionOutcome::stick &&
         sweep.points[k + 1].result.outcome != CollisionOutcome::stick) {
       const double v = bisect_critical_sticking_velocity(setup, sweep.points[k].speed, sweep.points[k + 1].speed,
                                                          relative_tolerance);
+      if (std::isnan(v)) {
+        sweep.interrupted = true;
+        break;
+      }
       sweep.critical_sticking_velocity = v;
       sweep.critical_velocity_bracket = relative_tolerance * v;
       break;

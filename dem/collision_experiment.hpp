@@ -13,6 +13,7 @@
 //
 // Units: dimensionless (DESIGN.md §2); the CLI `agglo collide` converts SI inputs.
 #include <cstddef>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -93,11 +94,25 @@ struct CollisionSetup {
   DoubletAxis doublet_axis = DoubletAxis::along;
   double time_step = 6.25e-6;            // dt_C
   double sticking_time = 0.005;          // τ_C: a contact lasting this long is a sticking collision
-  double steps_per_contact = 50.0;       // required resolution, checked at start-up
+  double steps_per_contact = 50.0;       // required resolution, checked at start-up (contact_resolution after)
+  double max_overlap = 0.1;              // largest resolved overlap / r_p (as DnsDemConfig::max_overlap)
+  double max_steps = 1e7;                // bound on the steps of one collision (collision_budget), checked
   bool check_time_step = true;
+  std::function<bool()> stop;            // polled every step; true ends the collision (result.interrupted)
 
   void validate() const;  // std::invalid_argument naming the bad field
 };
+
+// The longest a collision of `setup` can run: the free approach over 1.5 interaction ranges at the
+// normal impact speed, given up without contact after four times its duration plus tau_C, then at most
+// 4 tau_C from the first contact. No wall-clock limit is needed: run_collision stops within `steps`.
+struct CollisionBudget {
+  double interaction_range = 0.0;  // interaction gap of the pair (lubrication, JKR pull-off)
+  double approach_time = 0.0;      // 1.5 interaction ranges at the normal impact speed
+  double time = 0.0;               // 4 approach_time + 5 tau_C
+  double steps = 0.0;              // time / dt_C, plus the two steps of the last check
+};
+CollisionBudget collision_budget(const CollisionSetup& setup);
 
 struct CollisionResult {
   CollisionOutcome outcome = CollisionOutcome::no_contact;
@@ -110,12 +125,19 @@ struct CollisionResult {
   double impact_normal_velocity = 0.0;   // normal approach speed when the gap reached h_min
   double simulated_time = 0.0;
   std::size_t steps = 0;
+  bool interrupted = false;              // setup.stop() ended it early: the other fields are incomplete
   Vec3 momentum_before = Vec3::Zero(), momentum_after = Vec3::Zero();
   Vec3 angular_momentum_before = Vec3::Zero(), angular_momentum_after = Vec3::Zero();
   double kinetic_energy_before = 0.0, kinetic_energy_after = 0.0;
 };
 
 CollisionResult run_collision(const CollisionSetup& setup);
+
+// Why the projectile's contact in `result` is not resolved, or an empty string if it is: it must last
+// at least setup.steps_per_contact steps of dt_C (the start-up check predicts this from the Hertz
+// contact time, which large overlaps shorten) and its largest overlap must stay within
+// setup.max_overlap r_p (the contact laws are small-deformation laws).
+std::string contact_resolution(const CollisionSetup& setup, const CollisionResult& result);
 
 struct SweepPoint {
   double speed = 0.0;
@@ -126,6 +148,7 @@ struct SweepResult {
   std::vector<SweepPoint> points;                  // the requested speeds, in order
   std::optional<double> critical_sticking_velocity;  // lowest stick → no-stick transition, bisected
   double critical_velocity_bracket = 0.0;           // width of the final bisection bracket
+  bool interrupted = false;                         // setup.stop() ended it: points holds the finished ones
 };
 
 // Runs `count` speeds evenly spaced in [min_speed, max_speed] (count ≥ 1) and bisects the first
@@ -133,7 +156,8 @@ struct SweepResult {
 SweepResult sweep_impact_speeds(const CollisionSetup& setup, double min_speed, double max_speed, int count,
                                 double relative_tolerance = 1e-3);
 
-// Bisection of the sticking threshold between a sticking speed and a non-sticking speed.
+// Bisection of the sticking threshold between a sticking speed and a non-sticking speed; NaN if
+// setup.stop() ended it.
 double bisect_critical_sticking_velocity(const CollisionSetup& setup, double sticking_speed,
                                          double non_sticking_speed, double relative_tolerance = 1e-3);
 

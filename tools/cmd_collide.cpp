@@ -16,6 +16,7 @@
 #include "model/units.hpp"
 #include "tools/cli.hpp"
 #include "tools/command_registry.hpp"
+#include "tools/interrupt.hpp"
 #include "tools/output.hpp"
 
 namespace agglo::tools {
@@ -26,7 +27,7 @@ namespace scales = agglo::model::scales;
 // Factors that turn a value in the input unit system into the dimensionless one.
 struct Units {
   bool si = false;
-  double length = 1, density = 1, stress = 1, surface_energy = 1, velocity = 1, time = 1, viscosity = 1;
+  double length = 1, density = 1, stress = 1, surface_energy = 1, velocity = 1, time = 1, viscosity = 1, mass = 1;
   static Units make(const std::string& name) {
     Units u;
     if (name == "si") {
@@ -38,9 +39,13 @@ struct Units {
       u.velocity = 1.0 / scales::velocity;
       u.time = 1.0 / scales::time;
       u.viscosity = scales::length * scales::time / scales::mass;  // 1 / (0.01 Pa s)
+      u.mass = 1.0 / scales::mass;
     }
     return u;
   }
+  const char* speed_unit() const { return si ? "m/s" : "U0"; }
+  const char* time_unit() const { return si ? "s" : "T0"; }
+  const char* length_unit() const { return si ? "m" : "L0"; }
 };
 
 po::options_description collide_options() {
@@ -68,6 +73,8 @@ po::options_description collide_options() {
       ("dt", po::value<double>(), "collision time step dt_C [T0 | s] (default 6.25e-6 T0)")
       ("sticking-time", po::value<double>(), "tau_C: a contact lasting this long sticks [T0 | s] (default 0.005 T0)")
       ("tolerance", po::value<double>()->default_value(1e-3), "relative width of the bisected critical sticking velocity")
+      ("max-overlap", po::value<double>()->default_value(0.1),
+       "a contact whose overlap exceeds this fraction of r_p is not resolved: the run is refused (exit 2)")
       ("units", po::value<std::string>()->default_value("dimensionless"), "units of inputs and outputs: dimensionless|si")
       ("out", po::value<std::string>()->default_value("collide-out"), "output folder (run.json, sweep.csv)");
   po::options_description all;
@@ -104,6 +111,96 @@ nlohmann::json result_json(const dem::CollisionResult& r, double speed_in, const
           {"steps", r.steps}};
 }
 
+// Start-up check: dt_C must resolve the fastest contact with setup.steps_per_contact steps (Hertz or
+// JKR contact time, PairInteraction::recommended_collision_time_step); the message blames --dt when
+// the user gave it, else the material and speed options that made the contact that short.
+void check_resolution(const CommandLine& cl, const dem::CollisionSetup& setup, const Units& u, double largest_speed) {
+  const dem::PairInteraction pair(setup.contact);
+  const double m = 4.0 / 3.0 * std::numbers::pi * std::pow(setup.radius, 3) * setup.density;
+  if (!(m > 0.0) || !std::isfinite(m)) {
+    std::ostringstream allowed;
+    allowed << "with --density " << get<double>(cl, "density") << " the sphere mass 4/3 pi r^3 rho_p is " << m / u.mass
+            << ": it must be a finite number > 0";
+    reject("radius", get<double>(cl, "radius"), allowed.str());
+  }
+  const double relative = largest_speed / std::sqrt(1.0 - setup.impact_parameter * setup.impact_parameter);
+  const double largest_dt =
+      pair.recommended_collision_time_step(setup.radius, setup.radius, m, m, relative, setup.steps_per_contact);
+  // The JKR pull-off distance must stay a small deformation, or no step resolves the contact.
+  const double pull_off = pair.scales(setup.radius, setup.radius).critical_overlap;
+  if (!(largest_dt > 0.0) || !std::isfinite(largest_dt) || !(pull_off <= setup.max_overlap * setup.radius)) {
+    std::ostringstream allowed;
+    allowed << "with --radius " << setup.radius / u.length << ", --surface-energy " << get<double>(cl, "surface-energy")
+            << " and speed " << largest_speed / u.velocity << " the contact time is " << largest_dt * setup.steps_per_contact / u.time
+            << " " << u.time_unit() << " and the JKR pull-off distance " << pull_off / setup.radius
+            << " r_p: the contact law is out of its range (give the modulus of a real material)";
+    reject("young", get<double>(cl, "young"), allowed.str());
+  }
+  // A step must not carry the projectile through the target: the contact would be missed.
+  if (!(relative * setup.time_step < 2.0 * setup.radius)) {
+    std::ostringstream allowed;
+    allowed << "one step of dt = " << setup.time_step / u.time << " " << u.time_unit() << " moves the projectile "
+            << relative * setup.time_step / u.length << " " << u.length_unit() << ", more than a sphere diameter";
+    if (has(cl, "speed")) reject("speed", get<double>(cl, "speed"), allowed.str() + ": give a smaller --speed or --dt");
+    reject("sweep", get<std::string>(cl, "sweep"), allowed.str() + ": give a smaller VMAX or --dt");
+  }
+  if (setup.time_step <= largest_dt) return;
+  std::ostringstream allowed;
+  allowed << "the contact at speed " << largest_speed / u.velocity << " " << u.speed_unit() << " lasts about "
+          << largest_dt * setup.steps_per_contact / u.time << " " << u.time_unit() << ", and " << setup.steps_per_contact
+          << " steps per contact need --dt <= " << largest_dt / u.time;
+  if (has(cl, "dt")) reject("dt", setup.time_step / u.time, allowed.str() + " (or a smaller --young or speed)");
+  const std::string option = !cl.values["young"].defaulted() ? "young" : has(cl, "speed") ? "speed" : "sweep";
+  allowed << " (the default --dt is " << setup.time_step / u.time << "): give a smaller --dt";
+  if (option == "sweep") reject(option, get<std::string>(cl, "sweep"), allowed.str() + " or --sweep VMAX");
+  reject(option, get<double>(cl, option), allowed.str() + " or --" + option);
+}
+
+// Wall-clock-free bound: one collision takes at most setup.max_steps steps (dem::collision_budget).
+void check_step_budget(const CommandLine& cl, const dem::CollisionSetup& setup, const Units& u, double slowest_speed) {
+  dem::CollisionSetup slowest = setup;
+  slowest.normal_impact_speed = slowest_speed;
+  const dem::CollisionBudget b = dem::collision_budget(slowest);
+  if (b.steps <= setup.max_steps) return;
+  std::ostringstream allowed;
+  allowed << "a collision may take " << b.steps << " steps of dt = " << setup.time_step / u.time << " " << u.time_unit()
+          << " (the approach through 1.5 interaction ranges, " << 1.5 * b.interaction_range / u.length << " " << u.length_unit()
+          << ", at speed " << slowest_speed / u.velocity << " " << u.speed_unit()
+          << ", then up to 5 sticking times in contact); at most " << setup.max_steps << " are allowed";
+  const bool approach = 4.0 * b.approach_time > 5.0 * setup.sticking_time;
+  if (approach && has(cl, "speed")) reject("speed", get<double>(cl, "speed"), allowed.str() + ": give a larger --speed or --dt");
+  if (approach) reject("sweep", get<std::string>(cl, "sweep"), allowed.str() + ": give a larger VMIN or --dt");
+  if (has(cl, "sticking-time") && !has(cl, "dt"))
+    reject("sticking-time", get<double>(cl, "sticking-time"), allowed.str() + ": give a shorter --sticking-time or a larger --dt");
+  reject("dt", setup.time_step / u.time, allowed.str() + ": give a larger --dt");
+}
+
+// Runs the experiment; a contact law that leaves the double range on the way (a nan position, an
+// infinite force: the library refuses it with std::invalid_argument) is reported with the inputs.
+template <class Run>
+auto guarded_run(const CommandLine& cl, Run&& run) {
+  try {
+    return run();
+  } catch (const std::invalid_argument& e) {
+    throw UsageError("the collision diverged (" + std::string(e.what()) + "): the inputs " +
+                     given_values(cl, {"radius", "density", "young", "poisson", "surface-energy", "restitution",
+                                       "friction", "rolling-angle", "viscosity", "speed", "sweep", "impact-parameter",
+                                       "dt", "sticking-time"}) +
+                     " are outside the range the contact laws and dt resolve");
+  }
+}
+
+// The contact of every collision run must have been resolved (dem::contact_resolution); refuses the
+// run naming the speed otherwise.
+void check_contact(const dem::CollisionSetup& setup, const dem::CollisionResult& r, double speed, const Units& u) {
+  const std::string why = dem::contact_resolution(setup, r);
+  if (why.empty()) return;
+  std::ostringstream m;
+  m << "the collision at speed " << speed / u.velocity << " " << u.speed_unit() << " is not resolved: " << why
+    << " (use a smaller --dt or speed, a larger --young, or raise --max-overlap); no results were written";
+  throw UsageError(m.str());
+}
+
 int run_collide(const std::vector<std::string>& args) {
   const auto parsed = parse_command_line("collide", "(--speed V | --sweep VMIN:VMAX:COUNT) [options]", args, collide_options());
   if (!parsed) return 0;
@@ -135,6 +232,7 @@ int run_collide(const std::vector<std::string>& args) {
       require_one_of(cl, "doublet-axis", {"along", "across"}) == "across" ? dem::DoubletAxis::across : dem::DoubletAxis::along;
   if (has(cl, "dt")) setup.time_step = require_positive(cl, "dt") * u.time;
   if (has(cl, "sticking-time")) setup.sticking_time = require_positive(cl, "sticking-time") * u.time;
+  setup.max_overlap = require_in_range(cl, "max-overlap", 1e-6, 1.0);
   const double tolerance = get<double>(cl, "tolerance");
   if (!(tolerance > 0.0 && tolerance < 0.5)) reject("tolerance", tolerance, "must lie in (0, 0.5)");
   if (setup.target == dem::CollisionTarget::doublet && !(setup.contact.surface_energy > 0.0))
@@ -151,21 +249,11 @@ int run_collide(const std::vector<std::string>& args) {
     largest_speed = require_positive(cl, "speed") * u.velocity;
   }
 
-  // Start-up check: the collision step must resolve the fastest contact with >= 50 steps.
-  {
-    const dem::PairInteraction pair(setup.contact);
-    const double m = 4.0 / 3.0 * std::numbers::pi * std::pow(setup.radius, 3) * setup.density;
-    const double relative = largest_speed / std::sqrt(1.0 - b * b);
-    const double largest_dt =
-        pair.recommended_collision_time_step(setup.radius, setup.radius, m, m, relative, setup.steps_per_contact);
-    if (setup.time_step > largest_dt) {
-      std::ostringstream allowed;
-      allowed << "cannot resolve the contact at speed " << largest_speed / u.velocity << " with "
-              << setup.steps_per_contact << " steps: needs dt <= " << largest_dt / u.time
-              << " (or a smaller --young / --speed)";
-      reject("dt", setup.time_step / u.time, allowed.str());
-    }
-  }
+  check_resolution(cl, setup, u, largest_speed);
+  // The slowest collision bounds the steps: the approach through the interaction range takes longest.
+  check_step_budget(cl, setup, u, sweeping ? sweep.min_speed * u.velocity : largest_speed);
+  install_interrupt_handlers();
+  setup.stop = [] { return stop_requested(); };
 
   const auto out_dir = prepare_output_folder(get<std::string>(cl, "out"));
   nlohmann::json record = run_record("collide", cl, std::nullopt);
@@ -179,9 +267,9 @@ int run_collide(const std::vector<std::string>& args) {
                                     {"fluid_viscosity", setup.contact.fluid_viscosity},
                                     {"time_step", setup.time_step},
                                     {"sticking_time", setup.sticking_time}};
-  const char* speed_unit = u.si ? "m/s" : "U0";
-  const char* time_unit = u.si ? "s" : "T0";
-  const char* length_unit = u.si ? "m" : "L0";
+  const char* speed_unit = u.speed_unit();
+  const char* time_unit = u.time_unit();
+  const char* length_unit = u.length_unit();
   if (u.si)
     std::cout << "SI inputs converted with L0 = 1e-3 m, U0 = 10 m/s, T0 = 1e-4 s, M0 = 1e-9 kg"
               << " (stress 100 Pa, surface energy 0.1 J/m^2, viscosity 0.01 Pa s per unit)\n";
@@ -189,7 +277,15 @@ int run_collide(const std::vector<std::string>& args) {
 
   if (!sweeping) {
     setup.normal_impact_speed = largest_speed;
-    const dem::CollisionResult r = dem::run_collision(setup);
+    const dem::CollisionResult r = guarded_run(cl, [&] { return dem::run_collision(setup); });
+    record["interrupted"] = r.interrupted;
+    if (r.interrupted) {
+      record["result"] = nullptr;
+      write_json_atomically(out_dir / "run.json", record);
+      std::cout << "agglo collide: interrupted (SIGINT/SIGTERM) after " << r.steps << " steps; no result\n";
+      return 130;
+    }
+    check_contact(setup, r, largest_speed, u);
     record["result"] = result_json(r, largest_speed / u.velocity, u);
     write_json_atomically(out_dir / "run.json", record);
     std::cout << "outcome                  " << dem::to_string(r.outcome) << "\n"
@@ -202,8 +298,11 @@ int run_collide(const std::vector<std::string>& args) {
     return 0;
   }
 
-  const dem::SweepResult result =
-      dem::sweep_impact_speeds(setup, sweep.min_speed * u.velocity, sweep.max_speed * u.velocity, sweep.count, tolerance);
+  const dem::SweepResult result = guarded_run(cl, [&] {
+    return dem::sweep_impact_speeds(setup, sweep.min_speed * u.velocity, sweep.max_speed * u.velocity, sweep.count,
+                                    tolerance);
+  });
+  for (const auto& p : result.points) check_contact(setup, p.result, p.speed, u);
   write_file_atomically(out_dir / "sweep.csv", [&](std::ostream& out) {
     out << "speed,outcome,restitution,contact_duration\n";
     for (const auto& p : result.points)
@@ -213,6 +312,7 @@ int run_collide(const std::vector<std::string>& args) {
   nlohmann::json points = nlohmann::json::array();
   for (const auto& p : result.points) points.push_back(result_json(p.result, p.speed / u.velocity, u));
   record["sweep"] = points;
+  record["interrupted"] = result.interrupted;
   record["critical_sticking_velocity"] =
       result.critical_sticking_velocity ? nlohmann::json(*result.critical_sticking_velocity / u.velocity) : nlohmann::json(nullptr);
   write_json_atomically(out_dir / "run.json", record);
@@ -220,6 +320,11 @@ int run_collide(const std::vector<std::string>& args) {
   for (const auto& p : result.points)
     std::cout << std::setw(12) << p.speed / u.velocity << "  " << std::setw(10) << dem::to_string(p.result.outcome) << "  "
               << std::setw(11) << p.result.restitution << "  " << p.result.contact_duration / u.time << "\n";
+  if (result.interrupted) {
+    std::cout << "agglo collide: interrupted (SIGINT/SIGTERM) after " << result.points.size() << " of " << sweep.count
+              << " speeds; run.json and sweep.csv hold those\n";
+    return 130;
+  }
   if (result.critical_sticking_velocity)
     std::cout << "critical sticking velocity " << *result.critical_sticking_velocity / u.velocity << " " << speed_unit
               << " (bisected to a relative width " << tolerance << ")\n";

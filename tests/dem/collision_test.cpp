@@ -219,3 +219,54 @@ TEST(TimeStepConvergence, RestitutionConvergesInTheCollisionStep) {
 
 }  // namespace
 }  // namespace agglo::dem
+
+namespace agglo::dem {
+namespace {
+
+// The step bound is the loop's own time limits: a collision never takes more steps than
+// collision_budget says, and a setup whose budget exceeds max_steps is refused before it runs.
+TEST(CollisionBudget, BoundsTheStepsAndRefusesSetupsBeyondTheCap) {
+  for (double speed : {0.02, 0.3, 3.0}) {
+    CollisionSetup setup = dry_adhesive();
+    setup.contact.lubrication = true;
+    setup.normal_impact_speed = speed;
+    const CollisionResult r = run_collision(setup);
+    EXPECT_LE(static_cast<double>(r.steps), collision_budget(setup).steps) << speed;
+  }
+  CollisionSetup slow = dry_adhesive();
+  slow.normal_impact_speed = 1e-9;
+  EXPECT_GT(collision_budget(slow).steps, slow.max_steps);
+  EXPECT_THROW(run_collision(slow), std::invalid_argument);
+}
+
+TEST(CollisionBudget, StopEndsTheCollisionAndTheSweep) {
+  CollisionSetup setup = dry_adhesive();
+  int polls = 0;
+  setup.stop = [&] { return ++polls > 10; };
+  const CollisionResult r = run_collision(setup);
+  EXPECT_TRUE(r.interrupted);
+  EXPECT_EQ(r.steps, 10u);
+  polls = 0;
+  setup.stop = [&] { return ++polls > 2000; };
+  const SweepResult sweep = sweep_impact_speeds(setup, 0.05, 0.5, 50);
+  EXPECT_TRUE(sweep.interrupted);
+  EXPECT_LT(sweep.points.size(), 50u);
+  for (const auto& p : sweep.points) EXPECT_FALSE(p.result.interrupted);
+}
+
+// Resolution of the contact itself: at 1000 U0 (r_p = 0.01, E = 1e6) the contact lasts a handful of
+// steps with an overlap beyond r_p; at 0.5 U0 it is resolved.
+TEST(CollisionBudget, ContactResolutionLooksAtTheContact) {
+  CollisionSetup setup;
+  setup.normal_impact_speed = 0.5;
+  EXPECT_EQ(contact_resolution(setup, run_collision(setup)), "");
+  setup.normal_impact_speed = 1000.0;
+  const CollisionResult fast = run_collision(setup);
+  EXPECT_GT(fast.max_overlap, setup.radius);
+  const std::string why = contact_resolution(setup, fast);
+  EXPECT_NE(why.find("fewer than the 50 required"), std::string::npos) << why;
+  EXPECT_NE(why.find("beyond the 0.1 r_p"), std::string::npos) << why;
+}
+
+}  // namespace
+}  // namespace agglo::dem

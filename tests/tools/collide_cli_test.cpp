@@ -10,10 +10,15 @@
 #include <string>
 #include <vector>
 
+#include <fcntl.h>
+#include <spawn.h>
 #include <sys/wait.h>
 
+#include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <thread>
 
 namespace {
 
@@ -190,6 +195,107 @@ TEST(CollideCli, EveryBadValueExitsWithStatusTwoNamingTheOption) {
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("--out"), std::string::npos) << r.output;
   std::filesystem::remove(file);
+  std::filesystem::remove_all(dir);
+}
+
+// Runs collide killed after `seconds` (status -1 then): the probes below ran for many minutes.
+ProgramResult run_collide_bounded(int seconds, std::vector<std::string> args) {
+  std::string command = "timeout -s KILL " + std::to_string(seconds) + " " + shell_quote(AGGLO_BINARY) + " collide";
+  for (const auto& a : args) command += " " + shell_quote(a);
+  command += " 2>&1";
+  ProgramResult result;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  if (pipe == nullptr) return result;
+  char buffer[4096];
+  std::size_t n = 0;
+  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) result.output.append(buffer, n);
+  const int raw = ::pclose(pipe);
+  result.status = WIFEXITED(raw) && WEXITSTATUS(raw) != 137 ? WEXITSTATUS(raw) : -1;
+  return result;
+}
+
+TEST(CollideCli, RunsThatWouldTakeTooManyStepsAreRefusedNamingTheOption) {
+  const auto dir = fresh_directory("collide_steps");
+  // The approach through the interaction range at 1e-9 U0 takes 1e11 steps; a contact time of
+  // 1e102 T0 (E = 1e-308) and a step of 1e-308 T0 are no better.
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"--speed", "1e-9"}, "--speed = 1e-09 is not allowed"},
+      {{"--sweep", "1e-9:1:3"}, "--sweep = 1e-9:1:3 is not allowed"},
+      {{"--speed", "1", "--young", "1e-308"}, "--young = 1e-308 is not allowed"},
+      {{"--speed", "1", "--dt", "1e-308"}, "--dt = 1e-308 is not allowed"},
+      {{"--speed", "1", "--young", "1e308"}, "--young = 1e+308 is not allowed"},  // was "--dt ... needs dt <= 0"
+      {{"--speed", "1e308"}, "--speed = 1e+308 is not allowed"},
+  };
+  for (auto [args, expected] : cases) {
+    args.insert(args.end(), {"--out", dir.string()});
+    const auto r = run_collide_bounded(30, args);
+    EXPECT_EQ(r.status, 2) << args[0] << " " << args[1] << ": " << r.output;
+    EXPECT_NE(r.output.find(expected), std::string::npos) << r.output;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "run.json"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CollideCli, UnresolvedContactsAreRefused) {
+  const auto dir = fresh_directory("collide_unresolved");
+  // At 1000 U0 the contact lasts 6 steps of dt_C and the overlap reaches 1.8 r_p; e came out 0.857
+  // for e0 = 0.3. The start-up estimate (Hertz, 50 steps) does not see it; the contact itself does.
+  auto r = run_collide({"--speed", "1000", "--out", dir.string()});
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("not resolved: the contact lasted 6 steps"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("the overlap reached 1.8"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "run.json"));
+  // A sweep is refused for its worst point.
+  r = run_collide({"--sweep", "0.5:20:2", "--out", dir.string()});
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("speed 20 U0 is not resolved"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "sweep.csv"));
+  // At 10 U0 the overlap is 0.21 r_p: beyond the default 0.1, within an explicit 0.3.
+  r = run_collide({"--speed", "10", "--out", dir.string()});
+  EXPECT_EQ(r.status, 2) << r.output;
+  r = run_collide({"--speed", "10", "--max-overlap", "0.3", "--out", dir.string()});
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto j = read_json(dir / "run.json");
+  EXPECT_GT(j["result"]["max_overlap"].get<double>(), 0.1 * 0.01);
+  EXPECT_LT(j["result"]["max_overlap"].get<double>(), 0.3 * 0.01);
+  EXPECT_FALSE(j["interrupted"].get<bool>());
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CollideCli, SigtermEndsASweepWithWhatIsDone) {
+  const auto dir = fresh_directory("collide_sigterm");
+  std::vector<std::string> args{AGGLO_BINARY, "collide", "--sweep", "0.05:2:100000", "--out", dir.string()};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
+  ASSERT_EQ(posix_spawn(&pid, AGGLO_BINARY, &actions, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&actions);
+  // Wait until it catches SIGTERM (bit 14 of SigCgt in /proc/PID/status), i.e. it is sweeping.
+  auto catches_sigterm = [&] {
+    std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+    std::string line;
+    while (std::getline(status, line))
+      if (line.rfind("SigCgt:", 0) == 0) return (std::stoull(line.substr(7), nullptr, 16) >> (SIGTERM - 1)) & 1ULL;
+    return 0ULL;
+  };
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (!catches_sigterm() && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  ASSERT_EQ(::kill(pid, SIGTERM), 0);
+  int raw = 0;
+  ASSERT_EQ(::waitpid(pid, &raw, 0), pid);
+  ASSERT_TRUE(WIFEXITED(raw)) << "killed by the signal instead of stopping";
+  EXPECT_EQ(WEXITSTATUS(raw), 130);
+  const auto j = read_json(dir / "run.json");
+  EXPECT_TRUE(j["interrupted"].get<bool>());
+  EXPECT_LT(j["sweep"].size(), 100000u);
+  EXPECT_TRUE(j["critical_sticking_velocity"].is_null());
   std::filesystem::remove_all(dir);
 }
 
