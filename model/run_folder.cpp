@@ -399,6 +399,10 @@ RunFolder read_run_folder(const std::string& path, const RunFolderReadOptions& o
     return file(name);
   };
   run.info = read_run_json(required("run.json"));
+  if (options.require_all_files)
+    for (const char* name : {"counts.csv", "pdf_collision.csv", "pdf_breakage.csv", "events.csv", "breakages.csv",
+                             "agglomerates.csv", "breakage_by_size.csv", "flow_stats.csv"})
+      required(name);
   run.counts = read_counts_csv(required("counts.csv"));
   run.collision_pdf = read_velocity_pdf_csv(required("pdf_collision.csv"));
   run.breakage_pdf = read_velocity_pdf_csv(required("pdf_breakage.csv"));

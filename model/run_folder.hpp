@@ -115,6 +115,9 @@ struct RunFolder {
 
 struct RunFolderReadOptions {
   bool events = true;  // events.csv can be large; calibrate reads it for v_n statistics
+  // Every file `agglo dnsdem` writes must be present (agglo calibrate): a missing one throws naming
+  // the folder and the file instead of leaving its part of the fit out.
+  bool require_all_files = false;
 };
 
 // Throws std::invalid_argument naming the folder or the file, line and problem.

@@ -1,9 +1,12 @@
 // `agglo calibrate RUN_DIR... --out calibration.json`: fits the reduced-order model's constants to
 // DNS-DEM run folders (model/fitting_calibration.hpp) and writes the calibration.json that
 // `agglo predict --calibration` reads (model/calibration.hpp).
+#include <cmath>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <map>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -21,6 +24,34 @@ namespace {
 void print_estimate(std::ostream& out, const char* name, const model::Estimate& e, const char* paper) {
   out << "  " << std::left << std::setw(34) << name << std::right << std::setw(12) << std::setprecision(4) << e.value
       << " +- " << std::setw(10) << e.sigma << "   (paper " << paper << ")\n";
+}
+
+// The run folders, each given once (compared as canonical paths, so that one run is never pooled
+// with itself as a replica), each holding every file of an `agglo dnsdem` run, each completed unless
+// allow_incomplete (then with a warning).
+std::vector<model::RunFolder> read_run_folders(const std::vector<std::string>& paths, bool allow_incomplete) {
+  std::vector<model::RunFolder> runs;
+  std::map<std::filesystem::path, std::string> given;
+  model::RunFolderReadOptions options;
+  options.require_all_files = true;
+  for (const auto& p : paths) {
+    if (!std::filesystem::is_directory(p)) throw UsageError("run folder '" + p + "' does not exist or is not a folder");
+    const auto canonical = std::filesystem::canonical(p);
+    if (const auto [first, fresh] = given.emplace(canonical, p); !fresh)
+      throw UsageError("run folder '" + p + "' is given twice (also as '" + first->second + "', both " +
+                       canonical.string() + "): give each run once");
+    runs.push_back(model::read_run_folder(p, options));
+    if (runs.back().info.completed) continue;
+    const std::string what = "run folder '" + p + "' holds an unfinished run (run.json: \"completed\": false";
+    std::ostringstream until;
+    if (!runs.back().counts.empty()) until << "; counts.csv reaches t = " << runs.back().counts.back().t;
+    if (std::isfinite(runs.back().info.t_end)) until << " of t_end = " << runs.back().info.t_end;
+    if (!allow_incomplete)
+      throw UsageError(what + until.str() + "): continue it with `agglo dnsdem --restart " + p +
+                       "`, or give --allow-incomplete to calibrate with what it holds");
+    std::cerr << "agglo calibrate: warning: " << what << until.str() << "); using what it holds (--allow-incomplete)\n";
+  }
+  return runs;
 }
 
 int run_calibrate(const std::vector<std::string>& args) {
@@ -41,6 +72,9 @@ int run_calibrate(const std::vector<std::string>& args) {
        "leave runs with too few events out of the affected fit (and say so) instead of failing")
       ("no-pooling", po::bool_switch()->default_value(false),
        "do not pool replicas (same St, Ad, r_p and bins) into one psi(v_n) measurement")
+      ("allow-incomplete", po::bool_switch()->default_value(false),
+       "accept run folders whose run.json says \"completed\": false (an interrupted or failed run), with a warning; "
+       "without it they are refused")
       ("quiet", po::bool_switch()->default_value(false), "print only the list of fitted and defaulted blocks");
   po::positional_options_description positional;
   positional.add("runs", -1);
@@ -61,11 +95,7 @@ int run_calibrate(const std::vector<std::string>& args) {
   if (out_path.has_parent_path() && !std::filesystem::is_directory(out_path.parent_path()))
     reject("out", out_path.string(), "its folder does not exist");
 
-  std::vector<model::RunFolder> runs;
-  for (const auto& p : paths) {
-    if (!std::filesystem::is_directory(p)) throw UsageError("run folder '" + p + "' does not exist or is not a folder");
-    runs.push_back(model::read_run_folder(p));
-  }
+  const std::vector<model::RunFolder> runs = read_run_folders(paths, get<bool>(*cl, "allow-incomplete"));
   const auto report = model::calibrate_runs(runs, o, kVersion);
 
   auto& out = std::cout;

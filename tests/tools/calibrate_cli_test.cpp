@@ -197,3 +197,39 @@ TEST(CalibrateCli, BadInputExitsTwoNamingIt) {
     EXPECT_NE(r.output.find("has no run.json"), std::string::npos) << r.output;
   }
 }
+
+// A folder missing a file of the run-folder format, one folder given twice (which would be pooled as
+// two replicas), and an unfinished run were all calibrated without a word.
+TEST(CalibrateCli, IncompleteRepeatedAndUnfinishedFoldersAreRefused) {
+  const auto& c = campaign();
+  const auto dir = c.root / "folders";
+  std::filesystem::create_directories(dir);
+  const auto out = (dir / "x.json").string();
+  for (const char* file : {"events.csv", "breakages.csv", "agglomerates.csv", "breakage_by_size.csv", "flow_stats.csv"}) {
+    const auto run = dir / (std::string("without_") + file);
+    std::filesystem::copy(c.runs[0], run, std::filesystem::copy_options::recursive);
+    std::filesystem::remove(run / file);
+    const auto r = run_agglo("calibrate", run.string(), "--out", out);
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_NE(r.output.find("run folder '" + run.string() + "' has no " + file), std::string::npos) << r.output;
+  }
+  const auto twice = run_agglo("calibrate", c.runs[0], c.runs[1], c.runs[0] + "/.", "--out", out);
+  EXPECT_EQ(twice.status, 2) << twice.output;
+  EXPECT_NE(twice.output.find("is given twice"), std::string::npos) << twice.output;
+  const auto unfinished = dir / "unfinished";
+  std::filesystem::copy(c.runs[1], unfinished, std::filesystem::copy_options::recursive);
+  auto record = read_json(unfinished / "run.json");
+  record["completed"] = false;
+  std::ofstream(unfinished / "run.json") << record.dump(2);
+  const auto refused = run_agglo("calibrate", c.runs[0], unfinished.string(), "--out", out);
+  EXPECT_EQ(refused.status, 2) << refused.output;
+  EXPECT_NE(refused.output.find("'" + unfinished.string() + "' holds an unfinished run"), std::string::npos)
+      << refused.output;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  const auto allowed = run_agglo("calibrate", c.runs[0], unfinished.string(), "--allow-incomplete", "--out", out);
+  EXPECT_EQ(allowed.status, 0) << allowed.output;
+  EXPECT_NE(allowed.output.find("warning: run folder '" + unfinished.string() + "' holds an unfinished run"),
+            std::string::npos)
+      << allowed.output;
+  EXPECT_TRUE(std::filesystem::exists(out));
+}
