@@ -11,3 +11,15 @@ add_executable(agglo main.cpp)
 # Commands register themselves from static objects: link the whole archive so none is dropped.
 target_link_libraries(agglo PRIVATE "$<LINK_LIBRARY:WHOLE_ARCHIVE,agglo_cli>" agglo_warnings)
 set_target_properties(agglo PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+# `agglo validate` finds its data (validation/cases, validation/reference, validation/report) by what
+# it holds: in the source folder of a build, or in <prefix>/share/agglo of an installed copy. The two
+# folders known at configure time are fall-backs of that search (tools/cmd_validate.cpp).
+include(GNUInstallDirs)
+set_property(SOURCE cmd_validate.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+             AGGLO_BUILD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+             AGGLO_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/agglo")
+install(TARGETS agglo RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/validation/cases ${PROJECT_SOURCE_DIR}/validation/reference
+                  ${PROJECT_SOURCE_DIR}/validation/report
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/agglo/validation)

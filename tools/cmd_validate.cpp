@@ -46,21 +46,54 @@ fs::path this_program() {
   return ec ? fs::path("agglo") : p;
 }
 
-// The project folder holding validation/: --source-dir, $AGGLO_SOURCE_DIR, the program's parent
-// folders, or the current folder.
+// The validation data `agglo validate` needs, below a data folder: the source folder of a build or
+// <prefix>/share/agglo of an installed copy (tools/CMakeLists.txt installs it there).
+const char* const kQuickCase = "validation/cases/dnsdem-small.ini";
+const char* const kTaylorGreenReference = "validation/reference/tgv_re1600_spectral_512.gdiag";
+
+bool holds_validation_data(const fs::path& root) {
+  std::error_code ec;
+  return fs::is_regular_file(root / kQuickCase, ec) && fs::is_regular_file(root / kTaylorGreenReference, ec);
+}
+
+// The data folder, found by what it holds (never by the name of a folder, such as the validation/
+// that CMake makes in a build folder): --source-dir or $AGGLO_SOURCE_DIR if given (they must hold the
+// data), else the first that holds it of: the installed data beside the program (../share/agglo), the
+// program's parent folders (a build folder inside the source), the source folder this program was
+// built from, the data folder it was configured to be installed into, the current folder. Throws
+// UsageError naming every place it looked if none does.
 fs::path find_source_dir(const std::string& given) {
-  auto ok = [](const fs::path& p) { return fs::is_directory(p / "validation"); };
+  const std::string needs = std::string(kQuickCase) + " and " + kTaylorGreenReference;
   if (!given.empty()) {
-    if (!ok(given)) reject("source-dir", given, "must be the agglo source folder (it holds validation/)");
+    if (!holds_validation_data(given))
+      reject("source-dir", given, "must be the agglo source folder (or an installed share/agglo) holding " + needs);
     return given;
   }
-  if (const char* env = std::getenv("AGGLO_SOURCE_DIR"); env && ok(env)) return env;
-  for (fs::path p = this_program().parent_path(); !p.empty() && p != p.parent_path(); p = p.parent_path()) {
-    if (ok(p)) return p;
-    if (ok(p / "main")) return p / "main";
+  if (const char* env = std::getenv("AGGLO_SOURCE_DIR"); env && *env) {
+    if (!holds_validation_data(env))
+      throw UsageError(std::string("AGGLO_SOURCE_DIR = ") + env + " does not hold " + needs +
+                       " (unset it, or give --source-dir)");
+    return env;
   }
-  if (ok(fs::current_path())) return fs::current_path();
-  return {};
+  std::vector<fs::path> candidates;
+  const fs::path program_dir = this_program().parent_path();
+  if (!program_dir.empty()) candidates.push_back(program_dir.parent_path() / "share" / "agglo");
+  for (fs::path p = program_dir; !p.empty() && p != p.parent_path(); p = p.parent_path()) candidates.push_back(p);
+#ifdef AGGLO_BUILD_SOURCE_DIR
+  candidates.emplace_back(AGGLO_BUILD_SOURCE_DIR);
+#endif
+#ifdef AGGLO_INSTALL_DATA_DIR
+  candidates.emplace_back(AGGLO_INSTALL_DATA_DIR);
+#endif
+  std::error_code ec;
+  candidates.push_back(fs::current_path(ec));
+  std::string tried;
+  for (const auto& c : candidates) {
+    if (holds_validation_data(c)) return c;
+    tried += (tried.empty() ? "" : ", ") + c.string();
+  }
+  throw UsageError("cannot find the validation data (" + needs + ") in any of: " + tried +
+                   "; give --source-dir DIR (the agglo source folder, or the share/agglo folder of an installed copy)");
 }
 
 bool completed_run(const fs::path& dir) {
@@ -123,7 +156,9 @@ int run_validate(const std::vector<std::string>& args) {
       ("no-dnsdem", po::bool_switch()->default_value(false), "run no DNS-DEM case (model-vs-DNS-DEM checks need --runs then)")
       ("no-figures", po::bool_switch()->default_value(false), "do not make the matplotlib figures")
       ("python", po::value<std::string>()->default_value("/usr/bin/python3"), "Python with matplotlib for the figures")
-      ("source-dir", po::value<std::string>()->default_value(""), "agglo source folder holding validation/ (default: found)")
+      ("source-dir", po::value<std::string>()->default_value(""),
+       "folder holding validation/cases and validation/reference: the agglo source folder or the share/agglo folder "
+       "of an installed copy (default: found from the program's location)")
       ("min-breakages", po::value<double>()->default_value(20.0), "as agglo calibrate --min-breakages")
       ("min-size-breakages", po::value<double>()->default_value(20.0), "as agglo calibrate --min-size-breakages")
       ("threads", po::value<int>()->default_value(2), "threads of the DNS-DEM runs");
@@ -133,8 +168,9 @@ int run_validate(const std::vector<std::string>& args) {
   const bool quick_flag = get<bool>(*cl, "quick"), full = get<bool>(*cl, "full");
   if (quick_flag && full) throw UsageError("--quick and --full both given: choose one");
   const int threads = static_cast<int>(require_positive(*cl, "threads"));
-  const auto out = prepare_output_folder(get<std::string>(*cl, "out"));
   const auto source = find_source_dir(get<std::string>(*cl, "source-dir"));
+  const auto out = prepare_output_folder(get<std::string>(*cl, "out"));
+  std::cout << "[validate] validation data: " << source.string() << "\n";
   std::vector<std::string> given_runs;
   if (has(*cl, "runs")) given_runs = get<std::vector<std::string>>(*cl, "runs");
   for (const auto& r : given_runs)
@@ -151,7 +187,7 @@ int run_validate(const std::vector<std::string>& args) {
     fs::create_directories(dir);
     check_calibration_pipeline(table, dir, full);
   });
-  const auto tgv = source.empty() ? fs::path() : source / "validation" / "reference" / "tgv_re1600_spectral_512.gdiag";
+  const auto tgv = source / kTaylorGreenReference;
   guarded(table, "dns", "Taylor-Green", [&] { check_taylor_green(table, tgv, full); });
   guarded(table, "contact", "contact model", [&] { check_contact_model(table, full); });
 
@@ -184,6 +220,7 @@ int run_validate(const std::vector<std::string>& args) {
       for (const auto& c : cases) {
         const auto dir = run_case(c, runs_dir, threads, why);
         if (dir.empty()) {
+          std::cout << "[validate] ERROR: " << why << "\n";
           table.add("model vs DNS-DEM", "DNS-DEM case " + c.stem().string() + " completes", NAN, 0.0, 0.0, why);
         } else {
           run_paths.push_back(dir.string());

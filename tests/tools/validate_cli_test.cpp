@@ -3,6 +3,12 @@
 // --runs on run folders validates them (and a failing check gives a non-zero exit status); bad
 // options exit 2.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -38,10 +44,15 @@ void expect_exact_schema(const nlohmann::json& s) {
 }
 }  // namespace
 
+// Run as the README says, without --source-dir: the data is found from the program's location (the
+// build folder holds a validation/ folder of CMake's, without the data, which must not be taken).
 TEST(ValidateCli, QuickSolverChecksWriteSummaryAndReport) {
   const auto dir = fresh_directory("validate_quick");
-  const auto r = run_agglo("validate", "--quick", "--no-dnsdem", "--out", dir.string(), "--source-dir", AGGLO_SOURCE_DIR);
+  ::unsetenv("AGGLO_SOURCE_DIR");
+  const auto r = run_agglo("validate", "--quick", "--no-dnsdem", "--out", dir.string());
   ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("[validate] validation data: " + std::string(AGGLO_SOURCE_DIR) + "\n"), std::string::npos)
+      << r.output;
   const auto s = read_json(dir / "summary.json");
   expect_exact_schema(s);
   EXPECT_EQ(s["failed"].get<int>(), 0);
@@ -54,8 +65,9 @@ TEST(ValidateCli, QuickSolverChecksWriteSummaryAndReport) {
                         "FFT vs direct", "calibration recovers slope coefficient", "Taylor-Green", "restitution",
                         "critical sticking velocity"})
     EXPECT_TRUE(has_prefix(p)) << p;
-  // the model-vs-DNS-DEM checks are listed as not run, never as passed
+  // the model-vs-DNS-DEM checks are listed as not run, never as passed; the Taylor-Green check ran
   ASSERT_FALSE(s["not_run"].empty());
+  for (const auto& n : s["not_run"]) EXPECT_EQ(n["name"].get<std::string>().find("Taylor-Green"), std::string::npos) << n.dump();
   for (const auto& n : s["not_run"]) EXPECT_EQ(n["reason"].get<std::string>().rfind("not run: ", 0), 0u) << n.dump();
   const auto html = read_text(dir / "report.html");
   EXPECT_NE(html.find("<table>"), std::string::npos);
@@ -127,4 +139,61 @@ TEST(ValidateCli, BadOptionsExitTwo) {
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.output.find("--source-dir"), std::string::npos) << r.output;
   std::filesystem::remove_all(dir);
+}
+
+// A folder that does not hold the data is refused whoever names it; an installed copy
+// (<prefix>/bin/agglo with <prefix>/share/agglo/validation) uses its own data; a DNS-DEM case that
+// cannot run is a failed check and a non-zero exit, not a skipped one.
+TEST(ValidateCli, DataIsFoundByWhatItHolds) {
+  namespace fs = std::filesystem;
+  const auto dir = fresh_directory("validate_data");
+  const fs::path build_dir = fs::path(AGGLO_BINARY).parent_path();  // holds CMake's validation/ folder
+  auto r = run_agglo("validate", "--quick", "--no-dnsdem", "--source-dir", build_dir.string(), "--out", dir.string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("--source-dir = " + build_dir.string() + " is not allowed"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "summary.json"));
+  fs::create_directories(dir / "empty");
+  ::setenv("AGGLO_SOURCE_DIR", (dir / "empty").c_str(), 1);
+  r = run_agglo("validate", "--quick", "--no-dnsdem", "--out", dir.string());
+  ::unsetenv("AGGLO_SOURCE_DIR");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("AGGLO_SOURCE_DIR = " + (dir / "empty").string() + " does not hold"), std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(dir / "summary.json"));
+
+  // An installed copy in an executable folder (the temporary folder may be mounted noexec), its
+  // quick DNS-DEM case made unrunnable (an odd grid).
+  const fs::path prefix = fs::current_path() / ("installed_" + std::to_string(::getpid()));
+  fs::remove_all(prefix);
+  const fs::path data = prefix / "share" / "agglo" / "validation";
+  fs::create_directories(prefix / "bin");
+  fs::create_directories(data / "cases");
+  fs::create_directories(data / "reference");
+  fs::copy_file(AGGLO_BINARY, prefix / "bin" / "agglo");
+  fs::copy_file(fs::path(AGGLO_SOURCE_DIR) / "validation/reference/tgv_re1600_spectral_512.gdiag",
+                data / "reference" / "tgv_re1600_spectral_512.gdiag");
+  std::ofstream(data / "cases" / "dnsdem-small.ini") << "grid = 7\n";
+  const auto out = dir / "installed";
+  const std::string command = agglo::test::shell_quote((prefix / "bin" / "agglo").string()) +
+                              " validate --quick --no-figures --out " + agglo::test::shell_quote(out.string()) + " 2>&1";
+  std::string output;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  char buffer[4096];
+  for (std::size_t n = 0; (n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0;) output.append(buffer, n);
+  const int raw = ::pclose(pipe);
+  EXPECT_TRUE(WIFEXITED(raw) && WEXITSTATUS(raw) == 1) << output;
+  EXPECT_NE(output.find("[validate] validation data: " + (prefix / "share" / "agglo").string() + "\n"), std::string::npos)
+      << output;
+  EXPECT_NE(output.find("ERROR: agglo dnsdem --config " + (data / "cases" / "dnsdem-small.ini").string() +
+                        " did not complete"),
+            std::string::npos)
+      << output;
+  const auto s = read_json(out / "summary.json");
+  bool taylor_green = false;
+  for (const auto& c : s["checks"])
+    if (c["name"].get<std::string>().rfind("Taylor-Green", 0) == 0) taylor_green = c["pass"].get<bool>();
+  EXPECT_TRUE(taylor_green) << s.dump();
+  fs::remove_all(prefix);
+  fs::remove_all(dir);
 }
