@@ -88,7 +88,7 @@ int main(int argc, char** argv) {
                                                          ? checkpoint / "checkpoint"
                                                          : checkpoint);
     }
-    run = dem::DnsDemRun::restore(checkpoint, dem::DnsDemRun::RestartChanges{std::nullopt, c.threads, dt_bonded, std::nullopt, rigid_load_fraction},
+    run = dem::DnsDemRun::restore(checkpoint, dem::DnsDemRun::RestartChanges{std::nullopt, c.threads, dt_bonded, std::nullopt, rigid_load_fraction, std::nullopt},
                                   [](const std::string& s) { std::cerr << s << "\n"; });
     run->mutable_config().t_end = run->time() + steps * run->config().dt_fluid;
     c = run->config();
