@@ -399,9 +399,10 @@ RunFolder read_run_folder(const std::string& path, const RunFolderReadOptions& o
   run.path = path;
   auto file = [&](const char* name) { return (dir / name).string(); };
   auto required = [&](const char* name) {
-    if (!fs::is_regular_file(dir / name))
+    const std::string found = plain_or_gzip(file(name));  // kept validation data: NAME.gz
+    if (found.empty())
       throw std::invalid_argument("run folder '" + path + "' has no " + name + " (is it a complete `agglo dnsdem` run?)");
-    return file(name);
+    return found;
   };
   run.info = read_run_json(required("run.json"));
   if (options.require_all_files)

@@ -129,7 +129,9 @@ TEST(CampaignCli, InterruptedCampaignResumesAndCollectsExactly) {
   EXPECT_FALSE(fs::exists(dir / "kept" / "A" / "checkpoint"));
   EXPECT_FALSE(fs::exists(dir / "kept" / "A" / "events.csv"));
   EXPECT_EQ(agglo::model::read_text_file((dir / "kept" / "A" / "events.csv.gz").string()), events_a);
-  const auto kept = agglo::model::read_run_folder((dir / "kept" / "A").string());
+  agglo::model::RunFolderReadOptions every_file;
+  every_file.require_all_files = true;  // as agglo calibrate reads: the .gz logs count as present
+  const auto kept = agglo::model::read_run_folder((dir / "kept" / "A").string(), every_file);
   const auto original = agglo::model::read_run_folder((dir / "runs" / "A").string());
   ASSERT_TRUE(kept.events && original.events && kept.breakages && original.breakages);
   EXPECT_EQ(kept.events->size(), original.events->size());
