@@ -1,15 +1,15 @@
 #include "model/population_balance.hpp"
 
-#include <fftw3.h>
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_odeiv2.h>
 
 #include <algorithm>
 #include <cmath>
-#include <mutex>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
+
+#include "model/zeroed_buffer.hpp"
 
 namespace agglo::model {
 namespace {
@@ -19,35 +19,6 @@ namespace {
   message << parameter << " = " << value << " is not allowed: " << allowed;
   throw std::invalid_argument(message.str());
 }
-
-// FFTW's planner is not thread-safe; plan creation and destruction go through this lock.
-std::mutex& fftw_planner_mutex() {
-  static std::mutex m;
-  return m;
-}
-
-// Smallest even L >= minimum whose only prime factors are 2, 3, 5, 7 (FFTW's fast sizes).
-std::size_t fast_fft_size(std::size_t minimum) {
-  std::size_t best = 2;
-  while (best < minimum) best *= 2;
-  for (std::size_t p7 = 1; p7 <= best; p7 *= 7) {
-    for (std::size_t p5 = p7; p5 <= best; p5 *= 5) {
-      for (std::size_t p3 = p5; p3 <= best; p3 *= 3) {
-        std::size_t l = p3;
-        while (l < minimum) l *= 2;
-        if (l % 2 == 0 && l < best) best = l;
-      }
-    }
-  }
-  return best;
-}
-
-template <class T>
-struct FftwFree {
-  void operator()(T* p) const { fftw_free(p); }
-};
-using RealBuffer = std::unique_ptr<double, FftwFree<double>>;
-using ComplexBuffer = std::unique_ptr<fftw_complex, FftwFree<fftw_complex>>;
 
 }  // namespace
 
@@ -105,6 +76,12 @@ Moments compute_moments(std::span<const double> n) {
   return m;
 }
 
+std::size_t occupied_size(std::span<const double> n) {
+  std::size_t k = n.empty() ? 0 : n.size() - 1;
+  while (k >= 1 && n[k] == 0.0) --k;
+  return k;
+}
+
 std::vector<double> monodisperse_distribution(std::size_t max_size, double n0) {
   if (max_size < 1) reject("max_size", 0.0, "need at least one size class");
   if (!(n0 >= 0.0) || !std::isfinite(n0)) reject("n0", n0, "must be non-negative and finite");
@@ -116,52 +93,40 @@ std::vector<double> monodisperse_distribution(std::size_t max_size, double n0) {
 struct PopulationBalanceSolver::Impl {
   PopulationBalanceProblem problem;
   std::size_t max_size = 0;
-  std::vector<double> fixed_rate;  // N+1, zeros if none
+  ZeroedBuffer fixed_rate;  // N+1, zeros if none
+  double psi = 0.0;         // scalar Psi, or...
+  bool psi_per_size = false;  // ...per-size Psi(k) from problem.collision_breakage_fraction_by_size
   bool has_breakage = false;
+  std::unique_ptr<AggregationGain> aggregator;
 
-  // Pairs (a <= b) of basis vectors with weight w: gain = 1/2 sum w conv(phi_a n, phi_b n).
-  struct Pair {
-    std::size_t a, b;
-    double weight;
-  };
-  std::vector<Pair> pairs;
-  std::vector<bool> basis_used;
+  // Work vectors (N+1 entries each, touched only over the sizes in use).
+  ZeroedBuffer gain, lambda, rate, breakage_flux, fragment_gain, rates_dndt;
+  std::vector<double> tail;  // lambda_k = sum_m tail_m phi_m(k) above the last evaluation's support
+  std::size_t bound = 0;     // occupied_bound()
 
-  // FFT machinery (made on first use).
-  FftPlanning planning;
-  std::size_t fft_size = 0;
-  RealBuffer fft_real;
-  std::vector<ComplexBuffer> fft_spectra;
-  ComplexBuffer fft_sum;
-  fftw_plan forward = nullptr, backward = nullptr;
-
-  // Work vectors.
-  std::vector<std::vector<double>> weighted;  // phi_a n
-  std::vector<double> gain, lambda, rate, breakage_flux, fragment_gain;
-  std::vector<double> norms;  // |phi_a n|_2 of the last FFT evaluation
-  std::vector<double> psi_by_size;  // Psi(k), from the scalar or the per-size vector
-
-  Impl(PopulationBalanceProblem p, FftPlanning plan) : problem(std::move(p)), planning(plan) {
+  Impl(PopulationBalanceProblem p, FftPlanning planning) : problem(std::move(p)) {
     const SeparableKernel& kernel = problem.kernel;
     max_size = kernel.max_size();
     if (max_size < 1) throw std::invalid_argument("PopulationBalanceProblem.kernel is empty: give a kernel with max_size >= 1");
     const double ps = problem.sticking_probability;
     if (!(ps >= 0.0 && ps <= 1.0)) reject("sticking_probability p_S", ps, "must lie in [0, 1]");
-    const double psi = problem.collision_breakage_fraction;
+    psi = problem.collision_breakage_fraction;
     if (!(psi >= 0.0 && psi <= 1.0)) reject("collision_breakage_fraction Psi", psi, "must lie in [0, 1]");
-    psi_by_size.assign(max_size + 1, psi);
+    has_breakage = psi > 0.0 && max_size >= 2;
     if (!problem.collision_breakage_fraction_by_size.empty()) {
-      if (problem.collision_breakage_fraction_by_size.size() != max_size + 1)
-        reject("collision_breakage_fraction_by_size size", static_cast<double>(problem.collision_breakage_fraction_by_size.size()),
+      auto& by_size = problem.collision_breakage_fraction_by_size;
+      if (by_size.size() != max_size + 1)
+        reject("collision_breakage_fraction_by_size size", static_cast<double>(by_size.size()),
                "must be max_size+1 = " + std::to_string(max_size + 1) + " (index = size) or empty");
-      psi_by_size = problem.collision_breakage_fraction_by_size;
       for (std::size_t k = 2; k <= max_size; ++k)
-        if (!(psi_by_size[k] >= 0.0 && psi_by_size[k] <= 1.0))
-          reject("collision_breakage_fraction_by_size[" + std::to_string(k) + "]", psi_by_size[k], "must lie in [0, 1]");
+        if (!(by_size[k] >= 0.0 && by_size[k] <= 1.0))
+          reject("collision_breakage_fraction_by_size[" + std::to_string(k) + "]", by_size[k], "must lie in [0, 1]");
+      by_size[0] = 0.0;
+      by_size[1] = 0.0;
+      psi_per_size = true;
+      has_breakage = std::any_of(by_size.begin(), by_size.end(), [](double x) { return x > 0.0; });
     }
-    psi_by_size[0] = 0.0;
-    if (max_size >= 1) psi_by_size[1] = 0.0;
-    fixed_rate.assign(max_size + 1, 0.0);
+    fixed_rate = ZeroedBuffer(max_size + 1);
     if (!problem.fixed_breakage_rate.empty()) {
       if (problem.fixed_breakage_rate.size() != max_size + 1) {
         reject("fixed_breakage_rate size", static_cast<double>(problem.fixed_breakage_rate.size()),
@@ -176,193 +141,89 @@ struct PopulationBalanceSolver::Impl {
           reject("fixed_breakage_rate[" + std::to_string(k) + "]", f, "sizes 0 and 1 cannot break; must be 0");
         }
         fixed_rate[k] = f;
+        if (f > 0.0) has_breakage = true;
       }
     }
-    has_breakage = std::any_of(psi_by_size.begin(), psi_by_size.end(), [](double x) { return x > 0.0; }) ||
-                   std::any_of(fixed_rate.begin(), fixed_rate.end(), [](double f) { return f > 0.0; });
     if (has_breakage && !problem.fragments) {
       throw std::invalid_argument("PopulationBalanceProblem.fragments is null but breakage is on: give a fragment distribution");
     }
-
-    const std::size_t m = kernel.basis_count();
-    basis_used.assign(m, false);
-    for (std::size_t a = 0; a < m; ++a) {
-      for (std::size_t b = a; b < m; ++b) {
-        const double c = kernel.coefficient(a, b);
-        if (c == 0.0) continue;
-        pairs.push_back({a, b, (a == b ? 1.0 : 2.0) * c * ps});
-        basis_used[a] = basis_used[b] = true;
-      }
-    }
-    weighted.assign(m, std::vector<double>(max_size + 1, 0.0));
-    gain.assign(max_size + 1, 0.0);
-    lambda.assign(max_size + 1, 0.0);
-    rate.assign(max_size + 1, 0.0);
-    breakage_flux.assign(max_size + 1, 0.0);
-    fragment_gain.assign(max_size + 1, 0.0);
+    aggregator = std::make_unique<AggregationGain>(problem.kernel, ps, planning);
+    bound = max_size;
+    gain = ZeroedBuffer(max_size + 1);
+    lambda = ZeroedBuffer(max_size + 1);
+    rate = ZeroedBuffer(max_size + 1);
+    breakage_flux = ZeroedBuffer(max_size + 1);
+    fragment_gain = ZeroedBuffer(max_size + 1);
+    rates_dndt = ZeroedBuffer(max_size + 1);
   }
 
-  ~Impl() {
-    std::lock_guard<std::mutex> lock(fftw_planner_mutex());
-    if (forward) fftw_destroy_plan(forward);
-    if (backward) fftw_destroy_plan(backward);
+  double psi_at(std::size_t k) const {
+    if (k < 2) return 0.0;
+    return psi_per_size ? problem.collision_breakage_fraction_by_size[k] : psi;
   }
 
-  void make_fft_plans() {
-    if (forward) return;
-    fft_size = fast_fft_size(2 * max_size + 1);
-    const std::size_t spectrum = fft_size / 2 + 1;
-    fft_real.reset(fftw_alloc_real(fft_size));
-    fft_sum.reset(fftw_alloc_complex(spectrum));
-    fft_spectra.clear();
-    for (std::size_t a = 0; a < basis_used.size(); ++a) {
-      fft_spectra.emplace_back(basis_used[a] ? fftw_alloc_complex(spectrum) : nullptr);
-    }
-    if (!fft_real || !fft_sum) throw std::bad_alloc();
-    const unsigned flags = (planning == FftPlanning::measure ? FFTW_MEASURE : FFTW_ESTIMATE) | FFTW_DESTROY_INPUT;
-    std::lock_guard<std::mutex> lock(fftw_planner_mutex());
-    const int size = static_cast<int>(fft_size);
-    forward = fftw_plan_dft_r2c_1d(size, fft_real.get(), fft_sum.get(), flags);
-    backward = fftw_plan_dft_c2r_1d(size, fft_sum.get(), fft_real.get(), flags);
-    if (!forward || !backward) throw std::runtime_error("FFTW could not plan transforms of size " + std::to_string(fft_size));
+  // Largest k <= bound with n_k != 0 (0 if none).
+  static std::size_t occupied(std::span<const double> n, std::size_t bound) {
+    std::size_t k = bound;
+    while (k >= 1 && n[k] == 0.0) --k;
+    return k;
   }
 
-  void fill_weighted(std::span<const double> n) {
-    for (std::size_t a = 0; a < weighted.size(); ++a) {
-      if (!basis_used[a]) continue;
-      const auto& phi = problem.kernel.basis(a);
-      auto& u = weighted[a];
-      u[0] = 0.0;
-      for (std::size_t k = 1; k <= max_size; ++k) u[k] = phi[k] * n[k];
-    }
-  }
-
-  void gain_fft(std::span<double> out) {
-    make_fft_plans();
-    const std::size_t spectrum = fft_size / 2 + 1;
-    double* real = fft_real.get();
-    norms.assign(weighted.size(), 0.0);
-    for (std::size_t a = 0; a < weighted.size(); ++a) {
-      if (!basis_used[a]) continue;
-      double sq = 0.0;
-      for (double v : weighted[a]) sq += v * v;
-      norms[a] = std::sqrt(sq);
-      std::copy(weighted[a].begin(), weighted[a].end(), real);
-      std::fill(real + max_size + 1, real + fft_size, 0.0);
-      fftw_execute_dft_r2c(forward, real, fft_spectra[a].get());
-    }
-    fftw_complex* sum = fft_sum.get();
-    std::fill(&sum[0][0], &sum[0][0] + 2 * spectrum, 0.0);
-    // 1/2 from the gain, 1/L from FFTW's unnormalised inverse.
-    const double norm = 0.5 / static_cast<double>(fft_size);
-    for (const Pair& pair : pairs) {
-      const fftw_complex* ua = fft_spectra[pair.a].get();
-      const fftw_complex* ub = fft_spectra[pair.b].get();
-      const double w = pair.weight * norm;
-      for (std::size_t q = 0; q < spectrum; ++q) {
-        sum[q][0] += w * (ua[q][0] * ub[q][0] - ua[q][1] * ub[q][1]);
-        sum[q][1] += w * (ua[q][0] * ub[q][1] + ua[q][1] * ub[q][0]);
-      }
-    }
-    fftw_execute_dft_c2r(backward, sum, real);
-    // Round-off floor of the FFT convolution: |error_k| <~ eps sum |w/2| |u_a|_2 |u_b|_2 (measured
-    // ~3e-16 of that bound for N = 2^12..2^15). Values below 16x the floor are noise, not gain:
-    // they are set to zero so that empty size classes stay exactly empty. Left in, the noise is
-    // amplified along the size axis by the explicit upward transfer at stiff sizes, and at large N
-    // it pins the time step to the loss rate of the largest (empty) sizes.
-    double floor = 0.0;
-    for (const Pair& pair : pairs) floor += 0.5 * std::abs(pair.weight) * norms[pair.a] * norms[pair.b];
-    floor *= 16.0 * std::numeric_limits<double>::epsilon();
-    out[0] = 0.0;
-    if (max_size >= 1) out[1] = 0.0;  // no pair sums to 1: exact zero instead of round-off
-    for (std::size_t k = 2; k <= max_size; ++k) out[k] = std::abs(real[k]) < floor ? 0.0 : real[k];
-  }
-
-  // Direct O(N^2) convolution; symmetric pairs use the half sum.
-  void gain_direct(std::span<double> out) {
-    std::fill(out.begin(), out.end(), 0.0);
-    for (const Pair& pair : pairs) {
-      const double* ua = weighted[pair.a].data();
-      const double* ub = weighted[pair.b].data();
-      const double w = 0.5 * pair.weight;
-      for (std::size_t k = 2; k <= max_size; ++k) {
-        double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-        if (pair.a == pair.b) {
-          // sum_{i=1}^{k-1} u_i u_{k-i} = 2 sum_{i < k/2} u_i u_{k-i} + [k even] u_{k/2}^2
-          const std::size_t half = (k - 1) / 2;
-          std::size_t i = 1;
-          for (; i + 3 <= half; i += 4) {
-            s0 += ua[i] * ua[k - i];
-            s1 += ua[i + 1] * ua[k - i - 1];
-            s2 += ua[i + 2] * ua[k - i - 2];
-            s3 += ua[i + 3] * ua[k - i - 3];
-          }
-          for (; i <= half; ++i) s0 += ua[i] * ua[k - i];
-          double s = 2.0 * ((s0 + s1) + (s2 + s3));
-          if (k % 2 == 0) s += ua[k / 2] * ua[k / 2];
-          out[k] += w * s;
-        } else {
-          std::size_t i = 1;
-          for (; i + 3 <= k - 1; i += 4) {
-            s0 += ua[i] * ub[k - i];
-            s1 += ua[i + 1] * ub[k - i - 1];
-            s2 += ua[i + 2] * ub[k - i - 2];
-            s3 += ua[i + 3] * ub[k - i - 3];
-          }
-          for (; i <= k - 1; ++i) s0 += ua[i] * ub[k - i];
-          out[k] += w * ((s0 + s1) + (s2 + s3));
-        }
-      }
-    }
-  }
-
-  // Gain into `out`, collision frequency into `lambda`; returns the lost-mass rate computed from
-  // the exact identity sum_k k (gain_k - p_S lambda_k n_k) + lost = 0 over the untruncated system:
+  // Gain into `out` (sizes 0..reach), collision frequency into `lambda` (0..reach) and the tail
+  // weights of lambda above the support; reach = max(bound, min(N, 2 S)), S the largest occupied
+  // size of n (n_j = 0 for j > bound is required). Returns the lost-mass rate from the exact
+  // identity sum_k k (gain_k - p_S lambda_k n_k) + lost = 0 over the untruncated system:
   // lost = sum_k k p_S lambda_k n_k - sum_{k<=N} k gain_k.
-  double aggregation(std::span<const double> n, std::span<double> out, AggregationMethod method) {
-    if (n.size() != max_size + 1) {
-      reject("population vector length", static_cast<double>(n.size()), "must be max_size+1 = " + std::to_string(max_size + 1));
+  double aggregation(std::span<const double> n, std::span<double> out, AggregationMethod method, std::size_t& bound) {
+    if (n.empty() || n.size() > max_size + 1) {
+      reject("population vector length", static_cast<double>(n.size()), "must lie in [1, max_size+1 = " + std::to_string(max_size + 1) + "]");
     }
-    problem.kernel.collision_frequency(n, lambda);
-    if (pairs.empty()) {
-      std::fill(out.begin(), out.end(), 0.0);
-      return 0.0;
-    }
-    fill_weighted(n);
-    if (method == AggregationMethod::fft) {
-      gain_fft(out);
-    } else {
-      gain_direct(out);
-    }
+    const std::size_t support = occupied(n, std::min(bound, n.size() - 1));
+    const std::size_t top = aggregator->compute(n, support, out, method);
+    const std::size_t reach = std::max(bound, top);
+    std::fill(out.begin() + static_cast<std::ptrdiff_t>(top + 1), out.begin() + static_cast<std::ptrdiff_t>(reach + 1), 0.0);
+    problem.kernel.collision_frequency(n, lambda, support, reach);
+    tail = problem.kernel.tail_weights(problem.kernel.basis_moments(n, support));
+    bound = reach;
     const double ps = problem.sticking_probability;
     double removed = 0.0, formed = 0.0;
-    for (std::size_t k = 1; k <= max_size; ++k) {
-      const double kk = static_cast<double>(k);
-      removed += kk * ps * lambda[k] * n[k];
-      formed += kk * out[k];
-    }
+    for (std::size_t k = 1; k <= support; ++k) removed += static_cast<double>(k) * ps * lambda[k] * n[k];
+    for (std::size_t k = 1; k <= top; ++k) formed += static_cast<double>(k) * out[k];
     return removed - formed;
   }
 
-  // f_br(k) from the current lambda.
-  void breakage_rates(std::span<double> f) const {
-    f[0] = 0.0;
-    if (max_size >= 1) f[1] = 0.0;
-    for (std::size_t k = 2; k <= max_size; ++k) f[k] = fixed_rate[k] + psi_by_size[k] * lambda[k];
+  // lambda_k above the support of the last evaluation's input, from its tail weights.
+  double tail_lambda(const std::vector<double>& weights, std::size_t k) const {
+    double sum = 0.0;
+    for (std::size_t a = 0; a < weights.size(); ++a) {
+      if (weights[a] != 0.0) sum += weights[a] * problem.kernel.basis(a, k)[k];
+    }
+    return sum;
   }
 
-  // Full right-hand side; leaves lambda and rate (f_br) of n in the work vectors.
-  double evaluate(std::span<const double> n, std::span<double> dndt, AggregationMethod method) {
-    const double lost_rate = aggregation(n, gain, method);
+  // f_br(k) for k = 0..up_to from the current lambda.
+  void breakage_rates(std::span<double> f, std::size_t up_to) const {
+    f[0] = 0.0;
+    if (up_to >= 1) f[1] = 0.0;
+    for (std::size_t k = 2; k <= up_to; ++k) f[k] = fixed_rate[k] + psi_at(k) * lambda[k];
+  }
+
+  // Full right-hand side for sizes 0..bound (bound grows to the reach of the gain, see
+  // aggregation()); leaves lambda and rate (f_br) of n in the work vectors. n may be shorter than
+  // N+1: the sizes beyond it are empty.
+  double evaluate(std::span<const double> n, std::span<double> dndt, AggregationMethod method, std::size_t& bound) {
+    const double lost_rate = aggregation(n, gain, method, bound);
+    const std::size_t reach = bound;
     const double ps = problem.sticking_probability;
-    breakage_rates(rate);
+    breakage_rates(rate, reach);
+    auto n_at = [&](std::size_t k) { return k < n.size() ? n[k] : 0.0; };
     if (has_breakage) {
-      for (std::size_t k = 0; k <= max_size; ++k) breakage_flux[k] = rate[k] * n[k];
-      problem.fragments->breakage_gain(breakage_flux, fragment_gain);
+      for (std::size_t k = 0; k <= reach; ++k) breakage_flux[k] = rate[k] * n_at(k);
+      problem.fragments->breakage_gain(breakage_flux.span().first(reach + 1), fragment_gain.span().first(reach + 1));
     }
     dndt[0] = 0.0;
-    for (std::size_t k = 1; k <= max_size; ++k) {
-      double d = gain[k] - ps * lambda[k] * n[k];
+    for (std::size_t k = 1; k <= reach; ++k) {
+      double d = gain[k] - ps * lambda[k] * n_at(k);
       if (has_breakage) d += fragment_gain[k] - breakage_flux[k];
       dndt[k] = d;
     }
@@ -377,13 +238,15 @@ PopulationBalanceSolver::PopulationBalanceSolver(PopulationBalanceSolver&&) noex
 PopulationBalanceSolver& PopulationBalanceSolver::operator=(PopulationBalanceSolver&&) noexcept = default;
 
 std::size_t PopulationBalanceSolver::max_size() const { return impl_->max_size; }
+std::size_t PopulationBalanceSolver::occupied_bound() const { return impl_->bound; }
 const PopulationBalanceProblem& PopulationBalanceSolver::problem() const { return impl_->problem; }
 
 double PopulationBalanceSolver::rhs(std::span<const double> n, std::span<double> dndt, AggregationMethod method) {
   if (dndt.size() != impl_->max_size + 1) {
     reject("dndt length", static_cast<double>(dndt.size()), "must be max_size+1 = " + std::to_string(impl_->max_size + 1));
   }
-  return impl_->evaluate(n, dndt, method);
+  std::size_t bound = impl_->max_size;
+  return impl_->evaluate(n, dndt, method, bound);
 }
 
 double PopulationBalanceSolver::aggregation_gain(std::span<const double> n, std::span<double> gain,
@@ -391,7 +254,8 @@ double PopulationBalanceSolver::aggregation_gain(std::span<const double> n, std:
   if (gain.size() != impl_->max_size + 1) {
     reject("gain length", static_cast<double>(gain.size()), "must be max_size+1 = " + std::to_string(impl_->max_size + 1));
   }
-  return impl_->aggregation(n, gain, method);
+  std::size_t bound = impl_->max_size;
+  return impl_->aggregation(n, gain, method, bound);
 }
 
 std::vector<double> PopulationBalanceSolver::breakage_rate(std::span<const double> n) const {
@@ -401,30 +265,45 @@ std::vector<double> PopulationBalanceSolver::breakage_rate(std::span<const doubl
   }
   std::vector<double> lambda(impl_->max_size + 1), f(impl_->max_size + 1);
   impl_->problem.kernel.collision_frequency(n, lambda);
-  for (std::size_t k = 2; k <= impl_->max_size; ++k) f[k] = impl_->fixed_rate[k] + impl_->psi_by_size[k] * lambda[k];
+  for (std::size_t k = 2; k <= impl_->max_size; ++k) f[k] = impl_->fixed_rate[k] + impl_->psi_at(k) * lambda[k];
   return f;
 }
 
 PopulationRates PopulationBalanceSolver::rates(std::span<const double> n, AggregationMethod method) {
+  return rates(n, method, impl_->max_size);
+}
+
+PopulationRates PopulationBalanceSolver::rates(std::span<const double> n, AggregationMethod method, std::size_t up_to) {
   Impl& s = *impl_;
-  const std::size_t size = s.max_size + 1;
+  if (up_to < 1 || up_to > s.max_size) {
+    reject("rates up_to", static_cast<double>(up_to), "must lie in [1, max_size = " + std::to_string(s.max_size) + "]");
+  }
+  if (n.empty() || n.size() > s.max_size + 1) {
+    reject("population vector length", static_cast<double>(n.size()),
+           "must lie in [1, max_size+1 = " + std::to_string(s.max_size + 1) + "]");
+  }
+  const std::size_t size = up_to + 1;
+  ZeroedBuffer& work = s.rates_dndt;
   PopulationRates r;
-  r.dndt.assign(size, 0.0);
-  r.lost_mass_rate = s.evaluate(n, r.dndt, method);
-  r.aggregation_gain = s.gain;
-  r.collision_frequency = s.lambda;
-  r.breakage_rate = s.rate;
+  std::size_t bound = up_to;
+  r.lost_mass_rate = s.evaluate(n, work, method, bound);
+  auto first = [size](const ZeroedBuffer& v) { return std::vector<double>(v.data(), v.data() + size); };
+  r.dndt = first(work);
+  r.aggregation_gain = first(s.gain);
+  r.collision_frequency = first(s.lambda);
+  r.breakage_rate = first(s.rate);
   r.aggregation_loss.assign(size, 0.0);
   r.breakage_loss.assign(size, 0.0);
   r.breakage_gain.assign(size, 0.0);
   r.collision_breakage_rate.assign(size, 0.0);
   const double ps = s.problem.sticking_probability;
-  for (std::size_t k = 1; k <= s.max_size; ++k) {
-    r.aggregation_loss[k] = ps * s.lambda[k] * n[k];
-    r.breakage_loss[k] = s.rate[k] * n[k];
+  for (std::size_t k = 1; k <= up_to; ++k) {
+    const double nk = k < n.size() ? n[k] : 0.0;
+    r.aggregation_loss[k] = ps * s.lambda[k] * nk;
+    r.breakage_loss[k] = s.rate[k] * nk;
     if (s.has_breakage) r.breakage_gain[k] = s.fragment_gain[k];
-    if (k >= 2) r.collision_breakage_rate[k] = s.psi_by_size[k] * s.lambda[k];
-    r.collision_rate += 0.5 * s.lambda[k] * n[k];
+    if (k >= 2) r.collision_breakage_rate[k] = s.psi_at(k) * s.lambda[k];
+    r.collision_rate += 0.5 * s.lambda[k] * nk;
   }
   return r;
 }
@@ -432,17 +311,17 @@ PopulationRates PopulationBalanceSolver::rates(std::span<const double> n, Aggreg
 namespace {
 
 void validate_state(const PopulationState& state, std::size_t max_size, double t_end) {
-  if (state.n.size() != max_size + 1) {
+  if (state.n.empty() || state.n.size() > max_size + 1) {
     reject("PopulationState.n length", static_cast<double>(state.n.size()),
-           "must be max_size+1 = " + std::to_string(max_size + 1));
+           "must lie in [1, max_size+1 = " + std::to_string(max_size + 1) + "]");
   }
   double largest = 0.0;
-  for (std::size_t k = 0; k <= max_size; ++k) {
+  for (std::size_t k = 0; k < state.n.size(); ++k) {
     if (!std::isfinite(state.n[k])) reject("PopulationState.n[" + std::to_string(k) + "]", state.n[k], "must be finite");
     largest = std::max(largest, std::abs(state.n[k]));
   }
   // Round-off negatives of a previous run (bounded by its atol) are accepted on restart.
-  for (std::size_t k = 1; k <= max_size; ++k) {
+  for (std::size_t k = 1; k < state.n.size(); ++k) {
     if (state.n[k] < -1e-6 * largest) {
       reject("PopulationState.n[" + std::to_string(k) + "]", state.n[k], "number densities must be non-negative");
     }
@@ -468,14 +347,16 @@ void validate_options(const IntegratorOptions& o) {
 struct Bookkeeping {
   IntegrationStatistics stats;
   double initial_mass = 0.0;
-  void record_mass(const PopulationState& s) {
-    const double m1 = compute_moments(s.n).m1;
+  // n_k = 0 for k > bound.
+  void record_mass(const PopulationState& s, std::size_t bound) {
+    const std::span<const double> n = std::span<const double>(s.n).first(bound + 1);
+    const double m1 = compute_moments(n).m1;
     const double error = initial_mass != 0.0 ? std::abs(m1 + s.lost_mass - initial_mass) / initial_mass : 0.0;
     stats.max_mass_error = std::max(stats.max_mass_error, error);
     stats.mass_error = error;
     stats.final_m1 = m1;
     stats.final_lost_mass = s.lost_mass;
-    for (std::size_t k = 1; k < s.n.size(); ++k) stats.most_negative = std::min(stats.most_negative, s.n[k]);
+    for (std::size_t k = 1; k < n.size(); ++k) stats.most_negative = std::min(stats.most_negative, n[k]);
   }
   void record_step(double h) {
     if (stats.accepted_steps == 0) {
@@ -533,6 +414,7 @@ IntegrationStatistics PopulationBalanceSolver::integrate(PopulationState& state,
   validate_state(state, max_size, t_end);
   validate_options(options);
   state.n[0] = 0.0;
+  s.bound = occupied_size(state.n);
 
   const double n_max = *std::max_element(state.n.begin(), state.n.end());
   double atol = options.atol;
@@ -543,7 +425,7 @@ IntegrationStatistics PopulationBalanceSolver::integrate(PopulationState& state,
   book.initial_mass = compute_moments(state.n).m1 + state.lost_mass;
   book.stats.initial_mass = book.initial_mass;
   book.stats.atol = atol;
-  book.record_mass(state);
+  book.record_mass(state, s.bound);
   book.stats.max_mass_error = 0.0;
 
   const std::vector<double> outputs = pending_outputs(output_times, state.time, t_end);
@@ -567,6 +449,7 @@ IntegrationStatistics PopulationBalanceSolver::integrate(PopulationState& state,
   auto next_stop = [&] { return next_output < outputs.size() ? outputs[next_output] : t_end; };
 
   if (options.scheme == TimeScheme::explicit_rk8pd) {
+    state.n.resize(max_size + 1, 0.0);  // GSL integrates every size
     GslContext context{this, options.aggregation, state.n, std::vector<double>(max_size + 1, 0.0), 0};
     gsl_odeiv2_system system{gsl_rhs, nullptr, max_size + 1, &context};
     std::unique_ptr<gsl_odeiv2_step, decltype(&gsl_odeiv2_step_free)> step(
@@ -591,7 +474,7 @@ IntegrationStatistics PopulationBalanceSolver::integrate(PopulationState& state,
       book.stats.accepted_steps = evolve->count - evolve->failed_steps;
       book.stats.rejected_steps = evolve->failed_steps;
       book.stats.last_step = evolve->last_step;
-      book.record_mass(state);
+      book.record_mass(state, max_size);
       emit_outputs_at_current_time();
       if (!progress(h)) {
         book.stats.stopped_by_callback = true;
@@ -608,42 +491,89 @@ IntegrationStatistics PopulationBalanceSolver::integrate(PopulationState& state,
   }
 
   // ---- IMEX ARK4(3)6L[2]SA ----
+  // Every loop runs over sizes 0..hi only: hi bounds the occupied sizes of every vector in use
+  // (the state, the stages, their derivatives). It starts at the largest occupied size and grows
+  // with the reach of each aggregation gain (twice the occupied range, capped at N); entries above
+  // hi are exactly zero and never touched, so the cost follows the occupied sizes (the work
+  // arrays are ZeroedBuffers: their pages are not even mapped until used).
   const AdditiveTableau& tab = ark436l2sa_tableau();
   const std::size_t stages = tab.stages;
   const std::size_t len = max_size + 1;
   const double ps = s.problem.sticking_probability;
+  std::size_t hi = s.bound;
+  auto upto = [&](auto&& body) {
+    for (std::size_t k = 0; k <= hi; ++k) body(k);
+  };
+  // A state shorter than N+1 is lengthened (zeros, doubling) to hold sizes 0..hi.
+  auto cover = [&] {
+    if (state.n.size() <= hi) state.n.resize(std::min(len, std::max(hi + 1, 2 * state.n.size())), 0.0);
+  };
   // Stage derivatives: explicit and implicit parts for n (len) and for lost mass (explicit only).
-  std::vector<std::vector<double>> fe(stages, std::vector<double>(len)), fi(stages, std::vector<double>(len));
+  std::vector<ZeroedBuffer> fe, fi;
+  for (std::size_t i = 0; i < stages; ++i) {
+    fe.emplace_back(len);
+    fi.emplace_back(len);
+  }
   std::vector<double> fe_lost(stages, 0.0);
-  std::vector<double> stage(len), rhs_vec(len), dndt(len), y_new(len), error(len);
-  std::vector<double> decay(len), frozen_rate(len), flux(len);
-  std::vector<double> f0(len);  // f(y_n), reused across a rejected step
+  ZeroedBuffer stage(len), rhs_vec(len), dndt(len), error(len), flux(len), f0(len), y_new(len);
   double f0_lost = 0.0;
   bool have_f0 = false;
 
+  // The removal operator A* frozen at a state: decay d*_k = p_S lambda*_k + f*_k and breakage
+  // rate f*_k, valid for sizes 0..extent; above, lambda* follows from the state's tail weights.
+  struct Frozen {
+    ZeroedBuffer decay, rate;
+    std::vector<double> tail;
+    std::size_t extent = 0;
+  };
+  Frozen frozen{ZeroedBuffer(len), ZeroedBuffer(len), {}, 0};
+  auto freeze_last_evaluation = [&](Frozen& f, std::size_t reach) {
+    for (std::size_t k = 0; k <= reach; ++k) {
+      f.decay[k] = ps * s.lambda[k] + s.rate[k];
+      f.rate[k] = s.rate[k];
+    }
+    f.tail = s.tail;
+    f.extent = reach;
+  };
+  auto extend_frozen = [&](Frozen& f) {
+    for (std::size_t k = f.extent + 1; k <= hi; ++k) {
+      const double lambda = s.tail_lambda(f.tail, k);
+      const double rate = k >= 2 ? s.fixed_rate[k] + s.psi_at(k) * lambda : 0.0;
+      f.decay[k] = ps * lambda + rate;
+      f.rate[k] = rate;
+    }
+    f.extent = std::max(f.extent, hi);
+  };
+
   auto full_rhs = [&](std::span<const double> n, std::span<double> out) {
     ++book.stats.rhs_evaluations;
-    return s.evaluate(n, out, options.aggregation);
+    const double lost = s.evaluate(n, out, options.aggregation, hi);
+    cover();
+    return lost;
   };
   // A* x with the frozen decay d* and breakage rate F*: d*_k x_k - sum_{i>k} b(k|i) F*_i x_i.
   auto apply_frozen = [&](std::span<const double> x, std::span<double> out) {
-    for (std::size_t k = 0; k < len; ++k) out[k] = decay[k] * x[k];
+    extend_frozen(frozen);
+    upto([&](std::size_t k) { out[k] = frozen.decay[k] * x[k]; });
     if (s.has_breakage) {
-      for (std::size_t k = 0; k < len; ++k) flux[k] = frozen_rate[k] * x[k];
+      upto([&](std::size_t k) { flux[k] = frozen.rate[k] * x[k]; });
       double running = 0.0;
-      for (std::size_t k = max_size; k >= 1; --k) out[k] -= s.problem.fragments->sweep_gain(k, flux, running);
+      const std::span<const double> r = flux.span().first(hi + 1);
+      for (std::size_t k = hi; k >= 1; --k) out[k] -= s.problem.fragments->sweep_gain(k, r, running);
     }
     out[0] = 0.0;
   };
   // Solves (I + hg A*) x = r by back substitution from the largest size down.
   auto solve_frozen = [&](double hg, std::span<const double> r, std::span<double> x) {
     ++book.stats.implicit_solves;
+    extend_frozen(frozen);
     double running = 0.0;
-    for (std::size_t k = max_size; k >= 1; --k) {
+    const std::span<const double> fl = flux.span().first(hi + 1);
+    for (std::size_t k = hi; k >= 1; --k) {
       double g = 0.0;
-      if (s.has_breakage) g = s.problem.fragments->sweep_gain(k, flux, running);
-      x[k] = (r[k] + hg * g) / (1.0 + hg * decay[k]);
-      if (s.has_breakage) flux[k] = frozen_rate[k] * x[k];
+      if (s.has_breakage) g = s.problem.fragments->sweep_gain(k, fl, running);
+      x[k] = (r[k] + hg * g) / (1.0 + hg * frozen.decay[k]);
+      if (s.has_breakage) flux[k] = frozen.rate[k] * x[k];
     }
     x[0] = 0.0;
   };
@@ -651,22 +581,32 @@ IntegrationStatistics PopulationBalanceSolver::integrate(PopulationState& state,
 
   // Extrapolation tables (only for the extrapolated IMEX Euler scheme).
   const std::size_t extrapolation_order = options.extrapolation_order;
-  std::vector<std::vector<std::vector<double>>> table;
+  std::vector<std::vector<ZeroedBuffer>> table;
   std::vector<std::vector<double>> table_lost;
-  std::vector<double> gain_work(len), f0_gain(len), f0_decay(len), f0_rate(len);
+  ZeroedBuffer gain_work(len), f0_gain(len);
+  Frozen f0_frozen{ZeroedBuffer(len), ZeroedBuffer(len), {}, 0};
   if (options.scheme == TimeScheme::imex_euler_extrapolation) {
-    table.assign(extrapolation_order, std::vector<std::vector<double>>(extrapolation_order, std::vector<double>(len)));
+    table.resize(extrapolation_order);
+    for (auto& row : table) {
+      for (std::size_t l = 0; l < extrapolation_order; ++l) row.emplace_back(len);
+    }
     table_lost.assign(extrapolation_order, std::vector<double>(extrapolation_order, 0.0));
   }
-  // Aggregation gain and frozen removal operator at y (into gain_work, decay, frozen_rate).
+  // Aggregation gain and frozen removal operator at y (into gain_work and `frozen`).
   auto freeze_at = [&](std::span<const double> y) {
     ++book.stats.rhs_evaluations;
-    s.aggregation(y, gain_work, options.aggregation);
-    s.breakage_rates(s.rate);
-    for (std::size_t k = 0; k < len; ++k) {
-      decay[k] = ps * s.lambda[k] + s.rate[k];
-      frozen_rate[k] = s.rate[k];
+    s.aggregation(y, gain_work, options.aggregation, hi);
+    cover();
+    s.breakage_rates(s.rate, hi);
+    freeze_last_evaluation(frozen, hi);
+  };
+  auto copy_frozen = [&](const Frozen& from, Frozen& to) {
+    for (std::size_t k = 0; k <= from.extent; ++k) {
+      to.decay[k] = from.decay[k];
+      to.rate[k] = from.rate[k];
     }
+    to.tail = from.tail;
+    to.extent = from.extent;
   };
 
   double h = options.initial_step;
@@ -689,23 +629,17 @@ IntegrationStatistics PopulationBalanceSolver::integrate(PopulationState& state,
     }
     if (!have_f0) {
       f0_lost = full_rhs(state.n, f0);
-      for (std::size_t k = 0; k < len; ++k) {
-        decay[k] = ps * s.lambda[k] + s.rate[k];
-        frozen_rate[k] = s.rate[k];
+      freeze_last_evaluation(frozen, hi);
+      if (options.scheme == TimeScheme::imex_euler_extrapolation) {
+        upto([&](std::size_t k) { f0_gain[k] = s.gain[k]; });
+        copy_frozen(frozen, f0_frozen);
       }
-      f0_gain = s.gain;
-      f0_decay = decay;
-      f0_rate = frozen_rate;
       have_f0 = true;
-    }
-    if (options.scheme != TimeScheme::imex_euler_extrapolation) {
-      decay = f0_decay;  // a rejected ARK step reuses the operator frozen at y_n
-      frozen_rate = f0_rate;
     }
     if (h <= 0.0) {
       // Hairer, Norsett & Wanner, Solving ODEs I, Sec. II.4: h0 = 0.01 |y0| / |f(y0)| in the error norm.
       double d0 = 0.0, d1 = 0.0;
-      for (std::size_t k = 1; k < len; ++k) {
+      for (std::size_t k = 1; k <= hi; ++k) {
         const double sc = error_scale(state.n[k], state.n[k]);
         d0 = std::max(d0, std::abs(state.n[k]) / sc);
         d1 = std::max(d1, std::abs(f0[k]) / sc);
@@ -733,41 +667,40 @@ IntegrationStatistics PopulationBalanceSolver::integrate(PopulationState& state,
       const std::size_t order = extrapolation_order;
       for (std::size_t j = 1; j <= order; ++j) {
         const double hs = step / static_cast<double>(j);
-        std::vector<double>& y = table[j - 1][0];
-        y = state.n;
+        ZeroedBuffer& y = table[j - 1][0];
+        upto([&](std::size_t k) { y[k] = state.n[k]; });
         double lost = 0.0;
         for (std::size_t m = 0; m < j; ++m) {
           if (m == 0) {
-            std::copy(f0_gain.begin(), f0_gain.end(), gain_work.begin());
-            std::copy(f0_decay.begin(), f0_decay.end(), decay.begin());
-            std::copy(f0_rate.begin(), f0_rate.end(), frozen_rate.begin());
+            copy_frozen(f0_frozen, frozen);
+            upto([&](std::size_t k) { gain_work[k] = f0_gain[k]; });
           } else {
             freeze_at(y);
           }
-          for (std::size_t k = 0; k < len; ++k) rhs_vec[k] = y[k] + hs * gain_work[k];
+          upto([&](std::size_t k) { rhs_vec[k] = y[k] + hs * gain_work[k]; });
           solve_frozen(hs, rhs_vec, stage);
           double removed = 0.0, formed = 0.0;
-          for (std::size_t k = 1; k < len; ++k) {
+          for (std::size_t k = 1; k <= hi; ++k) {
             const double kk = static_cast<double>(k);
-            removed += kk * (decay[k] - frozen_rate[k]) * stage[k];
+            removed += kk * (frozen.decay[k] - frozen.rate[k]) * stage[k];
             formed += kk * gain_work[k];
           }
           lost += hs * (removed - formed);
-          y.swap(stage);
+          std::swap(y, stage);
         }
         table_lost[j - 1][0] = lost;
         for (std::size_t l = 1; l < j; ++l) {
           const double ratio = static_cast<double>(j) / static_cast<double>(j - l) - 1.0;
-          const std::vector<double>& a = table[j - 1][l - 1];
-          const std::vector<double>& b = table[j - 2][l - 1];
-          std::vector<double>& out = table[j - 1][l];
-          for (std::size_t k = 0; k < len; ++k) out[k] = a[k] + (a[k] - b[k]) / ratio;
+          const ZeroedBuffer& a = table[j - 1][l - 1];
+          const ZeroedBuffer& b = table[j - 2][l - 1];
+          ZeroedBuffer& out = table[j - 1][l];
+          upto([&](std::size_t k) { out[k] = a[k] + (a[k] - b[k]) / ratio; });
           table_lost[j - 1][l] = table_lost[j - 1][l - 1] + (table_lost[j - 1][l - 1] - table_lost[j - 2][l - 1]) / ratio;
         }
       }
-      const std::vector<double>& best = table[order - 1][order - 1];
-      const std::vector<double>& lower = table[order - 1][order - 2];
-      for (std::size_t k = 0; k < len; ++k) {
+      const ZeroedBuffer& best = table[order - 1][order - 1];
+      const ZeroedBuffer& lower = table[order - 1][order - 2];
+      for (std::size_t k = 0; k <= hi; ++k) {
         y_new[k] = best[k];
         if (k >= 1) {
           err = std::max(err, std::abs(best[k] - lower[k]) / error_scale(state.n[k], best[k]));
@@ -778,28 +711,28 @@ IntegrationStatistics PopulationBalanceSolver::integrate(PopulationState& state,
     } else {
       // Stage 0 is y_n itself (explicit first stage of the ESDIRK).
       apply_frozen(state.n, fi[0]);
-      for (std::size_t k = 0; k < len; ++k) {
+      upto([&](std::size_t k) {
         fi[0][k] = -fi[0][k];
         fe[0][k] = f0[k] - fi[0][k];
-      }
+      });
       fe_lost[0] = f0_lost;
       for (std::size_t i = 1; i < stages; ++i) {
-        for (std::size_t k = 0; k < len; ++k) {
+        for (std::size_t k = 0; k <= hi; ++k) {
           double acc = 0.0;
           for (std::size_t j = 0; j < i; ++j) acc += tab.explicit_a[i][j] * fe[j][k] + tab.implicit_a[i][j] * fi[j][k];
           rhs_vec[k] = state.n[k] + step * acc;
         }
         solve_frozen(step * tab.implicit_a[i][i], rhs_vec, stage);
-        const double lost_rate = full_rhs(stage, dndt);
+        const double lost_rate = full_rhs(stage, dndt);  // may raise hi
         apply_frozen(stage, fi[i]);
-        for (std::size_t k = 0; k < len; ++k) {
+        upto([&](std::size_t k) {
           fi[i][k] = -fi[i][k];
           fe[i][k] = dndt[k] - fi[i][k];
-        }
+        });
         fe_lost[i] = lost_rate;
       }
       // Solution and embedded error; both tableaus share b, so sum b (fe + fi) = sum b f.
-      for (std::size_t k = 0; k < len; ++k) {
+      for (std::size_t k = 0; k <= hi; ++k) {
         double inc = 0.0, diff = 0.0;
         for (std::size_t j = 0; j < stages; ++j) {
           const double f = fe[j][k] + fi[j][k];
@@ -832,13 +765,14 @@ IntegrationStatistics PopulationBalanceSolver::integrate(PopulationState& state,
     }
 
     // Accept.
-    state.n.swap(y_new);
+    std::copy(y_new.data(), y_new.data() + hi + 1, state.n.begin());
     state.n[0] = 0.0;
+    s.bound = hi;
     state.lost_mass += step * lost_increment;
     state.time = lands ? stop : state.time + step;
     have_f0 = false;
     book.record_step(step);
-    book.record_mass(state);
+    book.record_mass(state, hi);
 
     // PI controller (Gustafsson 1991): exponents 0.7/q and 0.4/q; no growth right after a rejection.
     const double e = std::max(err, 1e-10);

@@ -15,16 +15,29 @@
 // The primary particles they carry are integrated as `lost_mass`, so M1 + lost_mass is conserved
 // to round-off by construction and nothing is lost silently.
 //
-// Aggregation gain: either FFT convolutions of (phi_m n) with (phi_p n) over the kernel's separable
-// basis (FFTW r2c/c2r, zero padded to L >= 2N+1 with L a product of 2,3,5,7, plans made once and
-// reused; one inverse transform per evaluation because the products are summed in Fourier space;
-// O(N log N)), or the direct O(N^2) sum (reference path). Loss and collision-breakage sums are O(N)
-// basis moments. FFT values below the convolution's round-off floor (16 eps sum |w/2| |phi_a n|_2
-// |phi_b n|_2) are set to zero: empty size classes then stay exactly empty, as in the direct sum.
-// (Left in, that noise is amplified along the size axis by the explicit upward transfer at stiff
-// sizes and pins the step to the loss rate of the largest, empty, sizes: 30x more steps at
-// N = 1e5.) The lost-mass rate is sum_k k p_S lambda_k n_k - sum_{k<=N} k gain_k, the exact
-// balance of the truncated system, so M1 + lost_mass is conserved to round-off by either path.
+// Aggregation gain (model/aggregation.hpp): FFT convolutions of (phi_m n) with (phi_p n) over the
+// kernel's separable basis (FFTW r2c/c2r, products summed in Fourier space, one inverse transform
+// per evaluation; O(S log S)), an ordered divide-and-conquer convolution for kernels with an
+// ordered part (differential sedimentation; O(S log^2 S)), or the direct O(S^2) sum (reference
+// path). Loss and collision-breakage sums are O(S) basis moments. FFT values below the
+// convolution's round-off floor are set to zero: empty size classes then stay exactly empty, as
+// in the direct sum. The lost-mass rate is sum_k k p_S lambda_k n_k - sum_{k<=N} k gain_k, the
+// exact balance of the truncated system, so M1 + lost_mass is conserved to round-off by either
+// path.
+//
+// Cost follows the occupied sizes S, not the largest tracked size N. The integrator keeps a bound
+// hi of the occupied sizes of every vector in use (the state, the stages, their derivatives): it
+// starts at the largest size with n_k != 0 and grows with the reach min(N, 2 S) of each
+// aggregation gain (sizes above 2S receive nothing). Every loop, transform and table runs over
+// 0..hi only; entries above are exactly zero and never touched: the work arrays are mapped lazily
+// (model/zeroed_buffer.hpp), the kernel's basis tables are computed on first use
+// (model/size_table.hpp), the removal operator above the sizes where it was frozen follows from
+// the kernel's tail weights, and the state itself may be shorter than N+1 (it is lengthened as
+// sizes fill). The tail criterion is exact: a size is occupied when n_k != 0, and the FFT floor
+// keeps round-off from occupying sizes (the direct path has no floor: there the occupied range
+// reaches the sizes where n_k underflows, ~20x wider for the default prediction). So a run whose distribution stays at small sizes costs the
+// same for N = 10^3 and N = 10^6, and one that fills all N sizes costs O(N log N) per evaluation
+// as before. (The explicit GSL path works on all N+1 sizes.)
 //
 // Time integration (default): additive Runge-Kutta IMEX scheme ARK4(3)6L[2]SA (Kennedy & Carpenter
 // 2003, Appl. Numer. Math. 44, 139-181), 4th order with an embedded 3rd-order error estimate,
@@ -54,6 +67,7 @@
 #include <string>
 #include <vector>
 
+#include "model/aggregation.hpp"
 #include "model/fragment.hpp"
 #include "model/kernel.hpp"
 
@@ -71,13 +85,11 @@ struct PopulationBalanceProblem {
   std::shared_ptr<const FragmentDistribution> fragments;  // required when any breakage rate is non-zero
 };
 
-enum class AggregationMethod { fft, direct };
 enum class TimeScheme {
   imex_ark436,               // ARK4(3)6L[2]SA, stiff-capable (default)
   imex_euler_extrapolation,  // extrapolated linearly implicit IMEX Euler (order = extrapolation_order)
   explicit_rk8pd             // GSL rk8pd, non-stiff problems only
 };
-enum class FftPlanning { estimate, measure };
 
 struct IntegratorOptions {
   double rtol = 1e-6;
@@ -93,7 +105,9 @@ struct IntegratorOptions {
 // The state carried by the integrator; checkpoint all three fields to restart exactly.
 struct PopulationState {
   double time = 0.0;
-  std::vector<double> n;   // N+1 entries, index = size, n[0] = 0
+  // Index = size, n[0] = 0; N+1 entries, or fewer when the sizes beyond are empty: integrate()
+  // lengthens n (with zeros, never beyond N+1) as larger sizes become occupied.
+  std::vector<double> n;
   double lost_mass = 0.0;  // primary particles (per volume) that left through sizes > N
 };
 
@@ -104,6 +118,9 @@ struct Moments {
 };
 // M_q = sum_{k=1}^{N} k^q n_k.
 Moments compute_moments(std::span<const double> n);
+
+// Largest k with n_k != 0 (0 if none); O(N).
+std::size_t occupied_size(std::span<const double> n);
 
 // n_1 = n0, all other sizes empty; N+1 entries.
 std::vector<double> monodisperse_distribution(std::size_t max_size, double n0);
@@ -171,6 +188,10 @@ class PopulationBalanceSolver {
 
   std::size_t max_size() const;
   const PopulationBalanceProblem& problem() const;
+  // An upper bound of the occupied sizes (n_k = 0 above it) of the state integrate() advances:
+  // valid inside its output and progress callbacks and after it returns (max_size() before the
+  // first call). Lets callers touch only the occupied sizes, O(bound) instead of O(N).
+  std::size_t occupied_bound() const;
 
   // dndt[1..N] (dndt[0] = 0) of the full equation; returns d(lost_mass)/dt. Not thread-safe
   // (uses the solver's work buffers); use one solver per thread.
@@ -185,6 +206,9 @@ class PopulationBalanceSolver {
   std::vector<double> breakage_rate(std::span<const double> n) const;
 
   PopulationRates rates(std::span<const double> n, AggregationMethod method = AggregationMethod::fft);
+  // The same with per-size vectors of sizes 0..up_to only (n must be empty above up_to; the
+  // scalar totals cover every size): costs O(up_to), not O(N).
+  PopulationRates rates(std::span<const double> n, AggregationMethod method, std::size_t up_to);
 
   // Advances state from state.time to t_end. on_output is called at every output time in
   // [state.time, t_end] (ascending; the state is exactly at that time; times outside are skipped,

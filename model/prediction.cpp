@@ -33,6 +33,11 @@ TabulatedImpactVelocity read_histogram(const std::string& path, const std::strin
 }
 }  // namespace
 
+bool kernel_includes(const std::string& expression, const std::string& keyword) {
+  const auto names = parse_kernel_expression(expression);
+  return std::find(names.begin(), names.end(), keyword) != names.end();
+}
+
 double empirical_doublet_breakage_fraction(const DoubletBreakageLaw& law, double adn, double radius, double tau_k,
                                            double gamma12) {
   return law.normalised(adn) * radius * radius * radius / (tau_k * gamma12);
@@ -85,22 +90,37 @@ PredictionSetup build_prediction(const PredictionInputs& in) {
   }
   s.impact_adhesion = impact_adhesion_number(p, s.mean_impact_velocity);
 
-  // Collision kernel Gamma(i,j) = 2 pi <|w_r|> g (R_i + R_j)^2, or a verification kernel.
+  // Collision kernel: Gamma(i,j) = 2 pi <|w_r|> g (R_i + R_j)^2, a standard kernel, a verification
+  // kernel, or a sum of them; every size-dependent one with the fractal radii R_g(i).
   s.zero_inertia_kernel = zero_inertia_kernel(p.radius, in.flow);
-  std::vector<double> radii(n_max + 1, 0.0);
-  for (std::size_t i = 1; i <= n_max; ++i) radii[i] = gyration_radius(i, p.radius, in.fractal_dimension, in.fractal_prefactor);
   KernelParameters kp;
   kp.max_size = n_max;
-  if (in.kernel == "turbulent") {
-    kp.scale = s.kernel_ratio * s.zero_inertia_kernel / (4.0 * p.radius * p.radius);
-    kp.radii = radii;
-  } else {
-    if (!(in.kernel_scale > 0.0)) throw std::invalid_argument("kernel scale = " + number(in.kernel_scale) + " is not allowed: must be > 0");
-    kp.scale = in.kernel_scale;
+  kp.radius = [r = p.radius, df = in.fractal_dimension, kf = in.fractal_prefactor](std::size_t i) {
+    return gyration_radius(i, r, df, kf);
+  };  // computed on first use: the cost follows the occupied sizes
+  if (kernel_includes(in.kernel, "turbulent")) kp.turbulent_prefactor = s.kernel_ratio * s.zero_inertia_kernel / (4.0 * p.radius * p.radius);
+  for (const char* verification : {"constant", "additive", "product"}) {
+    if (kernel_includes(in.kernel, verification) && !(in.kernel_scale > 0.0))
+      throw std::invalid_argument("kernel scale = " + number(in.kernel_scale) + " is not allowed: must be > 0");
   }
+  kp.scale = in.kernel_scale;
+  kp.physics.thermal_energy = boltzmann_constant * in.temperature / scales::energy;
+  kp.physics.dynamic_viscosity = dynamic_viscosity(in.flow);
+  kp.physics.kinematic_viscosity = in.flow.viscosity;
+  kp.physics.dissipation = in.flow.dissipation;
+  kp.physics.shear_rate = in.shear_rate.value_or(s.shear_rate);
+  kp.physics.gravity = in.gravity;
+  kp.physics.primary_radius = p.radius;
+  kp.physics.particle_density = p.density;
+  kp.physics.fluid_density = in.flow.fluid_density;
   s.problem.kernel = make_kernel(in.kernel, kp);
+  // Settling velocities are checked to be monotone as they are computed (on first use): compute
+  // the first block here, so that a fractal law that makes them non-monotone fails at start-up.
+  if (kernel_includes(in.kernel, "sedimentation")) (void)s.problem.kernel(std::min<std::size_t>(3, n_max), 1);
   s.singlet_kernel = s.problem.kernel(1, 1);
-  s.singlet_doublet_ratio = s.problem.kernel(1, 2) / s.singlet_kernel;
+  // S_12 = Gamma(1,2)/Gamma(1,1); undefined (NaN, null in summary.json) for kernels that vanish at
+  // equal sizes (differential sedimentation alone).
+  s.singlet_doublet_ratio = s.singlet_kernel > 0.0 ? s.problem.kernel(1, 2) / s.singlet_kernel : std::nan("");
 
   // Sticking probability p_S(Ad_n).
   if (in.sticking_probability) {
@@ -128,7 +148,12 @@ PredictionSetup build_prediction(const PredictionInputs& in) {
     return breakage_fraction(*pc, psi).value;
   };
 
-  s.problem.fixed_breakage_rate.assign(n_max + 1, 0.0);
+  // Per-size breakage-rate laws fill an N+1 table; with none (the collision law alone) there is
+  // none, and nothing costs O(N).
+  auto fixed_rates = [&]() -> std::vector<double>& {
+    if (s.problem.fixed_breakage_rate.empty()) s.problem.fixed_breakage_rate.assign(n_max + 1, 0.0);
+    return s.problem.fixed_breakage_rate;
+  };
   if (in.breakage == "none") {
     s.breakage_fraction_source = "breakage off";
   } else if (in.breakage == "collision") {
@@ -145,10 +170,10 @@ PredictionSetup build_prediction(const PredictionInputs& in) {
     s.problem.collision_breakage_fraction_by_size.assign(n_max + 1, 0.0);
     s.problem.collision_breakage_fraction_by_size[2] = s.breakage_fraction;
     for (std::size_t k = 3; k <= n_max; ++k)
-      s.problem.fixed_breakage_rate[k] = cal.size_breakage.rate(k, s.impact_adhesion, s.shear_rate);
+      fixed_rates()[k] = cal.size_breakage.rate(k, s.impact_adhesion, s.shear_rate);
   } else if (in.breakage == "linear") {
     if (!(in.breakage_scale >= 0.0)) throw std::invalid_argument("breakage scale = " + number(in.breakage_scale) + " is not allowed: must be >= 0");
-    for (std::size_t k = 2; k <= n_max; ++k) s.problem.fixed_breakage_rate[k] = linear_breakage_rate(k, in.breakage_scale);
+    for (std::size_t k = 2; k <= n_max; ++k) fixed_rates()[k] = linear_breakage_rate(k, in.breakage_scale);
     s.breakage_fraction_source = "linear law s (k - 1)";
   } else {
     throw std::invalid_argument("breakage = " + in.breakage + " is not allowed: must be one of none|collision|empirical|linear");
@@ -159,16 +184,16 @@ PredictionSetup build_prediction(const PredictionInputs& in) {
   if (!(g_eff > 0.0)) throw std::invalid_argument("effective shear rate = " + number(g_eff) + " is not allowed: must be > 0");
   ShearBreakageLaw shear;
   shear.prefactor = in.shear_prefactor;
-  s.shear_bond_number = shear_bond_number(p.surface_energy, p.radius, in.flow.viscosity, g_eff);
+  s.shear_bond_number = shear_bond_number(p.surface_energy, p.radius, dynamic_viscosity(in.flow), g_eff);
   s.shear_alpha = shear.alpha(s.shear_bond_number);
   s.shear_breakage_rate = shear.rate(s.shear_bond_number, s.kolmogorov_time);
-  s.shear_adhesion = shear_adhesion_number(p, in.flow.viscosity, g_eff);
+  s.shear_adhesion = shear_adhesion_number(p, dynamic_viscosity(in.flow), g_eff);
   s.volume_fraction = in.primary_number_density * 4.0 / 3.0 * std::numbers::pi * p.radius * p.radius * p.radius;
   if (s.volume_fraction > 0.0)
     s.mechanism_ratio_log10 = log10_shear_to_collision_breakage_ratio(s.volume_fraction, s.shear_alpha, s.shear_adhesion,
                                                                       s.impact_adhesion, cal.doublet_breakage.exponent);
   if (in.shear_breakage)
-    for (std::size_t k = 2; k <= n_max; ++k) s.problem.fixed_breakage_rate[k] += s.shear_breakage_rate;
+    for (std::size_t k = 2; k <= n_max; ++k) fixed_rates()[k] += s.shear_breakage_rate;
 
   // Where the calibrated laws stop meaning anything, say so.
   const double radius_over_eta = p.radius / kolmogorov_length(in.flow);
@@ -192,10 +217,10 @@ PredictionSetup build_prediction(const PredictionInputs& in) {
                            number(in.primary_number_density) + "; the doublet law scales with n(1), the size law does not");
   }
 
-  const bool any_breakage = s.problem.collision_breakage_fraction > 0.0 || !s.problem.collision_breakage_fraction_by_size.empty() ||
-                            std::any_of(s.problem.fixed_breakage_rate.begin(), s.problem.fixed_breakage_rate.end(), [](double f) { return f > 0.0; });
   s.problem.fragments = make_fragment_distribution(in.fragments);
-  if (!any_breakage) s.problem.fixed_breakage_rate.clear();
+  const bool any_fixed = std::any_of(s.problem.fixed_breakage_rate.begin(), s.problem.fixed_breakage_rate.end(),
+                                     [](double f) { return f > 0.0; });
+  if (!any_fixed) s.problem.fixed_breakage_rate.clear();  // all zero: the same as none, and O(1) for the solver
   return s;
 }
 

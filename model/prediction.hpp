@@ -18,10 +18,17 @@ struct PredictionInputs {
   ParticleProperties particles;
   std::size_t max_size = 1024;
 
-  std::string kernel = "turbulent";  // turbulent | constant | additive | product
+  // A kernel keyword or a sum "a+b" of them (model/kernel.hpp): turbulent | brownian | shear |
+  // saffman-turner | sedimentation | constant | additive | product.
+  std::string kernel = "turbulent";
   double kernel_scale = 1.0;         // K of the verification kernels (L0^3/T0)
   double fractal_dimension = 1.8;    // D_f of R_g(i) = r_p (i/k_f)^(1/D_f)
   double fractal_prefactor = 1.3;    // k_f
+  // Inputs of the standard kernels (dimensionless; the flow's nu, epsilon, rho_f and the
+  // particles' r_p, rho_p are used too).
+  double temperature = 300.0;                  // T (K) of the brownian kernel
+  std::optional<double> shear_rate;            // G of the shear kernel (1/T0); unset: (epsilon/nu)^(1/2)
+  double gravity = standard_gravity / scales::acceleration;  // g of the sedimentation kernel (L0/T0^2)
 
   // Collision statistics. Unset: from the calibration's tables at the particles' St.
   std::optional<double> mean_impact_velocity;  // vbar_n (U0)
@@ -73,6 +80,9 @@ struct PredictionSetup {
 // Throws std::invalid_argument (bad input, naming it) or std::domain_error (outside the range
 // where a fitted law means anything, saying which and what to do).
 PredictionSetup build_prediction(const PredictionInputs& inputs);
+
+// Whether the kernel expression (e.g. "brownian+turbulent") contains `keyword`.
+bool kernel_includes(const std::string& expression, const std::string& keyword);
 
 // The empirical doublet law eq_fbr_vs_adn written as the breakage fraction of singlet-doublet
 // collisions: f_br(2) = Psi_2 Gamma(1,2) n(1)  =>  Psi_2 = 86 e^{-0.12 Ad_n} r_p^3 / (tau_k Gamma(1,2)).

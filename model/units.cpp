@@ -20,7 +20,10 @@ void FlowConditions::validate() const {
   require_positive("viscosity", viscosity);
   require_positive("dissipation", dissipation);
   require_positive("u_rms", u_rms);
+  require_positive("fluid_density", fluid_density);
 }
+
+double dynamic_viscosity(const FlowConditions& f) { return f.fluid_density * f.viscosity; }
 
 void ParticleProperties::validate() const {
   require_positive("radius", radius);
@@ -37,12 +40,12 @@ double kolmogorov_length(const FlowConditions& f) { return std::pow(f.viscosity 
 double taylor_reynolds_number(const FlowConditions& f) { return f.u_rms * f.u_rms * std::sqrt(15.0 / (f.viscosity * f.dissipation)); }
 double mean_shear_rate(const FlowConditions& f) { return std::sqrt(f.dissipation / f.viscosity); }
 
-double particle_response_time(double radius, double density, double viscosity) {
-  return 2.0 * density * radius * radius / (9.0 * viscosity);
+double particle_response_time(double radius, double density, double dynamic_viscosity) {
+  return 2.0 * density * radius * radius / (9.0 * dynamic_viscosity);
 }
 
 double stokes_number(const ParticleProperties& p, const FlowConditions& f) {
-  return particle_response_time(p.radius, p.density, f.viscosity) / kolmogorov_time(f);
+  return particle_response_time(p.radius, p.density, dynamic_viscosity(f)) / kolmogorov_time(f);
 }
 
 double adhesion_number(const ParticleProperties& p, const FlowConditions& f) {
@@ -62,7 +65,7 @@ double shear_adhesion_number(const ParticleProperties& p, double viscosity, doub
 double density_for_stokes(double stokes, double radius, const FlowConditions& f) {
   require_positive("stokes", stokes);
   require_positive("radius", radius);
-  return 9.0 * f.viscosity * stokes * kolmogorov_time(f) / (2.0 * radius * radius);
+  return 9.0 * dynamic_viscosity(f) * stokes * kolmogorov_time(f) / (2.0 * radius * radius);
 }
 
 double surface_energy_for_adhesion(double adhesion, double radius, double density, const FlowConditions& f) {

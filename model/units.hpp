@@ -5,7 +5,10 @@
 //   L0 = 1e-3 m, U0 = 10 m/s, T0 = L0/U0 = 1e-4 s, M0 = rho_f L0^3 = 1e-9 kg (rho_f = 1 kg/m^3).
 // Derived: density scale M0/L0^3 = 1 kg/m^3, viscosity (kinematic) L0 U0 = 1e-2 m^2/s,
 // dynamic viscosity M0/(L0 T0) = 1e-2 Pa s, surface energy M0/T0^2 = 0.1 J/m^2,
-// dissipation U0^3/L0 = 1e6 m^2/s^3, number density 1/L0^3 = 1e9 m^-3, rate 1/T0 = 1e4 1/s.
+// dissipation U0^3/L0 = 1e6 m^2/s^3, number density 1/L0^3 = 1e9 m^-3, rate 1/T0 = 1e4 1/s,
+// energy M0 L0^2/T0^2 = 1e-7 J, acceleration L0/T0^2 = 1e5 m/s^2 (g = 9.81 m/s^2 is 9.81e-5).
+// The fluid density rho_f is 1 kg/m^3 by default (the mass scale's reference), so the dynamic
+// viscosity mu = rho_f nu equals nu; FlowConditions::fluid_density changes it.
 #include <string>
 
 namespace agglo::model {
@@ -20,15 +23,24 @@ inline constexpr double kinematic_viscosity = length * velocity;                
 inline constexpr double surface_energy = mass / (time * time);                   // J/m^2
 inline constexpr double dissipation = velocity * velocity * velocity / length;  // m^2/s^3
 inline constexpr double number_density = 1.0 / (length * length * length);      // 1/m^3
+inline constexpr double energy = mass * length * length / (time * time);         // J
+inline constexpr double acceleration = length / (time * time);                  // m/s^2
 }  // namespace scales
+
+inline constexpr double boltzmann_constant = 1.380649e-23;  // k_B, J/K (exact, SI 2019)
+inline constexpr double standard_gravity = 9.80665;         // g_n, m/s^2
 
 // Carrier-flow conditions, dimensionless. Defaults: the paper's stationary flow (Table 1).
 struct FlowConditions {
   double viscosity = 0.001;     // nu (rho_f = 1, so also mu)
   double dissipation = 0.0105;  // epsilon
   double u_rms = 0.28;          // u', rms of one velocity component
+  double fluid_density = 1.0;   // rho_f (kg/m^3 in both unit systems)
   void validate() const;        // std::invalid_argument naming the field
 };
+
+// Dynamic viscosity mu = rho_f nu.
+double dynamic_viscosity(const FlowConditions& flow);
 
 // Kolmogorov time tau_k = (nu/epsilon)^(1/2).
 double kolmogorov_time(const FlowConditions& flow);
@@ -48,7 +60,7 @@ struct ParticleProperties {
 };
 
 // Particle response time tau_p = 2 rho_p r_p^2 / (9 mu), mu = rho_f nu (paper Sec. 2.3).
-double particle_response_time(double radius, double density, double viscosity);
+double particle_response_time(double radius, double density, double dynamic_viscosity);
 // St = tau_p / tau_k.
 double stokes_number(const ParticleProperties& p, const FlowConditions& flow);
 // Ad = gamma / (rho_p u'^2 r_p) (paper Sec. 2.3).

@@ -36,8 +36,42 @@ std::vector<double> random_population(std::size_t max_size, unsigned seed) {
   return n;
 }
 
+// Every kernel of the registry, and sums, with O(1) rates at sizes ~1..N: random radii, but for
+// sedimentation (whose settling velocity must be monotone in size) the fractal law 0.01 k^(1/1.8).
 SeparableKernel kernel_by_name(const std::string& name, std::size_t max_size) {
-  return make_kernel(name, {max_size, name == "turbulent" ? 3.0 : 0.7, random_radii(max_size, 9)});
+  KernelParameters p;
+  p.max_size = max_size;
+  p.scale = 0.7;
+  p.turbulent_prefactor = 3.0;
+  if (name.find("sedimentation") != std::string::npos) {
+    p.radius = [](std::size_t k) { return 0.01 * std::pow(static_cast<double>(k), 1.0 / 1.8); };
+  } else {
+    p.radii = random_radii(max_size, 9);
+  }
+  p.physics.thermal_energy = 1e-4;  // brownian: 2 kT/(3 mu) (2 + ...) ~ 1e-3
+  p.physics.dynamic_viscosity = 0.1;
+  p.physics.kinematic_viscosity = 0.1;
+  p.physics.dissipation = 10.0;     // saffman-turner: 13 (2 R)^3 ~ 1e-5 .. 1e-1
+  p.physics.shear_rate = 10.0;
+  p.physics.gravity = 1e3;          // sedimentation: pi (2 R)^2 |dv| with v ~ 2e-2 k^0.44
+  p.physics.primary_radius = 0.01;
+  p.physics.particle_density = 100.0;
+  p.physics.fluid_density = 1.0;
+  return make_kernel(name, p);
+}
+
+// The registry's kernels and two sums (one with the ordered part).
+std::vector<std::string> kernels_under_test() {
+  auto names = kernel_keywords();
+  names.push_back("brownian+turbulent");
+  names.push_back("sedimentation+saffman-turner");
+  return names;
+}
+
+std::vector<double> radii_of_compact_spheres(std::size_t max_size, double primary_radius) {
+  std::vector<double> r(max_size + 1, 0.0);
+  for (std::size_t k = 1; k <= max_size; ++k) r[k] = primary_radius * std::cbrt(static_cast<double>(k));
+  return r;
 }
 
 PopulationBalanceProblem aggregation_only(SeparableKernel kernel, double sticking = 1.0) {
@@ -62,7 +96,7 @@ double max_abs(const std::vector<double>& v) {
 // Norm used for FFT vs direct: max_k |g_fft - g_direct| / max_k |g_direct|.
 TEST(AggregationGain, FftEqualsDirectSumForEveryKernel) {
   for (std::size_t max_size : {1000u, 4099u}) {
-    for (const std::string& name : kernel_keywords()) {
+    for (const std::string& name : kernels_under_test()) {
       PopulationBalanceSolver solver(aggregation_only(kernel_by_name(name, max_size), 0.8), FftPlanning::estimate);
       const auto n = random_population(max_size, 17);
       std::vector<double> fft(max_size + 1), direct(max_size + 1);
@@ -80,7 +114,7 @@ TEST(AggregationGain, FftEqualsDirectSumForEveryKernel) {
 
 TEST(AggregationGain, DirectSumEqualsBruteForceOverKernelPairs) {
   const std::size_t max_size = 150;
-  for (const std::string& name : kernel_keywords()) {
+  for (const std::string& name : kernels_under_test()) {
     const SeparableKernel kernel = kernel_by_name(name, max_size);
     PopulationBalanceSolver solver(aggregation_only(kernel, 0.6), FftPlanning::estimate);
     const auto n = random_population(max_size, 23);
@@ -484,6 +518,150 @@ TEST(Integrator, LargestSizeClassesRunAtOneHundredThousand) {
   EXPECT_EQ(state.n[max_size], 0.0);
 }
 
+// ---- The standard kernels against independent numbers ----
+
+TEST(StandardKernels, EqualRadiiGiveTheConstantKernelExactSolution) {
+  // With every radius equal to R the Brownian, laminar-shear and Saffman-Turner kernels are the
+  // constants 8 k_B T/(3 mu), (4/3) G (2R)^3 and (8 pi/15)^(1/2) (eps/nu)^(1/2) (2R)^3: each run
+  // must follow Smoluchowski's n_k(t) (whole FFT path, four basis vectors, time integration).
+  const std::size_t max_size = 512;
+  const double radius = 0.3, n0 = 2.0;
+  const std::vector<double> radii(max_size + 1, radius);
+  const double kt = 0.09, mu = 0.2, g = 0.5, eps = 0.8, nu = 0.1;
+  const std::vector<std::pair<SeparableKernel, double>> cases = {
+      {make_brownian_kernel(kt, mu, radii), 8.0 * kt / (3.0 * mu)},
+      {make_shear_kernel(g, radii), 4.0 / 3.0 * g * std::pow(2.0 * radius, 3)},
+      {make_saffman_turner_kernel(eps, nu, radii), std::sqrt(8.0 * M_PI / 15.0 * eps / nu) * std::pow(2.0 * radius, 3)},
+  };
+  for (const auto& [kernel, k0] : cases) {
+    PopulationBalanceSolver solver(aggregation_only(kernel), FftPlanning::estimate);
+    PopulationState state{0.0, {0.0, n0}, 0.0};
+    IntegratorOptions options;
+    options.rtol = 1e-9;
+    const double t_end = 4.0 / (k0 * n0);  // tau = K n0 t/2 = 2
+    const auto stats = solver.integrate(state, t_end, options);
+    state.n.resize(max_size + 1, 0.0);  // compare every size, also those the solver never reached
+    auto exact = [&](std::size_t k) { return constant_kernel_solution(k, t_end, k0, n0); };
+    EXPECT_LT(max_relative_error(state.n, exact), 2e-7) << kernel.name();
+    EXPECT_NEAR(compute_moments(state.n).m0, constant_kernel_number_density(t_end, k0, n0), 1e-8 * n0) << kernel.name();
+    EXPECT_LT(stats.mass_error, 1e-13) << kernel.name();
+  }
+}
+
+TEST(StandardKernels, BrownianSelfPreservingDistributionHasTheKnownGeometricStandardDeviation) {
+  // Continuum Brownian coagulation of compact spheres (R ~ k^(1/3)) forgets its monodisperse start
+  // and approaches the self-preserving size distribution, whose geometric standard deviation of
+  // the radius is sigma_g = 1.44-1.45 (Friedlander & Wang 1966, J. Colloid Interface Sci. 22, 126;
+  // sectional solutions: 1.445, Vemury & Pratsinis 1995, J. Aerosol Sci. 26, 175). (The lognormal
+  // moment method gives 1.32, Lee 1983: an approximation, not the discrete equation's answer.)
+  const std::size_t max_size = 1 << 15;
+  std::vector<double> radii(max_size + 1, 0.0);
+  for (std::size_t k = 1; k <= max_size; ++k) radii[k] = std::cbrt(static_cast<double>(k));
+  PopulationBalanceSolver solver(aggregation_only(make_brownian_kernel(1.5, 1.0, radii)), FftPlanning::estimate);
+  PopulationState state{0.0, {0.0, 1.0}, 0.0};
+  IntegratorOptions options;
+  options.rtol = 1e-6;
+  std::vector<double> sigma, mean;
+  solver.integrate(state, 64.0, options, {32.0, 64.0}, [&](const PopulationState& s) {
+    double m0 = 0.0, m1 = 0.0, l1 = 0.0, l2 = 0.0;
+    for (std::size_t k = 1; k < s.n.size(); ++k) {
+      const double lr = std::log(radii[k]);
+      m0 += s.n[k];
+      m1 += static_cast<double>(k) * s.n[k];
+      l1 += s.n[k] * lr;
+      l2 += s.n[k] * lr * lr;
+    }
+    l1 /= m0;
+    sigma.push_back(std::exp(std::sqrt(l2 / m0 - l1 * l1)));
+    mean.push_back(m1 / m0);
+  });
+  ASSERT_EQ(sigma.size(), 2u);
+  EXPECT_GT(mean[1], 100.0);  // far from the monodisperse start
+  EXPECT_NEAR(sigma[1], 1.445, 0.005);
+  EXPECT_NEAR(sigma[0], sigma[1], 3e-3);  // self-preserving: no longer changing
+  EXPECT_LT(state.lost_mass, 1e-12);      // the tail never reached N
+}
+
+TEST(StandardKernels, ShearKernelInitialRateIsSmoluchowskisOrthokineticRate) {
+  // Monodisperse spheres of radius r in laminar shear G: dN/dt = -(4/pi) G phi N at t = 0,
+  // phi = N (4/3) pi r^3 the volume fraction (Smoluchowski 1917; e.g. Elimelech et al., Particle
+  // Deposition and Aggregation, 1995, eq. 6.23).
+  const std::size_t max_size = 64;
+  const double r = 0.02, g = 3.0, n0 = 50.0;
+  PopulationBalanceSolver solver(aggregation_only(make_shear_kernel(g, radii_of_compact_spheres(max_size, r))));
+  std::vector<double> n = monodisperse_distribution(max_size, n0), dndt(max_size + 1);
+  solver.rhs(n, dndt);
+  double dm0 = 0.0;
+  for (double x : dndt) dm0 += x;
+  const double phi = n0 * 4.0 / 3.0 * M_PI * r * r * r;
+  EXPECT_NEAR(dm0, -4.0 / M_PI * g * phi * n0, 1e-12 * std::abs(dm0));
+}
+
+TEST(StandardKernels, DifferentialSedimentationOfTwoSizesFormsOnlyTheirSum) {
+  // Sizes 1 and 8 only. Equal sizes settle alike and never meet: the only gain is at size 9, at
+  // the rate pi (R_1 + R_8)^2 |v_1 - v_8| n_1 n_8 with Stokes velocities (numbers by hand below).
+  const std::size_t max_size = 40;
+  KernelParameters p;
+  p.max_size = max_size;
+  p.radius = [](std::size_t k) { return 1e-5 * std::cbrt(static_cast<double>(k)); };  // compact: R_8 = 2e-5 m
+  p.physics.gravity = 9.81;
+  p.physics.dynamic_viscosity = 1.8e-5;
+  p.physics.primary_radius = 1e-5;
+  p.physics.particle_density = 2000.0;
+  p.physics.fluid_density = 1.2;
+  // v_1 = (2/9)(1998.8)(9.81)(1e-10)/1.8e-5 = 0.0242077 m/s; v_8 = 4 v_1 (R^2 scaling);
+  // Gamma(1,8) = pi (3e-5)^2 (3 v_1) = 2.0533688e-10 m^3/s.
+  const double gamma18 = 2.0533688e-10;
+  const SeparableKernel kernel = make_kernel("sedimentation", p);
+  EXPECT_NEAR(kernel(1, 8), gamma18, 1e-7 * gamma18);
+  EXPECT_EQ(kernel(8, 8), 0.0);
+  PopulationBalanceSolver solver(aggregation_only(kernel));
+  std::vector<double> n(max_size + 1, 0.0), fft(max_size + 1), direct(max_size + 1);
+  n[1] = 3e9;
+  n[8] = 1e9;
+  solver.rhs(n, fft, AggregationMethod::fft);
+  solver.rhs(n, direct, AggregationMethod::direct);
+  const double rate = kernel(1, 8) * n[1] * n[8];
+  for (std::size_t k = 1; k <= max_size; ++k) {
+    const double expected = k == 9 ? rate : (k == 1 || k == 8 ? -rate : 0.0);
+    EXPECT_NEAR(fft[k], expected, 1e-9 * rate) << k;
+    EXPECT_NEAR(direct[k], expected, 1e-9 * rate) << k;
+  }
+}
+
+// ---- Cost follows the occupied sizes ----
+
+TEST(OccupiedSizes, ResultsDoNotDependOnTheLargestTrackedSizeAndTheStateGrowsOnlyAsNeeded) {
+  // The default prediction's kernel and breakage, N = 1024 vs N = 2^20: the distribution occupies
+  // ~100 sizes, so both runs must agree to round-off, and a state that starts as {0, n0} must
+  // stay short (the solver lengthens it as sizes fill, never to N+1).
+  auto problem = [](std::size_t max_size) {
+    PopulationBalanceProblem p = aggregation_only(make_turbulent_kernel(0.9, max_size, [](std::size_t k) {
+      return k == 1 ? 0.01 : 0.01 * std::pow(static_cast<double>(k) / 1.3, 1.0 / 1.8);
+    }), 0.4);
+    p.collision_breakage_fraction = 0.2;
+    p.fragments = make_fragment_distribution("uniform");
+    return p;
+  };
+  const double n0 = 161.0, t_end = 40.0;
+  PopulationBalanceSolver small(problem(1024)), large(problem(1 << 20));
+  PopulationState a{0.0, monodisperse_distribution(1024, n0), 0.0};
+  PopulationState b{0.0, {0.0, n0}, 0.0};
+  const auto sa = small.integrate(a, t_end);
+  const auto sb = large.integrate(b, t_end);
+  EXPECT_EQ(sa.accepted_steps, sb.accepted_steps);
+  ASSERT_LT(b.n.size(), 1024u);
+  EXPECT_GE(b.n.size(), occupied_size(a.n) + 1);
+  EXPECT_LE(occupied_size(b.n), large.occupied_bound());
+  EXPECT_GT(occupied_size(a.n), 40u);  // the distribution did grow
+  const double scale = max_abs(a.n);
+  for (std::size_t k = 1; k <= 1024; ++k) {
+    const double nb = k < b.n.size() ? b.n[k] : 0.0;
+    EXPECT_NEAR(a.n[k], nb, 1e-12 * scale) << k;
+  }
+  EXPECT_LT(sb.max_mass_error, 1e-13);
+}
+
 TEST(Validation, BadProblemsAndOptionsAreRejectedByName) {
   auto expect_message = [](const std::function<void()>& f, const std::string& fragment) {
     try {
@@ -523,8 +701,10 @@ TEST(Validation, BadProblemsAndOptionsAreRejectedByName) {
   options.rtol = 0.0;
   expect_message([&] { solver.integrate(state, 1.0, options); }, "rtol");
   expect_message([&] { solver.integrate(state, -1.0); }, "t_end");
-  PopulationState wrong{0.0, std::vector<double>(4, 0.0), 0.0};
+  PopulationState wrong{0.0, std::vector<double>(max_size + 2, 0.0), 0.0};  // shorter is allowed, longer is not
   expect_message([&] { solver.integrate(wrong, 1.0); }, "PopulationState.n length");
+  PopulationState none{0.0, {}, 0.0};
+  expect_message([&] { solver.integrate(none, 1.0); }, "PopulationState.n length");
   PopulationState negative{0.0, monodisperse_distribution(max_size, 1.0), 0.0};
   negative.n[3] = -0.5;
   expect_message([&] { solver.integrate(negative, 1.0); }, "PopulationState.n[3]");
