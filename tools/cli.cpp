@@ -1,11 +1,63 @@
 #include "tools/cli.hpp"
 
+#include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 
 namespace agglo::tools {
+namespace {
+
+// Boost prints a default double with 17 digits ("(=9.9999999999999995e-07)") and opens every
+// nested group with a blank line: rewrite each "(=number)" in its shortest round-trip form
+// ("(=1e-06)", the description column kept) and keep at most one blank line in a row, none at
+// the start or the end.
+std::string tidy_help(const std::string& text) {
+  std::string out;
+  std::size_t pos = 0;
+  while (pos < text.size()) {
+    const std::size_t open = text.find("(=", pos);
+    const std::size_t close = open == std::string::npos ? std::string::npos : text.find(')', open);
+    if (close == std::string::npos) {
+      out += text.substr(pos);
+      break;
+    }
+    out += text.substr(pos, open + 2 - pos);
+    const std::string value = text.substr(open + 2, close - open - 2);
+    char* end = nullptr;
+    const double x = std::strtod(value.c_str(), &end);
+    char buffer[32];
+    const auto result = std::to_chars(buffer, buffer + sizeof buffer, x);
+    const bool number = !value.empty() && end == value.c_str() + value.size() && result.ec == std::errc();
+    const std::string shown = number ? std::string(buffer, result.ptr) : value;
+    out += shown;
+    pos = close;
+    // Keep the description column: pad by what the shorter value saved, if spaces follow.
+    if (close + 1 < text.size() && text[close + 1] == ' ' && shown.size() < value.size()) {
+      out += ')' + std::string(value.size() - shown.size(), ' ');
+      pos = close + 1;
+    }
+  }
+  std::string lines;
+  std::size_t blank = 0;
+  for (std::size_t start = 0; start < out.size();) {
+    const std::size_t eol = std::min(out.find('\n', start), out.size());
+    const std::string line = out.substr(start, eol - start);
+    start = eol + 1;
+    if (line.find_first_not_of(' ') == std::string::npos) {
+      if (!lines.empty() && ++blank == 1) lines += '\n';
+      continue;
+    }
+    blank = 0;
+    lines += line + '\n';
+  }
+  while (lines.size() >= 2 && lines.ends_with("\n\n")) lines.pop_back();
+  return lines;
+}
+
+}  // namespace
 
 std::optional<CommandLine> parse_command_line(const std::string& command, const std::string& usage,
                                               const std::vector<std::string>& args,
@@ -27,7 +79,9 @@ std::optional<CommandLine> parse_command_line(const std::string& command, const 
     po::store(parser.run(), cl.values);
 
     if (cl.values.count("help")) {
-      std::cout << "Usage: agglo " << command << " " << usage << "\n\n" << all << "\n";
+      std::ostringstream help;
+      help << "Usage: agglo " << command << " " << usage << "\n\n" << all;
+      std::cout << tidy_help(help.str());
       return std::nullopt;
     }
     if (cl.values.count("config")) {

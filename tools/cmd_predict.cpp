@@ -9,6 +9,7 @@
 #include <iomanip>
 #include <iostream>
 #include <numbers>
+#include <span>
 #include <sstream>
 
 #include "model/calibration.hpp"
@@ -30,7 +31,7 @@ namespace m = agglo::model;
 struct UnitSystem {
   bool si = false;
   double length = 1, density = 1, surface_energy = 1, viscosity = 1, dissipation = 1, velocity = 1, number_density = 1,
-         time = 1, kernel = 1, rate = 1;
+         time = 1, kernel = 1, rate = 1, acceleration = 1;
   static UnitSystem make(const std::string& name) {
     UnitSystem u;
     if (name == "si") {
@@ -45,6 +46,7 @@ struct UnitSystem {
       u.time = 1.0 / m::scales::time;
       u.kernel = m::scales::time / (m::scales::length * m::scales::length * m::scales::length);
       u.rate = m::scales::time;
+      u.acceleration = 1.0 / m::scales::acceleration;
     }
     return u;
   }
@@ -55,7 +57,11 @@ po::options_description predict_options() {
   flow.add_options()
       ("viscosity", po::value<double>(), "kinematic viscosity nu [L0 U0 | m^2/s]; default 0.001 = 1e-5 m^2/s")
       ("dissipation", po::value<double>(), "dissipation rate epsilon [U0^3/L0 | m^2/s^3]; default 0.0105 = 1.05e4 m^2/s^3")
-      ("u-rms", po::value<double>(), "rms velocity fluctuation u' [U0 | m/s]; default 0.28 = 2.8 m/s");
+      ("u-rms", po::value<double>(), "rms velocity fluctuation u' [U0 | m/s]; default 0.28 = 2.8 m/s")
+      ("fluid-density", po::value<double>(), "fluid density rho_f [kg/m^3 in both systems]; default 1 (mu = rho_f nu)")
+      ("temperature", po::value<double>(), "temperature T of --kernel brownian [K in both systems]; default 300")
+      ("shear-rate", po::value<double>(), "shear rate G of --kernel shear [1/T0 | 1/s]; default (epsilon/nu)^(1/2) = 1/tau_k")
+      ("gravity", po::value<double>(), "gravitational acceleration g of --kernel sedimentation [L0/T0^2 | m/s^2]; default 9.80665 m/s^2");
   po::options_description particles("Particles (give --density or --stokes, --surface-energy or --adhesion)");
   particles.add_options()
       ("radius", po::value<double>(), "primary-particle radius r_p [L0 | m]; default 0.01 = 10 um")
@@ -67,7 +73,9 @@ po::options_description predict_options() {
       ("fractal-prefactor", po::value<double>()->default_value(1.3), "k_f of R_g(i) = r_p (i/k_f)^(1/D_f)");
   po::options_description model("Model");
   model.add_options()
-      ("kernel", po::value<std::string>()->default_value("turbulent"), "collision kernel: turbulent|constant|additive|product")
+      ("kernel", po::value<std::string>()->default_value("turbulent"),
+       "collision kernel: turbulent|brownian|shear|saffman-turner|sedimentation|constant|additive|product, or a sum "
+       "joined by '+' (e.g. brownian+turbulent)")
       ("kernel-scale", po::value<double>(), "K of the verification kernels K, K(i+j), K i j [L0^3/T0 | m^3/s]; default 1 L0^3/T0")
       ("kernel-ratio", po::value<double>(), "Gamma(1,1)/Gamma_0 (default: calibration table at St)")
       ("mean-impact-velocity", po::value<double>(), "vbar_n = sqrt(<v_n^2>) [U0 | m/s] (default: calibration table at St)")
@@ -107,8 +115,9 @@ std::vector<double> read_initial_distribution(const std::string& path, std::size
   std::string line;
   std::getline(in, line);
   if (line.rfind("A,n", 0) != 0) throw UsageError("--initial = " + path + ": the first line must be the header A,n");
-  std::vector<double> n(max_size + 1, 0.0);
-  std::vector<bool> seen(max_size + 1, false);
+  // Sizes up to the largest one listed (the solver lengthens the state as larger sizes fill).
+  std::vector<double> n(2, 0.0);
+  std::vector<bool> seen(2, false);
   int row = 1;
   while (std::getline(in, line)) {
     ++row;
@@ -124,11 +133,16 @@ std::vector<double> read_initial_distribution(const std::string& path, std::size
                        " must be a whole number in [1, --max-size]");
     if (!(value >= 0.0) || !std::isfinite(value))
       throw UsageError("--initial = " + path + ", line " + std::to_string(row) + ": n must be finite and >= 0");
-    if (seen[static_cast<std::size_t>(a)])
+    const auto size = static_cast<std::size_t>(a);
+    if (size >= n.size()) {
+      n.resize(size + 1, 0.0);
+      seen.resize(size + 1, false);
+    }
+    if (seen[size])
       throw UsageError("--initial = " + path + ", line " + std::to_string(row) + ": size A = " + std::to_string(static_cast<long>(a)) +
                        " appears twice");
-    seen[static_cast<std::size_t>(a)] = true;
-    n[static_cast<std::size_t>(a)] = value * number_density_factor;
+    seen[size] = true;
+    n[size] = value * number_density_factor;
   }
   double total = 0;
   for (double x : n) total += x;
@@ -167,6 +181,7 @@ int run_predict(const std::vector<std::string>& args) {
   in.flow.viscosity = positive_or_default(cl, "viscosity", u.viscosity, paper_flow.viscosity);
   in.flow.dissipation = positive_or_default(cl, "dissipation", u.dissipation, paper_flow.dissipation);
   in.flow.u_rms = positive_or_default(cl, "u-rms", u.velocity, paper_flow.u_rms);
+  in.flow.fluid_density = positive_or_default(cl, "fluid-density", u.density, paper_flow.fluid_density);
   in.particles.radius = positive_or_default(cl, "radius", u.length, 0.01);
   if (has(cl, "density") && has(cl, "stokes")) throw UsageError("--density and --stokes both given: give one of them");
   if (has(cl, "surface-energy") && has(cl, "adhesion")) throw UsageError("--surface-energy and --adhesion both given: give one of them");
@@ -180,14 +195,30 @@ int run_predict(const std::vector<std::string>& args) {
   in.fractal_dimension = require_in_range(cl, "fractal-dimension", 1.0, 3.0);
   in.fractal_prefactor = require_positive(cl, "fractal-prefactor");
 
-  in.kernel = require_one_of(cl, "kernel", m::kernel_keywords());
+  in.kernel = get<std::string>(cl, "kernel");
+  try {
+    (void)m::parse_kernel_expression(in.kernel);
+  } catch (const std::invalid_argument& e) {
+    reject("kernel", in.kernel, e.what());
+  }
+  auto uses = [&](const char* keyword) { return m::kernel_includes(in.kernel, keyword); };
+  const bool verification = uses("constant") || uses("additive") || uses("product");
   in.kernel_scale = positive_or_default(cl, "kernel-scale", u.kernel, 1.0);
   in.kernel_ratio = optional_positive(cl, "kernel-ratio", 1.0);
-  if (in.kernel == "turbulent" && has(cl, "kernel-scale"))
-    throw UsageError("--kernel-scale sets K of the verification kernels and is not used by --kernel turbulent "
-                     "(use --kernel-ratio to change Gamma(1,1)/Gamma_0)");
-  if (in.kernel != "turbulent" && has(cl, "kernel-ratio"))
+  if (!verification && has(cl, "kernel-scale"))
+    throw UsageError("--kernel-scale sets K of the verification kernels constant, additive, product and is not used by --kernel " +
+                     in.kernel + (uses("turbulent") ? " (use --kernel-ratio to change Gamma(1,1)/Gamma_0)" : ""));
+  if (!uses("turbulent") && has(cl, "kernel-ratio"))
     throw UsageError("--kernel-ratio is used only by --kernel turbulent, not by --kernel " + in.kernel);
+  // Inputs of the standard kernels: each is an error where its kernel is not in use.
+  auto kernel_input = [&](const char* option, const char* keyword) {
+    if (has(cl, option) && !uses(keyword))
+      throw UsageError(std::string("--") + option + " is used only by --kernel " + keyword + ", not by --kernel " + in.kernel);
+    return has(cl, option);
+  };
+  if (kernel_input("temperature", "brownian")) in.temperature = require_positive(cl, "temperature");
+  if (kernel_input("shear-rate", "shear")) in.shear_rate = require_positive(cl, "shear-rate") * u.rate;
+  if (kernel_input("gravity", "sedimentation")) in.gravity = require_positive(cl, "gravity") * u.acceleration;
   in.mean_impact_velocity = optional_positive(cl, "mean-impact-velocity", u.velocity);
   in.impact_velocity_model = require_one_of(cl, "impact-pdf", m::impact_velocity_models());
   if (has(cl, "impact-pdf-file")) {
@@ -219,8 +250,8 @@ int run_predict(const std::vector<std::string>& args) {
     if (has(cl, "n0")) throw UsageError("--n0 and --initial both given: give one of them");
     n_initial = read_initial_distribution(get<std::string>(cl, "initial"), in.max_size, u.number_density);
   } else {
-    n_initial = m::monodisperse_distribution(in.max_size,
-                                             positive_or_default(cl, "n0", u.number_density, 40000.0 / std::pow(2.0 * std::numbers::pi, 3)));
+    // Sizes 0 and 1 only: the solver lengthens the state as larger sizes become occupied.
+    n_initial = {0.0, positive_or_default(cl, "n0", u.number_density, 40000.0 / std::pow(2.0 * std::numbers::pi, 3))};
   }
   in.primary_number_density = m::compute_moments(n_initial).m1;
 
@@ -259,28 +290,32 @@ int run_predict(const std::vector<std::string>& args) {
   moments.stream().precision(15);
   rates_file.stream().precision(10);
 
-  m::PopulationBalanceSolver solver(setup.problem, m::FftPlanning::estimate);
-  m::PopulationRates initial_rates = solver.rates(n_initial);
+  m::PopulationBalanceSolver solver(std::move(setup.problem), m::FftPlanning::estimate);
+  // Every output touches the occupied sizes only (the largest tracked size may be far above them):
+  // up to a bound of the occupied sizes, at least 2 (rates.csv reports f_br(2)).
+  const std::size_t initial_last = std::max<std::size_t>(2, m::occupied_size(n_initial));
+  m::PopulationRates initial_rates = solver.rates(n_initial, m::AggregationMethod::fft, initial_last);
   auto total_breakage = [](const m::PopulationRates& r) {
     double b = 0;
     for (double x : r.breakage_loss) b += x;
     return b;
   };
 
-  auto write_state = [&](const m::PopulationState& st) {
+  auto write_state = [&](const m::PopulationState& st, std::size_t last) {
     const double t = st.time * t_out;
-    for (std::size_t k = 1; k < st.n.size(); ++k)
-      if (st.n[k] > 0.0) sizes.stream() << t << ',' << k << ',' << st.n[k] * n_out << '\n';
-    const auto mo = m::compute_moments(st.n);
+    const std::span<const double> n = std::span<const double>(st.n).first(std::min(last + 1, st.n.size()));
+    for (std::size_t k = 1; k < n.size(); ++k)
+      if (n[k] > 0.0) sizes.stream() << t << ',' << k << ',' << n[k] * n_out << '\n';
+    const auto mo = m::compute_moments(n);
     moments.stream() << t << ',' << mo.m0 * n_out << ',' << mo.m1 * n_out << ',' << mo.m2 * n_out << ',' << mo.mean_size << ','
                      << mo.mass_mean_size << ',' << st.lost_mass * n_out << '\n';
-    const auto r = solver.rates(st.n);
-    for (std::size_t k = 2; k < st.n.size(); ++k)
-      if (st.n[k] > 0.0) size_rates.stream() << t << ',' << k << ',' << r.breakage_rate[k] * rate_out << ',' << r.collision_frequency[k] * rate_out << '\n';
+    const auto r = solver.rates(st.n, m::AggregationMethod::fft, last);
+    for (std::size_t k = 2; k < n.size(); ++k)
+      if (n[k] > 0.0) size_rates.stream() << t << ',' << k << ',' << r.breakage_rate[k] * rate_out << ',' << r.collision_frequency[k] * rate_out << '\n';
     rates_file.stream() << t << ',' << r.collision_rate * n_out * rate_out << ','
                         << r.collision_rate * setup.sticking_probability * n_out * rate_out << ','
                         << total_breakage(r) * n_out * rate_out << ',' << r.breakage_rate[2] * rate_out << ','
-                        << st.n[1] * n_out << ',' << r.lost_mass_rate * n_out * rate_out << '\n';
+                        << n[1] * n_out << ',' << r.lost_mass_rate * n_out * rate_out << '\n';
   };
 
   std::vector<double> output_times;
@@ -308,13 +343,15 @@ int run_predict(const std::vector<std::string>& args) {
     return true;
   };
 
-  m::PopulationState state{0.0, n_initial, 0.0};
-  write_state(state);
-  const auto stats = solver.integrate(state, t_end, integrator, output_times, write_state, on_progress);
+  const double initial_singlets = n_initial[1];
+  m::PopulationState state{0.0, std::move(n_initial), 0.0};
+  write_state(state, initial_last);
+  auto write_output = [&](const m::PopulationState& st) { write_state(st, std::max<std::size_t>(2, solver.occupied_bound())); };
+  const auto stats = solver.integrate(state, t_end, integrator, output_times, write_output, on_progress);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   if (progress_shown) std::fprintf(stderr, "\n");
 
-  const auto final_moments = m::compute_moments(state.n);
+  const auto final_moments = m::compute_moments(state.n);  // sizes 0..occupied_bound (the solver lengthened it so far)
   nlohmann::json summary = run_record("predict", cl, std::nullopt);
   const std::string scales = "L0 = 1 mm, U0 = 10 m/s, T0 = 1e-4 s, M0 = 1e-9 kg";
   summary["units"] = {{"inputs_and_csv", u.si ? "si" : "dimensionless"},
@@ -326,7 +363,9 @@ int run_predict(const std::vector<std::string>& args) {
                                 {"primary_number_density", in.primary_number_density}, {"t_end", t_end},
                                 {"output_interval", interval}, {"kernel", in.kernel}, {"kernel_scale", in.kernel_scale},
                                 {"breakage", in.breakage}, {"breakage_scale", in.breakage_scale},
-                                {"shear_breakage", in.shear_breakage}, {"fragments", in.fragments}};
+                                {"shear_breakage", in.shear_breakage}, {"fragments", in.fragments},
+                                {"fluid_density", in.flow.fluid_density}, {"temperature", in.temperature},
+                                {"shear_rate", in.shear_rate.value_or(setup.shear_rate)}, {"gravity", in.gravity}};
   const double lost_fraction = state.lost_mass / stats.initial_mass;
   if (lost_fraction > 1e-3) {
     std::ostringstream w;
@@ -382,7 +421,7 @@ int run_predict(const std::vector<std::string>& args) {
   write_json_atomically(out_dir / "summary.json", summary);
 
   if (!quiet) {
-    const double f2_empirical = in.calibration.doublet_breakage.rate(setup.impact_adhesion, in.particles.radius, n_initial[1], setup.kolmogorov_time);
+    const double f2_empirical = in.calibration.doublet_breakage.rate(setup.impact_adhesion, in.particles.radius, initial_singlets, setup.kolmogorov_time);
     std::cout << std::left;
     auto row = [](const std::string& name, const std::string& value) { std::cout << "  " << std::setw(48) << name << value << "\n"; };
     std::cout << "agglo predict — " << (stats.completed ? "completed" : "INTERRUPTED") << " (CSV files "
@@ -390,7 +429,7 @@ int run_predict(const std::vector<std::string>& args) {
     row("Stokes number St", format_number(setup.stokes));
     row("adhesion number Ad", format_number(setup.adhesion));
     row("impact adhesion number Ad_n", format_number(setup.impact_adhesion) + "  (vbar_n = " + format_number(setup.mean_impact_velocity) + " U0)");
-    row("kernel", in.kernel + (in.kernel == "turbulent" ? "  (Gamma(1,1)/Gamma_0 = " + format_number(setup.kernel_ratio) + ")" : ""));
+    row("kernel", in.kernel + (m::kernel_includes(in.kernel, "turbulent") ? "  (Gamma(1,1)/Gamma_0 = " + format_number(setup.kernel_ratio) + ")" : ""));
     row("Gamma(1,1) [L0^3/T0]", format_number(setup.singlet_kernel));
     row("sticking probability p_S", format_number(setup.sticking_probability));
     std::string psi_text = format_number(setup.breakage_fraction);

@@ -115,6 +115,47 @@ TEST(PredictCli, SiUnitsGiveTheSamePhysics) {
   std::filesystem::remove_all(b);
 }
 
+TEST(PredictCli, StandardKernelsAndSumsInBothUnitSystems) {
+  // Gamma(1,1) of brownian+turbulent is that of turbulent plus 8 k_B T/(3 mu): at 300 K and
+  // mu = rho_f nu = 1e-5 Pa s, 8 * 1.380649e-23 * 300 / 3e-5 = 1.104519e-15 m^3/s
+  // = 1.104519e-15 / (L0^3/T0 = 1e-5 m^3/s) = 1.104519e-10 L0^3/T0 (by hand).
+  const auto a = fresh_directory("predict_turbulent"), b = fresh_directory("predict_brownian_turbulent");
+  ASSERT_EQ(run_agglo("predict", "--t-end", "1", "--quiet", "--out", a.string()).status, 0);
+  const auto r = run_agglo("predict", "--kernel", "brownian+turbulent", "--temperature", "300", "--t-end", "1", "--quiet", "--out",
+                           b.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto sa = read_json(a / "summary.json"), sb = read_json(b / "summary.json");
+  EXPECT_NEAR(sb["derived"]["gamma_11"].get<double>() - sa["derived"]["gamma_11"].get<double>(), 1.104519e-10, 1e-15);
+  EXPECT_EQ(sb["resolved_inputs"]["kernel"], "brownian+turbulent");
+  // Laminar shear in SI: Gamma(1,1) = (4/3) G (2 r_p)^3 = (4/3) 1000 (2e-5)^3 m^3/s = 1.0667e-11 m^3/s
+  // = 1.0667e-6 L0^3/T0 (summary.json is dimensionless).
+  const auto c = fresh_directory("predict_shear_si");
+  const auto rs = run_agglo("predict", "--units", "si", "--kernel", "shear", "--shear-rate", "1000", "--radius", "1e-5",
+                            "--t-end", "1e-4", "--quiet", "--out", c.string());
+  ASSERT_EQ(rs.status, 0) << rs.output;
+  const auto sc = read_json(c / "summary.json");
+  EXPECT_NEAR(sc["derived"]["gamma_11"].get<double>(), 4.0 / 3.0 * 1000.0 * 8e-15 / 1e-5, 1e-15);
+  EXPECT_NEAR(sc["resolved_inputs"]["shear_rate"].get<double>(), 0.1, 1e-15);  // 1000 1/s = 0.1 1/T0
+  // Differential sedimentation runs (equal sizes do not collide: Gamma(1,1) = 0) and conserves mass.
+  const auto d = fresh_directory("predict_sedimentation");
+  const auto rd = run_agglo("predict", "--kernel", "sedimentation+turbulent", "--t-end", "5", "--quiet", "--out", d.string());
+  ASSERT_EQ(rd.status, 0) << rd.output;
+  const auto sd = read_json(d / "summary.json");
+  EXPECT_LT(sd["solver"]["mass_error"].get<double>(), 1e-12);
+  for (const auto& dir : {a, b, c, d}) std::filesystem::remove_all(dir);
+}
+
+TEST(PredictCli, AMillionTrackedSizesGiveTheSameResultAsOneThousand) {
+  // The distribution occupies ~60 sizes: --max-size only moves the truncation, which is never reached.
+  const auto a = fresh_directory("predict_n1024"), b = fresh_directory("predict_n1e6");
+  ASSERT_EQ(run_agglo("predict", "--quiet", "--out", a.string()).status, 0);
+  ASSERT_EQ(run_agglo("predict", "--max-size", "1000000", "--quiet", "--out", b.string()).status, 0);
+  EXPECT_EQ(agglo::test::read_text(a / "size_distribution.csv"), agglo::test::read_text(b / "size_distribution.csv"));
+  EXPECT_EQ(agglo::test::read_text(a / "moments.csv"), agglo::test::read_text(b / "moments.csv"));
+  std::filesystem::remove_all(a);
+  std::filesystem::remove_all(b);
+}
+
 TEST(PredictCli, AdhesionOutsideTheFitIsAClearError) {
   const auto r = run_agglo("predict", "--adhesion", "20", "--quiet", "--out", fresh_directory("predict_ad20").string());
   EXPECT_EQ(r.status, 2) << r.output;
@@ -209,7 +250,13 @@ INSTANTIATE_TEST_SUITE_P(
         BadOption{{"--adhesion", "-1"}, "--adhesion"}, BadOption{{"--density", "50", "--stokes", "2"}, "--stokes"},
         BadOption{{"--surface-energy", "1", "--adhesion", "2"}, "--adhesion"},
         BadOption{{"--fractal-dimension", "4"}, "--fractal-dimension"}, BadOption{{"--fractal-prefactor", "0"}, "--fractal-prefactor"},
-        BadOption{{"--kernel", "brownian"}, "--kernel"}, BadOption{{"--kernel-scale", "-1"}, "--kernel-scale"},
+        BadOption{{"--kernel", "brownian+bogus"}, "--kernel"}, BadOption{{"--kernel", "turbulent+turbulent"}, "--kernel"},
+        BadOption{{"--kernel-scale", "-1"}, "--kernel-scale"},
+        BadOption{{"--temperature", "300"}, "--temperature"}, BadOption{{"--kernel", "brownian", "--temperature", "-3"}, "--temperature"},
+        BadOption{{"--kernel", "shear", "--shear-rate", "0"}, "--shear-rate"}, BadOption{{"--shear-rate", "2"}, "--shear-rate"},
+        BadOption{{"--kernel", "sedimentation", "--gravity", "-9.8"}, "--gravity"}, BadOption{{"--gravity", "9.8"}, "--gravity"},
+        BadOption{{"--fluid-density", "0"}, "--fluid-density"},
+        BadOption{{"--kernel", "sedimentation", "--fractal-dimension", "2.5", "--fractal-prefactor", "0.2"}, "not monotone"},
         BadOption{{"--kernel-ratio", "0"}, "--kernel-ratio"}, BadOption{{"--mean-impact-velocity", "-1"}, "--mean-impact-velocity"},
         BadOption{{"--impact-pdf", "maxwell"}, "--impact-pdf"}, BadOption{{"--impact-pdf-file", "/no/such.csv"}, "/no/such.csv"},
         BadOption{{"--sticking-probability", "1.5"}, "--sticking-probability"},
