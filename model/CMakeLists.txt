@@ -1,6 +1,7 @@
 # agglo_model: every .cpp in this folder. Headers are included as "model/name.hpp".
 file(GLOB AGGLO_MODEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(agglo_model STATIC ${AGGLO_MODEL_SOURCES})
-target_include_directories(agglo_model PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(agglo_model PRIVATE agglo_warnings)
+target_include_directories(agglo_model PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:include/agglo>)
+target_link_libraries(agglo_model PRIVATE $<BUILD_INTERFACE:agglo_warnings>)
 target_link_libraries(agglo_model PUBLIC GSL::gsl agglo_fftw Eigen3::Eigen nlohmann_json::nlohmann_json)
+set_target_properties(agglo_model PROPERTIES EXPORT_NAME model POSITION_INDEPENDENT_CODE ON)

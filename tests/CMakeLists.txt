@@ -28,3 +28,17 @@ agglo_module_tests(model agglo_model)
 agglo_module_tests(flow agglo_flow)
 agglo_module_tests(dem agglo_dem)
 agglo_module_tests(tools agglo_cli)
+
+# Install + find_package: the installed package builds and runs a project outside the tree.
+add_test(NAME install_find_package
+         COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 -DWORK_DIR=${CMAKE_BINARY_DIR}/install-test -P ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.cmake)
+set_tests_properties(install_find_package PROPERTIES LABELS install TIMEOUT 300)
+
+# The Python module under Debian's python3 (tests/python/test_agglo.py, unittest).
+if(AGGLO_PYTHON_ENABLED)
+  add_test(NAME python_module COMMAND ${Python3_EXECUTABLE} -m unittest -v test_agglo
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_module PROPERTIES LABELS python TIMEOUT 300
+                       ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;AGGLO_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endif()

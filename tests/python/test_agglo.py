@@ -1,0 +1,160 @@
+"""The Python module `agglo` against independent numbers (run by ctest under Debian's python3:
+PYTHONPATH=build/python python3 -m unittest -v test_agglo, from tests/python)."""
+import json
+import math
+import os
+import pathlib
+import tempfile
+import unittest
+
+import numpy as np
+
+import agglo
+
+SOURCE = pathlib.Path(os.environ.get("AGGLO_SOURCE_DIR", pathlib.Path(__file__).resolve().parents[2]))
+
+
+def smoluchowski(k, t, scale, n0):
+    """Constant kernel K from n_1(0) = n0: n_k = n0 tau^(k-1)/(1+tau)^(k+1), tau = K n0 t/2."""
+    tau = scale * n0 * t / 2.0
+    return n0 * tau ** (k - 1) / (1.0 + tau) ** (k + 1)
+
+
+class Kernels(unittest.TestCase):
+    def test_keywords_and_sums(self):
+        self.assertEqual(sorted(agglo.kernel_keywords()),
+                         ["additive", "brownian", "constant", "product", "saffman-turner", "sedimentation", "shear",
+                          "turbulent"])
+        r = np.linspace(0.5, 3.0, 21)
+        r[0] = 0.0
+        both = agglo.make_kernel("brownian+turbulent", 20, radii=r, thermal_energy=0.3, dynamic_viscosity=0.7,
+                                 turbulent_prefactor=2.0)
+        for i, j in [(1, 1), (3, 17), (20, 2)]:
+            expected = (2 * 0.3 / (3 * 0.7) * (1 / r[i] + 1 / r[j]) * (r[i] + r[j])
+                        + 2.0 * (r[i] + r[j]) ** 2)
+            self.assertAlmostEqual(both(i, j) / expected, 1.0, places=13)
+        self.assertEqual(both.name, "brownian+turbulent")
+        with self.assertRaisesRegex(ValueError, "allowed are"):
+            agglo.make_kernel("bogus", 10)
+
+    def test_brownian_equal_sizes_is_eight_kT_over_three_mu(self):
+        # 8 * 1.380649e-23 * 300 / (3 * 1.8e-5) = 6.13622e-16 m^3/s, by hand
+        k = agglo.make_kernel("brownian", 10, radii=np.full(11, 1e-6),
+                              thermal_energy=agglo.boltzmann_constant * 300.0, dynamic_viscosity=1.8e-5)
+        self.assertAlmostEqual(k(3, 7) / 6.13622e-16, 1.0, places=5)
+
+    def test_fractal_radii_and_matrix(self):
+        r = agglo.gyration_radius([1, 2, 10], 0.01)
+        self.assertEqual(r[0], 0.01)
+        self.assertAlmostEqual(r[2], 0.01 * (10 / 1.3) ** (1 / 1.8), places=15)
+        k = agglo.make_kernel("turbulent", 1000, primary_radius=0.01, turbulent_prefactor=3.0)
+        g = k.matrix(4)
+        self.assertEqual(g.shape, (4, 4))
+        rr = agglo.gyration_radius(np.arange(1, 5), 0.01)
+        np.testing.assert_allclose(g, 3.0 * (rr[:, None] + rr[None, :]) ** 2, rtol=1e-14)
+        np.testing.assert_allclose(agglo.turbulent_kernel_value(3.0, rr[0], rr[2]), g[0, 2], rtol=1e-15)
+
+
+class Solver(unittest.TestCase):
+    def test_constant_kernel_matches_smoluchowski(self):
+        pb = agglo.PopulationBalance(agglo.make_kernel("constant", 512, scale=1.0))
+        out = pb.integrate(np.array([0.0, 1.0]), 4.0, output_times=[1.0, 2.0, 4.0], rtol=1e-9)
+        np.testing.assert_array_equal(out["t"], [1.0, 2.0, 4.0])
+        for t, row in zip(out["t"], out["n"]):
+            k = np.arange(1, row.size)
+            exact = smoluchowski(k, t, 1.0, 1.0)
+            big = exact > 1e-4 * exact.max()
+            self.assertLess(np.max(np.abs(row[1:][big] - exact[big]) / exact[big]), 2e-7)
+            self.assertAlmostEqual(agglo.moments(row)["m0"], 1.0 / (1.0 + t / 2.0), places=8)
+        self.assertLess(out["statistics"]["max_mass_error"], 1e-13)
+        self.assertTrue(out["statistics"]["completed"])
+
+    def test_rates_and_rhs_against_the_kernel_matrix(self):
+        n_max = 40
+        kernel = agglo.make_kernel("turbulent", n_max, primary_radius=0.01, turbulent_prefactor=50.0)
+        pb = agglo.PopulationBalance(kernel, sticking_probability=0.5, breakage_fraction=0.1, fragments="halves")
+        rng = np.random.default_rng(3)
+        n = np.zeros(n_max + 1)
+        n[1:11] = rng.uniform(0.1, 1.0, 10)
+        g = kernel.matrix(n_max)
+        rates = pb.rates(n)
+        np.testing.assert_allclose(rates["collision_frequency"][1:], g @ n[1:], rtol=1e-12)
+        gain = np.zeros(n_max + 1)
+        for k in range(2, n_max + 1):
+            gain[k] = 0.5 * 0.5 * sum(g[i - 1, k - i - 1] * n[i] * n[k - i] for i in range(1, k))
+        np.testing.assert_allclose(rates["aggregation_gain"], gain, rtol=1e-11, atol=1e-15 * gain.max())
+        dndt, lost = pb.rhs(n)
+        np.testing.assert_allclose(dndt, rates["dndt"], rtol=1e-13, atol=1e-16)
+        self.assertAlmostEqual(lost, rates["lost_mass_rate"])
+        with self.assertRaises(ValueError):
+            pb.integrate(np.zeros(n_max + 5), 1.0)
+
+
+class Breakage(unittest.TestCase):
+    def test_fragment_laws(self):
+        self.assertIn("uniform", agglo.fragment_keywords())
+        f = agglo.make_fragment_distribution("uniform")
+        self.assertEqual(f.fragments(3, 9), 2.0 / 8.0)
+        self.assertEqual(f.fragment_count(9), 2.0)
+        r = np.array([0.0, 0.0, 1.0, 2.0, 3.0])
+        np.testing.assert_allclose(f.breakage_gain(r), [0.0, 2 * (1 / 1 + 2 / 2 + 3 / 3), 2 * (2 / 2 + 3 / 3), 2 * 3 / 3, 0.0])
+
+    def test_psi_from_pc_and_transfer_function(self):
+        psi = agglo.TransferFunction(0.05, 10.0)  # v_C2 = 0.15
+        np.testing.assert_allclose(psi([0.0, 0.1, 0.2]), [0.0, 0.5, 1.0])
+        # exponential P_C, b = rms/sqrt(2): Psi = b slope (exp(-v_C1/b) - exp(-v_C2/b))
+        pc = agglo.make_impact_velocity_distribution("exponential", 0.2)
+        b = 0.2 / math.sqrt(2)
+        self.assertAlmostEqual(agglo.breakage_fraction(pc, psi), b * 10 * (math.exp(-0.05 / b) - math.exp(-0.15 / b)),
+                               places=10)
+        # uniform histogram on [0, 0.3]: (1/0.3) (10 * 0.1^2/2 + 0.15) = 2/3
+        flat = agglo.tabulated_impact_velocity([0.0, 0.1, 0.2, 0.3], [1.0, 1.0, 1.0])
+        self.assertAlmostEqual(agglo.breakage_fraction(flat, psi), 2.0 / 3.0, places=14)
+
+    def test_laws_and_calibration_file(self):
+        psi = agglo.TransferFunction.from_laws(6.4)
+        self.assertAlmostEqual(psi.vc1, 7.4e-4 * 6.4 ** 2, places=15)
+        self.assertAlmostEqual(psi.slope, -2.1 * math.log(6.4 / 13.0), places=13)
+        np.testing.assert_allclose(agglo.sticking_probability([1.5, 7.3, 35.0]), [0.05, 0.4, 0.95], rtol=1e-12)
+        with tempfile.TemporaryDirectory() as d:
+            path = os.path.join(d, "calibration.json")
+            with open(path, "w") as f:
+                json.dump({"format": "agglo-calibration", "format_version": 1,
+                           "transfer_function": {"slope_coefficient": 3.0}}, f)
+            cal = agglo.Calibration.read(path)
+            self.assertEqual(cal.to_dict()["transfer_function"]["slope_coefficient"], 3.0)
+            self.assertIn("doublet_breakage", cal.defaulted)
+            self.assertAlmostEqual(cal.transfer_function(6.4).slope, -3.0 * math.log(6.4 / 13.0), places=13)
+            self.assertAlmostEqual(agglo.TransferFunction.from_laws(6.4, cal).slope, -3.0 * math.log(6.4 / 13.0), places=13)
+            with open(path, "w") as f:
+                f.write("{\"format\": 5}")
+            with self.assertRaisesRegex(ValueError, "calibration.json"):
+                agglo.Calibration.read(path)
+
+
+class RunFolders(unittest.TestCase):
+    def test_synthetic_run_folder(self):
+        # tests/data/run_synthetic_small/EXPECTED.md lists these numbers, worked out by hand
+        run = agglo.read_run_folder(str(SOURCE / "tests" / "data" / "run_synthetic_small"))
+        self.assertEqual(run.name, "run_synthetic_small")
+        sd = run.collision_pdf["singlet-doublet"]
+        np.testing.assert_array_equal(sd["count"], [10, 20, 8, 2])
+        self.assertAlmostEqual(sd["normalisation_count"], 41.0, places=9)
+        np.testing.assert_array_equal(run.breakage_pdf["singlet-doublet"]["count"], [0, 2, 4, 2])
+        counts = run.counts
+        self.assertEqual(counts["N_C"][-1], 6)
+        self.assertEqual(counts["N_B"][-1], 3)
+        self.assertEqual(len(run.events["t"]), 6)
+        self.assertEqual(run.events["outcome"], ["rebound", "stick", "stick", "rebound", "stick", "pending"])
+        self.assertEqual(len(run.breakages["t"]), 3)
+        self.assertEqual(run.breakages["mechanism"].count("shear"), 1)
+        self.assertAlmostEqual(run.mean_number_in_window(2, 15, 25), 8.0)
+        self.assertAlmostEqual(run.mean_number_in_window(3, 10, 30), 1.0)
+        self.assertAlmostEqual(run.info["total_sticks"] / run.info["total_collisions"], 0.5)
+        self.assertIsNone(agglo.read_run_folder(str(SOURCE / "tests" / "data" / "run_synthetic_small"), events=False).events)
+        with self.assertRaisesRegex(ValueError, "no_such_run"):
+            agglo.read_run_folder("/no_such_run")
+
+
+if __name__ == "__main__":
+    unittest.main()
