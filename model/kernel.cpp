@@ -378,8 +378,9 @@ SeparableKernel make_turbulent_kernel(double prefactor, std::vector<double> radi
 SeparableKernel make_turbulent_kernel(double prefactor, std::size_t max_size,
                                       const std::function<double(std::size_t)>& radius) {
   require_max_size(max_size);
-  RadiusBasis r(radius_table(max_size, radius), radius);
-  return turbulent_kernel(prefactor, r);
+  std::vector<double> radii(max_size + 1, 0.0);
+  for (std::size_t k = 1; k <= max_size; ++k) radii[k] = radius(k);
+  return make_turbulent_kernel(prefactor, std::move(radii));
 }
 
 SeparableKernel make_brownian_kernel(double thermal_energy, double dynamic_viscosity, std::vector<double> radii) {

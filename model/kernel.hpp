@@ -140,11 +140,14 @@ class SeparableKernel {
 };
 
 // Gamma(i,j) = prefactor (R_i + R_j)^2 with radii[i] = R_g(i); radii has max_size+1 entries
-// (radii[0] ignored). prefactor = 2 pi <|w_r|> g > 0, radii > 0.
+// (radii[0] ignored), or come from radius(k), evaluated here for every k. prefactor =
+// 2 pi <|w_r|> g > 0, radii > 0. (For tables computed on first use, make_kernel with
+// KernelParameters::radius.)
 SeparableKernel make_turbulent_kernel(double prefactor, std::vector<double> radii);
 SeparableKernel make_turbulent_kernel(double prefactor, std::size_t max_size,
                                       const std::function<double(std::size_t)>& radius);
-// Radii as a table (N+1 entries, radii[0] ignored) or as a function R(k) computed on first use.
+// Radii as a table (N+1 entries, radii[0] ignored) or as a function R(k) computed on first use
+// (kept and called later, as sizes are reached: it must own what it uses).
 SizeTablePtr radius_table(std::vector<double> radii);
 SizeTablePtr radius_table(std::size_t max_size, std::function<double(std::size_t)> radius);
 SeparableKernel make_brownian_kernel(double thermal_energy, double dynamic_viscosity, std::vector<double> radii);
@@ -179,7 +182,8 @@ struct KernelParameters {
   double scale = 1.0;                 // K of constant, additive, product
   double turbulent_prefactor = 0.0;   // 2 pi <|w_r|> g of turbulent
   // R(k) for every size-dependent kernel: a table of max_size+1 entries, or (when the table is
-  // empty) a function computed on first use — the choice for large max_size.
+  // empty) a function computed on first use — the choice for large max_size; it is kept in the
+  // kernel and called as sizes are reached, so it must own (capture by value) what it uses.
   std::vector<double> radii;
   std::function<double(std::size_t)> radius;
   KernelPhysics physics;              // brownian, shear, saffman-turner, sedimentation

@@ -19,8 +19,12 @@ std::vector<double> occupied_up_to(std::size_t max_size, std::size_t support, un
   return n;
 }
 
-SeparableKernel fractal_turbulent(std::size_t max_size) {
-  return make_turbulent_kernel(2.0, max_size, [](std::size_t k) { return 0.01 * std::pow(static_cast<double>(k), 1.0 / 1.8); });
+SeparableKernel fractal_turbulent(std::size_t max_size) {  // radii computed on first use
+  KernelParameters p;
+  p.max_size = max_size;
+  p.turbulent_prefactor = 2.0;
+  p.radius = [](std::size_t k) { return 0.01 * std::pow(static_cast<double>(k), 1.0 / 1.8); };
+  return make_kernel("turbulent", p);
 }
 
 TEST(AggregationGainCost, TransformLengthFollowsTheOccupiedSizesNotTheLargestTrackedSize) {

@@ -269,19 +269,29 @@ TEST(KernelSums, EqualTheSumOfTheirPartsAndShareBasisTables) {
 
 TEST(SizeTables, KernelTablesAreComputedOnlyAsFarAsTheyAreUsed) {
   // A kernel for a million sizes whose radii come from a function costs nothing until used.
-  const std::size_t n = 1'000'000;
-  std::size_t calls = 0;
-  const SeparableKernel k = make_turbulent_kernel(1.0, n, [&](std::size_t i) {
-    ++calls;
+  auto calls = std::make_shared<std::size_t>(0);
+  KernelParameters p;
+  p.max_size = 1'000'000;
+  p.turbulent_prefactor = 1.0;
+  p.radius = [calls](std::size_t i) {
+    ++*calls;
     return std::pow(static_cast<double>(i), 1.0 / 1.8);
-  });
-  EXPECT_LT(calls, 2000u);
+  };
+  const SeparableKernel k = make_kernel("turbulent", p);
+  EXPECT_LT(*calls, 2000u);
   EXPECT_NEAR(k(3, 5), std::pow(std::pow(3.0, 1 / 1.8) + std::pow(5.0, 1 / 1.8), 2), 1e-12);
   EXPECT_LT(k.basis_table(1)->computed(), 5000u);
-  EXPECT_LT(calls, 5000u);
+  EXPECT_LT(*calls, 5000u);
   (void)k.basis(1, 100000);
   EXPECT_GE(k.basis_table(1)->computed(), 100001u);
   EXPECT_LT(k.basis_table(1)->computed(), 300000u);
+  // The eager form evaluates every radius at once (the function may refer to locals).
+  std::size_t eager = 0;
+  (void)make_turbulent_kernel(1.0, 5000, [&](std::size_t i) {
+    ++eager;
+    return static_cast<double>(i);
+  });
+  EXPECT_EQ(eager, 5000u);
 }
 
 TEST(SeparableKernel, CollisionFrequencyOverTheOccupiedSizesAndTailWeights) {

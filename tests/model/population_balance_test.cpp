@@ -636,9 +636,11 @@ TEST(OccupiedSizes, ResultsDoNotDependOnTheLargestTrackedSizeAndTheStateGrowsOnl
   // ~100 sizes, so both runs must agree to round-off, and a state that starts as {0, n0} must
   // stay short (the solver lengthens it as sizes fill, never to N+1).
   auto problem = [](std::size_t max_size) {
-    PopulationBalanceProblem p = aggregation_only(make_turbulent_kernel(0.9, max_size, [](std::size_t k) {
-      return k == 1 ? 0.01 : 0.01 * std::pow(static_cast<double>(k) / 1.3, 1.0 / 1.8);
-    }), 0.4);
+    KernelParameters kp;  // radii computed on first use, as `agglo predict` does
+    kp.max_size = max_size;
+    kp.turbulent_prefactor = 0.9;
+    kp.radius = [](std::size_t k) { return k == 1 ? 0.01 : 0.01 * std::pow(static_cast<double>(k) / 1.3, 1.0 / 1.8); };
+    PopulationBalanceProblem p = aggregation_only(make_kernel("turbulent", kp), 0.4);
     p.collision_breakage_fraction = 0.2;
     p.fragments = make_fragment_distribution("uniform");
     return p;
