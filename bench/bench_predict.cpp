@@ -1,5 +1,6 @@
-// Speed of a whole default `agglo predict` (target: under one second), measured both in process
-// (model assembly + integration) and as the command a user runs (process start to files on disk).
+// Speed of a whole default `agglo predict` (target: under one second, and --max-size 10^6 within 2x
+// of 1024), measured both in process (model assembly + integration) and as the command a user
+// runs (process start to files on disk).
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
@@ -24,24 +25,27 @@ void BM_DefaultPredictionInProcess(benchmark::State& state) {
   for (auto _ : state) {
     const auto setup = m::build_prediction(in);
     m::PopulationBalanceSolver solver(setup.problem, m::FftPlanning::estimate);
-    m::PopulationState s{0.0, m::monodisperse_distribution(in.max_size, n0), 0.0};
+    m::PopulationState s{0.0, {0.0, n0}, 0.0};  // sizes above 1 empty: the solver lengthens it
     const auto stats = solver.integrate(s, 40.0);
     steps = stats.accepted_steps;
     benchmark::DoNotOptimize(s.n.data());
   }
   state.counters["steps"] = static_cast<double>(steps);
 }
-BENCHMARK(BM_DefaultPredictionInProcess)->Arg(1024)->Arg(1 << 14)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DefaultPredictionInProcess)->Arg(1024)->Arg(1 << 14)->Arg(1000000)->Unit(benchmark::kMillisecond);
 
+// The command a user runs, default case at --max-size 1024 (the default) and 10^6: the distribution
+// occupies ~60 sizes, so the two should cost the same (issue 16: within 2x).
 void BM_DefaultPredictCommand(benchmark::State& state) {
   const auto dir = std::filesystem::temp_directory_path() / "agglo_bench_predict";
-  const std::string command = std::string("'") + AGGLO_BINARY + "' predict --quiet --out '" + dir.string() + "' > /dev/null";
+  const std::string command = std::string("'") + AGGLO_BINARY + "' predict --quiet --max-size " + std::to_string(state.range(0)) +
+                              " --out '" + dir.string() + "' > /dev/null";
   for (auto _ : state) {
     if (std::system(command.c_str()) != 0) state.SkipWithError("agglo predict failed");
   }
   std::filesystem::remove_all(dir);
 }
-BENCHMARK(BM_DefaultPredictCommand)->Unit(benchmark::kMillisecond)->Iterations(5);
+BENCHMARK(BM_DefaultPredictCommand)->Arg(1024)->Arg(1000000)->Unit(benchmark::kMillisecond)->Iterations(10);
 
 }  // namespace
 

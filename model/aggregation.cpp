@@ -68,11 +68,7 @@ std::size_t AggregationGain::transform_length(std::size_t minimum, std::size_t m
   const std::size_t full = fast_fft_size(2 * max_size + 1);
   std::size_t p = 16;
   while (p < minimum) p *= 2;
-  std::size_t best = p;
-  for (std::size_t candidate : {p / 8 * 5, p / 4 * 3, p / 8 * 7}) {
-    if (candidate >= minimum && candidate < best) best = candidate;
-  }
-  return std::min(best, full);
+  return std::min(p, full);
 }
 
 AggregationGain::AggregationGain(const SeparableKernel& kernel, double sticking_probability, FftPlanning planning)

@@ -9,10 +9,11 @@
 //
 // Cost follows the occupied sizes. With n_j = 0 for j > S (the support), G_k = 0 for k > 2S, so
 // a call needs sizes 1..min(N, 2S) only and transforms of length L >= min(2S, N+S) + 1, whatever
-// the largest tracked size N: O(S log S) per call, not O(N log N). L is taken from a ladder of
-// four lengths per octave (2^k x 1, 5/4, 3/2, 7/4, all 2,3,5,7-smooth; at most 25 % padding) so
-// that few FFTW plans are made as S grows, and never exceeds the smallest 2,3,5,7-smooth
-// L >= 2N+1 (the full-range length).
+// the largest tracked size N: O(S log S) per call, not O(N log N). L is the next power of two
+// (at most 2x padding), so that a run whose distribution grows makes one FFTW plan per octave —
+// planning, even FFTW_ESTIMATE, costs ~1 ms a length, far more than a transform of a few thousand
+// points (with four lengths per octave bench_pbe's IntegrateTurbulent/1024 took 3x longer) — and
+// never exceeds the smallest 2,3,5,7-smooth L >= 2N+1 (the full-range length, as before).
 //
 // * Symmetric part: FFTW r2c of every used u_a, the products summed in Fourier space, one c2r.
 // * Ordered part: divide and conquer over the occupied range [1, S]: a block [lo, hi) split at

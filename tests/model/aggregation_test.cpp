@@ -28,7 +28,7 @@ SeparableKernel fractal_turbulent(std::size_t max_size) {  // radii computed on 
 }
 
 TEST(AggregationGainCost, TransformLengthFollowsTheOccupiedSizesNotTheLargestTrackedSize) {
-  // 100 occupied sizes of a million tracked: the transform has >= 201 points and at most 25 %
+  // 100 occupied sizes of a million tracked: the transform has >= 201 points and at most 2x
   // padding, and the gain is the one of a kernel for 1000 sizes.
   const std::size_t support = 100;
   const SeparableKernel huge = fractal_turbulent(1'000'000), small = fractal_turbulent(1000);
@@ -39,7 +39,7 @@ TEST(AggregationGainCost, TransformLengthFollowsTheOccupiedSizesNotTheLargestTra
   EXPECT_EQ(a.compute(n, support, ga, AggregationMethod::fft), 2 * support);
   EXPECT_EQ(b.compute(m, support, gb, AggregationMethod::fft), 2 * support);
   EXPECT_GE(a.last_transform_length(), 2 * support + 1);
-  EXPECT_LE(a.last_transform_length(), 5 * (2 * support + 1) / 4 + 16);
+  EXPECT_LT(a.last_transform_length(), 2 * (2 * support + 1));
   EXPECT_LT(huge.basis_table(1)->computed(), 5000u);  // the kernel's tables too
   for (std::size_t k = 0; k <= 2 * support; ++k) EXPECT_NEAR(ga[k], gb[k], 1e-14 * gb[150]) << k;
   EXPECT_EQ(ga[2 * support + 1], -1.0);  // above the reach: untouched
