@@ -54,8 +54,9 @@
 //     Not separable across the diagonal. v_k must be monotone in k (true for D_f >= 1 with the
 //     default k_f; rejected otherwise, when the velocities are computed): then |v_i - v_j| = s (v_max - v_min) with one sign s and
 //     the kernel is exactly the ordered part, basis {1, R, R^2, v, R v, R^2 v}. Cost: the ordered
-//     gain is O(N log^2 N) per evaluation, about 10x the FFT work of `turbulent` at N = 1024,
-//     no approximation (the FFT round-off only).
+//     gain is O(N log^2 N) per evaluation, 6-7x the right-hand side of `turbulent` and 10x
+//     (N = 1024) to 120x (N = 16384) faster than its direct sum (bench/README.md); no
+//     approximation (the FFT round-off only).
 // * constant: Gamma = K (Smoluchowski 1916);
 // * additive: Gamma = K (i + j) (Golovin 1963), basis {1, i}, C = K [[0,1],[1,0]];
 // * product (multiplicative): Gamma = K i j (McLeod 1962), basis {i}, C = [[K]].
