@@ -450,6 +450,7 @@ IntegrationStatistics PopulationBalanceSolver::integrate(PopulationState& state,
 
   if (options.scheme == TimeScheme::explicit_rk8pd) {
     state.n.resize(max_size + 1, 0.0);  // GSL integrates every size
+    s.bound = max_size;
     GslContext context{this, options.aggregation, state.n, std::vector<double>(max_size + 1, 0.0), 0};
     gsl_odeiv2_system system{gsl_rhs, nullptr, max_size + 1, &context};
     std::unique_ptr<gsl_odeiv2_step, decltype(&gsl_odeiv2_step_free)> step(

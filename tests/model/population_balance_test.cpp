@@ -437,6 +437,7 @@ TEST(Integrator, ExplicitGslPathAgreesWithImexOnANonStiffProblem) {
   EXPECT_LT(diff / scale, 1e-8);
   EXPECT_NEAR(imex.lost_mass, rk8.lost_mass, 1e-8 * a.initial_mass);
   EXPECT_GT(b.rhs_evaluations, 0u);
+  EXPECT_GE(solver.occupied_bound(), occupied_size(rk8.n));  // what output callbacks may rely on
 }
 
 TEST(Integrator, ErrorFallsWithToleranceFasterThanFirstOrder) {
