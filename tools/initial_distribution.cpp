@@ -50,6 +50,11 @@ std::vector<double> read_initial_distribution(std::istream& in, const std::strin
   if (!std::isfinite(m2))
     throw UsageError(file + ": the moments of the distribution (M0 = " + std::to_string(m0) +
                      ", M2 = sum A^2 n) leave the double range; give number densities of a real suspension");
+  // Sizes up to the largest one listed (the solver lengthens the state as larger sizes fill).
+  std::size_t last = 1;
+  for (std::size_t k = 1; k <= max_size; ++k)
+    if (n[k] > 0.0) last = k;
+  n.resize(std::max<std::size_t>(last + 1, 2));
   return n;
 }
 
