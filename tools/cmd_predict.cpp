@@ -351,7 +351,7 @@ int run_predict(const std::vector<std::string>& args) {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   if (progress_shown) std::fprintf(stderr, "\n");
 
-  const auto final_moments = m::compute_moments(state.n);  // sizes 0..occupied_bound (the solver lengthened it so far)
+  const auto final_moments = m::compute_moments(state.n);  // state.n holds the sizes reached (the solver lengthens it)
   nlohmann::json summary = run_record("predict", cl, std::nullopt);
   const std::string scales = "L0 = 1 mm, U0 = 10 m/s, T0 = 1e-4 s, M0 = 1e-9 kg";
   summary["units"] = {{"inputs_and_csv", u.si ? "si" : "dimensionless"},

@@ -145,6 +145,20 @@ TEST(PredictCli, StandardKernelsAndSumsInBothUnitSystems) {
   for (const auto& dir : {a, b, c, d}) std::filesystem::remove_all(dir);
 }
 
+TEST(PredictCli, FluidDensityEntersTheDynamicViscosity) {
+  // mu = rho_f nu: at a given particle density, doubling rho_f halves St = 2 rho_p r_p^2/(9 mu tau_k)
+  // and the shear bond number N = F_C/(6 pi mu r_p^2 G_eff).
+  const auto a = fresh_directory("predict_rhof1"), b = fresh_directory("predict_rhof2");
+  ASSERT_EQ(run_agglo("predict", "--density", "100", "--t-end", "0.5", "--quiet", "--out", a.string()).status, 0);
+  ASSERT_EQ(run_agglo("predict", "--density", "100", "--fluid-density", "2", "--t-end", "0.5", "--quiet", "--out", b.string()).status, 0);
+  const auto sa = read_json(a / "summary.json"), sb = read_json(b / "summary.json");
+  EXPECT_NEAR(sb["derived"]["stokes"].get<double>(), 0.5 * sa["derived"]["stokes"].get<double>(), 1e-12);
+  EXPECT_NEAR(sb["derived"]["shear_bond_number"].get<double>(), 0.5 * sa["derived"]["shear_bond_number"].get<double>(), 1e-9);
+  EXPECT_EQ(sb["resolved_inputs"]["fluid_density"].get<double>(), 2.0);
+  std::filesystem::remove_all(a);
+  std::filesystem::remove_all(b);
+}
+
 TEST(PredictCli, AMillionTrackedSizesGiveTheSameResultAsOneThousand) {
   // The distribution occupies ~60 sizes: --max-size only moves the truncation, which is never reached.
   const auto a = fresh_directory("predict_n1024"), b = fresh_directory("predict_n1e6");
