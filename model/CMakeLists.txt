@@ -3,10 +3,6 @@ file(GLOB AGGLO_MODEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cp
 add_library(agglo_model STATIC ${AGGLO_MODEL_SOURCES})
 target_include_directories(agglo_model PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:include/agglo>)
 target_link_libraries(agglo_model PRIVATE $<BUILD_INTERFACE:agglo_warnings>)
-<<<<<<< HEAD
 target_link_libraries(agglo_model PUBLIC GSL::gsl agglo_fftw Eigen3::Eigen nlohmann_json::nlohmann_json ZLIB::ZLIB)
-=======
-target_link_libraries(agglo_model PUBLIC GSL::gsl agglo_fftw Eigen3::Eigen nlohmann_json::nlohmann_json)
 # Position-independent: the Python module (a shared object) links it.
->>>>>>> wt16
 set_target_properties(agglo_model PROPERTIES EXPORT_NAME model POSITION_INDEPENDENT_CODE ON)
