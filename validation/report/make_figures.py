@@ -257,8 +257,8 @@ def main():
             axes[0].plot(g, [x * x for x in g], "--", color="grey", label="slope 2")
             axes[1].plot(g, g, "--", color="grey", label="slope 1")
             for ax, lab in zip(axes, ("r_p / r_p,0", "n(1) / n_m(1)")):
-                ax.set_xscale("log")
-                ax.set_yscale("log")
+                log_axis(ax, "x")
+                log_axis(ax, "y")
                 ax.set_xlabel(lab)
                 ax.set_ylabel("f_br(2) scaled")
                 ax.legend(fontsize=8)
@@ -298,8 +298,8 @@ def main():
                 axes[3].plot(grid, [fitted["zeta_prefactor"] * a ** fitted["zeta_exponent"] for a in grid], "-",
                              color="tab:blue",
                              label=f"fit: {fitted['zeta_prefactor']:.3g} Ad_n^{fitted['zeta_exponent']:.3g}")
-            axes[3].set_xscale("log")
-            axes[3].set_yscale("log")
+            log_axis(axes[3], "x")
+            log_axis(axes[3], "y")
             axes[3].legend(fontsize=7)
         axes[3].set_xlabel("Ad_n")
         axes[3].set_ylabel("zeta")
