@@ -5,6 +5,7 @@ find_package(GSL REQUIRED)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(ZLIB REQUIRED)  # CRC-32 of sealed HDF5 files (zlib1g-dev comes with libhdf5-dev)
 
 # Debian's libfftw3-dev ships pkg-config files but no CMake package.
 find_package(PkgConfig REQUIRED)

@@ -119,6 +119,12 @@ struct DnsDemConfig {
 
   nlohmann::json to_json() const;
   static DnsDemConfig from_json(const nlohmann::json& j);
+
+  // The options a restart may change (CLI names); all others are the run's identity.
+  static const std::vector<std::string>& restart_options();
+  // Fingerprint of the configuration without the options a restart may change (sealed into every
+  // checkpoint and written into run.json): a checkpoint of another configuration is refused.
+  std::string fingerprint() const;
 };
 
 // The contact parameters of the configuration (dem/contact.hpp).
@@ -222,7 +228,16 @@ class DnsDemRun {
   // Writes checkpoint_<step>.h5 (complete or absent) into `folder`, points folder/latest at it and
   // keeps the newest keep_checkpoints files. `record` is stored as text (the run record).
   std::filesystem::path write_checkpoint(const std::filesystem::path& folder, const std::string& record) const;
-  static std::filesystem::path latest_checkpoint(const std::filesystem::path& folder);  // throws if none
+  // The checkpoint checkpoint/latest names (a file of `folder`, never a path); throws
+  // std::invalid_argument naming --restart if there is none.
+  static std::filesystem::path latest_checkpoint(const std::filesystem::path& folder);
+  // The fingerprint of a checkpoint after verifying its seal (throws flow::DamagedFile).
+  static std::string checkpoint_fingerprint(const std::filesystem::path& checkpoint);
+  // The latest checkpoint of `folder`, verified: intact and, unless `expected_fingerprint` is
+  // empty, of that configuration. Otherwise throws std::invalid_argument naming --restart, what is
+  // wrong and the newest older intact checkpoint of the run, if there is one.
+  static std::filesystem::path restart_checkpoint(const std::filesystem::path& folder,
+                                                  const std::string& expected_fingerprint);
   static std::string stored_record(const std::filesystem::path& checkpoint);
 
   // Output tables (CSV with header, formats of the pinned run-folder format).

@@ -16,10 +16,10 @@
 //                (size_A, size_sum), breakage_trigger, breakage_hitter_size, last_collision_of
 // The only random numbers of a run are drawn at start-up (flow_seed, seed in the config), so the
 // configuration is the complete random state. Values are stored bit-exactly (native doubles, NaN
-// and infinities included). The file is written under a temporary name and renamed when complete;
-// checkpoint/latest (text: the file name) is replaced atomically after it.
+// and infinities included). The file is sealed (flow/sealed_hdf5.hpp: a checksum of the whole file
+// and the fingerprint of the configuration), written under a temporary name and renamed when
+// complete; checkpoint/latest (text: the file name) is replaced atomically after it.
 #include <hdf5.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cstring>
@@ -30,7 +30,9 @@
 
 #include "dem/dnsdem.hpp"
 #include "flow/field_io.hpp"
+#include "flow/atomic_file.hpp"
 #include "flow/hdf5_handle.hpp"
+#include "flow/sealed_hdf5.hpp"
 
 namespace agglo::dem {
 
@@ -71,6 +73,7 @@ void write_array(hid_t g, const char* name, const T* data, hsize_t rows, hsize_t
   Handle space(checked(H5Screate_simple(columns == 1 ? 1 : 2, dims, nullptr), "H5Screate_simple"), H5Sclose);
   Handle d(checked(H5Dcreate2(g, name, native_type<T>(), space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), name), H5Dclose);
   if (rows * columns > 0) check(H5Dwrite(d, native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data), name);
+  d.close(std::string("closing ") + name);
 }
 template <class T>
 void write_vector(hid_t g, const char* name, const std::vector<T>& v) {
@@ -89,6 +92,7 @@ std::vector<T> read_vector(hid_t g, const char* name, std::size_t columns = 1) {
   const hssize_t count = H5Sget_simple_extent_npoints(space);
   if (count < 0 || static_cast<std::size_t>(count) % columns != 0)
     throw std::runtime_error(std::string("checkpoint: dataset ") + name + " has a bad size");
+  flow::hdf5::check_fits_in_file(d, static_cast<std::size_t>(count), sizeof(T), name);
   std::vector<T> v(static_cast<std::size_t>(count));
   if (count > 0) check(H5Dread(d, native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), name);
   return v;
@@ -114,6 +118,7 @@ void write_attribute(hid_t obj, const char* name, T v) {
 template <class T>
 T read_attribute(hid_t obj, const char* name) {
   Handle a(checked(H5Aopen(obj, name, H5P_DEFAULT), std::string("attribute ") + name), H5Aclose);
+  flow::hdf5::check_single_value(a, std::string("attribute ") + name);
   T v{};
   check(H5Aread(a, native_type<T>(), &v), name);
   return v;
@@ -439,66 +444,64 @@ DnsDemStatistics read_statistics(hid_t file) {
 
 std::string checkpoint_name(std::int64_t step) { return "checkpoint_" + std::to_string(step) + ".h5"; }
 
-void write_text_file_atomically(const std::filesystem::path& path, const std::string& text) {
-  auto temporary = path;
-  temporary += ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(temporary, std::ios::trunc);
-    out << text;
-    out.flush();
-    if (!out) throw std::runtime_error("cannot write " + temporary.string());
-  }
-  std::filesystem::rename(temporary, path);
-}
-
-}  // namespace
-
-std::filesystem::path DnsDemRun::write_checkpoint(const std::filesystem::path& folder, const std::string& record) const {
-  std::filesystem::create_directories(folder);
-  const auto final_path = folder / checkpoint_name(fluid_step_);
-  auto partial = final_path;
-  partial += ".partial";
-  try {
-    flow::write_flow_state(partial, flow_->state());
-    QuietErrors quiet;
-    {
-      Handle file(checked(H5Fopen(partial.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), "opening " + partial.string()), H5Fclose);
-      {
-        Handle g = group(file, "dnsdem", true);
-        write_attribute<std::int64_t>(g, "version", kVersion);
-        write_attribute<std::int64_t>(g, "fluid_step", fluid_step_);
-        write_attribute<double>(g, "time", time());
-        write_attribute<double>(g, "kolmogorov_time", kolmogorov_time_);
-        write_text(g, "format", kFormat);
-        write_text(g, "config", config_.to_json().dump());
-        write_text(g, "record", record);
-        write_array(g, "pressure_impulse", pressure_impulse_.data(), 3);
-        const double timing[6] = {timing_.flow,       timing_.particles, timing_.coupling,
-                                  timing_.statistics, timing_.output,    timing_.transport};
-        write_array(g, "timing", timing, 6);
-      }
-      const SystemState state = dem_->state();
-      write_dem(file, state);
-      write_events(file, state.events);
-      write_statistics(file, stats_);
-      check(H5Fflush(file, H5F_SCOPE_GLOBAL), "H5Fflush");
-    }
-    std::filesystem::rename(partial, final_path);
-  } catch (...) {
-    std::error_code ec;
-    std::filesystem::remove(partial, ec);
-    throw;
-  }
-  write_text_file_atomically(folder / "latest", final_path.filename().string() + "\n");
-  // Keep the newest keep_checkpoints files.
+// The checkpoint files of `folder`, oldest first.
+std::vector<std::pair<std::int64_t, std::filesystem::path>> checkpoint_files(const std::filesystem::path& folder) {
   std::vector<std::pair<std::int64_t, std::filesystem::path>> files;
-  const std::regex pattern("checkpoint_([0-9]+)\\.h5");
-  for (const auto& e : std::filesystem::directory_iterator(folder)) {
+  const std::regex pattern("checkpoint_([0-9]{1,18})\\.h5");
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(folder, ec)) {
     std::smatch m;
     const std::string name = e.path().filename().string();
     if (std::regex_match(name, m, pattern)) files.emplace_back(std::stoll(m[1].str()), e.path());
   }
   std::sort(files.begin(), files.end());
+  return files;
+}
+}  // namespace
+
+std::string DnsDemConfig::fingerprint() const {
+  nlohmann::json j = to_json();
+  for (const auto& option : restart_options()) {
+    std::string key = option;
+    std::replace(key.begin(), key.end(), '-', '_');
+    j.erase(key);
+  }
+  return flow::configuration_fingerprint(j);
+}
+
+const std::vector<std::string>& DnsDemConfig::restart_options() {
+  static const std::vector<std::string> options{"t-end", "threads", "dt-bonded", "bond-settle-time",
+                                                "rigid-load-fraction"};
+  return options;
+}
+
+std::filesystem::path DnsDemRun::write_checkpoint(const std::filesystem::path& folder, const std::string& record) const {
+  std::filesystem::create_directories(folder);
+  const auto final_path = folder / checkpoint_name(fluid_step_);
+  flow::write_sealed_hdf5(final_path, config_.fingerprint(), [&](hid_t file) {
+    flow::write_flow_group(file, flow_->state());
+    {
+      Handle g = group(file, "dnsdem", true);
+      write_attribute<std::int64_t>(g, "version", kVersion);
+      write_attribute<std::int64_t>(g, "fluid_step", fluid_step_);
+      write_attribute<double>(g, "time", time());
+      write_attribute<double>(g, "kolmogorov_time", kolmogorov_time_);
+      write_text(g, "format", kFormat);
+      write_text(g, "config", config_.to_json().dump());
+      write_text(g, "record", record);
+      write_array(g, "pressure_impulse", pressure_impulse_.data(), 3);
+      const double timing[6] = {timing_.flow,       timing_.particles, timing_.coupling,
+                                timing_.statistics, timing_.output,    timing_.transport};
+      write_array(g, "timing", timing, 6);
+    }
+    const SystemState state = dem_->state();
+    write_dem(file, state);
+    write_events(file, state.events);
+    write_statistics(file, stats_);
+  });
+  flow::write_text_atomically(folder / "latest", final_path.filename().string() + "\n");
+  // Keep the newest keep_checkpoints files.
+  const auto files = checkpoint_files(folder);
   for (std::size_t k = 0; k + static_cast<std::size_t>(config_.keep_checkpoints) < files.size(); ++k) {
     std::error_code ec;
     std::filesystem::remove(files[k].second, ec);
@@ -511,15 +514,57 @@ std::filesystem::path DnsDemRun::latest_checkpoint(const std::filesystem::path& 
   std::ifstream in(pointer);
   std::string name;
   if (!(in >> name)) throw std::invalid_argument("--restart = " + folder.string() + ": no checkpoint (missing " + pointer.string() + ")");
+  // The pointer names a file of this folder, never a path (it may not lead outside the run folder).
+  if (!std::regex_match(name, std::regex("checkpoint_[0-9]{1,18}\\.h5")))
+    throw std::invalid_argument("--restart = " + folder.string() + ": " + pointer.string() + " names '" + name +
+                                "', not a checkpoint file of this folder (checkpoint_<step>.h5)");
   const auto path = folder / name;
   if (!std::filesystem::is_regular_file(path))
     throw std::invalid_argument("--restart = " + folder.string() + ": the latest checkpoint " + path.string() + " is missing");
   return path;
 }
 
-std::string DnsDemRun::stored_record(const std::filesystem::path& checkpoint) {
+std::string DnsDemRun::checkpoint_fingerprint(const std::filesystem::path& checkpoint) {
+  flow::FileSeal seal;
+  Handle file = flow::open_verified(checkpoint, &seal);
+  if (seal.sealed) return seal.fingerprint;
+  // Written before checkpoints were sealed: the fingerprint of the configuration it holds.
   QuietErrors quiet;
-  Handle file(checked(H5Fopen(checkpoint.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "opening " + checkpoint.string()), H5Fclose);
+  Handle g = group(file, "dnsdem", false);
+  return DnsDemConfig::from_json(nlohmann::json::parse(read_text(g, "config"))).fingerprint();
+}
+
+std::filesystem::path DnsDemRun::restart_checkpoint(const std::filesystem::path& folder,
+                                                    const std::string& expected_fingerprint) {
+  const auto latest = latest_checkpoint(folder);
+  // Empty: usable; else what is wrong with it.
+  auto problem = [&](const std::filesystem::path& checkpoint) -> std::string {
+    try {
+      const std::string fingerprint = checkpoint_fingerprint(checkpoint);
+      if (!expected_fingerprint.empty() && fingerprint != expected_fingerprint)
+        return checkpoint.string() + " belongs to another configuration (fingerprint " + fingerprint +
+               ", the run's run.json has " + expected_fingerprint + ")";
+      return {};
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+  };
+  const std::string wrong = problem(latest);
+  if (wrong.empty()) return latest;
+  std::string alternative = "; no older intact checkpoint of this run is in " + folder.string();
+  const auto files = checkpoint_files(folder);
+  for (auto it = files.rbegin(); it != files.rend(); ++it) {
+    if (it->second.filename() == latest.filename() || !problem(it->second).empty()) continue;
+    alternative = "; the older checkpoint " + it->second.string() + " is intact: to continue from it, write '" +
+                  it->second.filename().string() + "' into " + (folder / "latest").string();
+    break;
+  }
+  throw std::invalid_argument("--restart = " + folder.parent_path().string() + ": " + wrong + alternative);
+}
+
+std::string DnsDemRun::stored_record(const std::filesystem::path& checkpoint) {
+  Handle file = flow::open_verified(checkpoint);
+  QuietErrors quiet;
   Handle g = group(file, "dnsdem", false);
   return read_text(g, "record");
 }
@@ -534,9 +579,8 @@ std::unique_ptr<DnsDemRun> DnsDemRun::restore(const std::filesystem::path& check
   const auto& [t_end, threads, dt_bonded, bond_settle_time, rigid_load_fraction] = changes;
   std::unique_ptr<DnsDemRun> run(new DnsDemRun());
   {
+    Handle file = flow::open_verified(checkpoint);
     QuietErrors quiet;
-    Handle file(checked(H5Fopen(checkpoint.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "opening " + checkpoint.string()),
-                H5Fclose);
     Handle g = group(file, "dnsdem", false);
     if (read_text(g, "format") != kFormat || read_attribute<std::int64_t>(g, "version") != kVersion)
       throw std::runtime_error(checkpoint.string() + " is not an agglo dnsdem checkpoint of version 1");
@@ -563,7 +607,10 @@ std::unique_ptr<DnsDemRun> DnsDemRun::restore(const std::filesystem::path& check
     run->stats_ = read_statistics(file);
     flow::GridOptions grid;
     grid.threads = run->config_.threads;
-    run->flow_ = flow::NavierStokesSolver::from_state(flow::read_flow_state(checkpoint), grid);
+    const flow::FlowState flow_state = flow::read_flow_group(file, checkpoint);
+    if (flow_state.n != run->config_.grid)
+      throw std::runtime_error(checkpoint.string() + ": the flow state's grid does not match the configuration");
+    run->flow_ = flow::NavierStokesSolver::from_state(flow_state, grid);
     run->build(log);
     run->dem_->restore(state);
   }

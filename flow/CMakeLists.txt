@@ -2,5 +2,5 @@
 file(GLOB AGGLO_FLOW_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(agglo_flow STATIC ${AGGLO_FLOW_SOURCES})
 target_include_directories(agglo_flow PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(agglo_flow PRIVATE agglo_warnings)
+target_link_libraries(agglo_flow PRIVATE agglo_warnings ZLIB::ZLIB)
 target_link_libraries(agglo_flow PUBLIC agglo_fftw agglo_hdf5 Eigen3::Eigen nlohmann_json::nlohmann_json)

@@ -1,11 +1,10 @@
 #include "flow/field_io.hpp"
 #include "flow/hdf5_handle.hpp"
+#include "flow/sealed_hdf5.hpp"
 
 #include <hdf5.h>
-#include <unistd.h>
 
 #include <cstdint>
-#include <fstream>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -49,26 +48,33 @@ void attr_string(hid_t obj, const char* name, const std::string& v) {
 
 double read_double(hid_t obj, const char* name) {
   Handle a(checked(H5Aopen(obj, name, H5P_DEFAULT), std::string("attribute ") + name), H5Aclose);
+  hdf5::check_single_value(a, std::string("attribute ") + name);
   double v = 0.0;
   check(H5Aread(a, H5T_NATIVE_DOUBLE, &v), name);
   return v;
 }
 std::int64_t read_int64(hid_t obj, const char* name) {
   Handle a(checked(H5Aopen(obj, name, H5P_DEFAULT), std::string("attribute ") + name), H5Aclose);
+  hdf5::check_single_value(a, std::string("attribute ") + name);
   std::int64_t v = 0;
   check(H5Aread(a, H5T_NATIVE_INT64, &v), name);
   return v;
 }
 std::uint64_t read_uint64(hid_t obj, const char* name) {
   Handle a(checked(H5Aopen(obj, name, H5P_DEFAULT), std::string("attribute ") + name), H5Aclose);
+  hdf5::check_single_value(a, std::string("attribute ") + name);
   std::uint64_t v = 0;
   check(H5Aread(a, H5T_NATIVE_UINT64, &v), name);
   return v;
 }
 std::string read_string(hid_t obj, const char* name) {
   Handle a(checked(H5Aopen(obj, name, H5P_DEFAULT), std::string("attribute ") + name), H5Aclose);
+  hdf5::check_single_value(a, std::string("attribute ") + name);
   Handle type(checked(H5Aget_type(a), "H5Aget_type"), H5Tclose);
+  if (H5Tget_class(type) != H5T_STRING || H5Tis_variable_str(type) != 0)
+    throw std::runtime_error(std::string("attribute ") + name + " is not a fixed-length string");
   const std::size_t size = H5Tget_size(type);
+  hdf5::check_fits_in_file(a, size, 1, std::string("attribute ") + name);
   std::string v(size, '\0');
   check(H5Aread(a, type, v.data()), name);
   const auto end = v.find('\0');
@@ -81,84 +87,92 @@ void write_dataset(hid_t group, const char* name, const double* data, const std:
                H5Sclose);
   Handle d(checked(H5Dcreate2(group, name, H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), name),
            H5Dclose);
-  check(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), name);
+  check(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), std::string("writing ") + name);
+  d.close(std::string("closing ") + name);
 }
 
-void read_dataset(hid_t group, const char* name, double* data, std::size_t expected) {
+// Reads a [N][N][N/2+1][2] dataset of `size` complex values; the size is checked before allocating.
+void read_spectral(hid_t group, const char* name, SpectralArray& data, std::size_t size) {
   Handle d(checked(H5Dopen2(group, name, H5P_DEFAULT), std::string("dataset ") + name), H5Dclose);
   Handle space(checked(H5Dget_space(d), "H5Dget_space"), H5Sclose);
   const hssize_t count = H5Sget_simple_extent_npoints(space);
-  if (count < 0 || static_cast<std::size_t>(count) != expected)
+  if (count < 0 || static_cast<std::size_t>(count) != 2 * size)
     throw std::runtime_error(std::string("dataset ") + name + " has the wrong size");
-  check(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), name);
+  hdf5::check_fits_in_file(d, 2 * size, sizeof(double), std::string("dataset ") + name);
+  data.assign(size, Complex(0.0, 0.0));
+  check(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, reinterpret_cast<double*>(data.data())), name);
 }
 
-std::filesystem::path temporary_for(const std::filesystem::path& p) {
-  std::filesystem::path t = p;
-  t += ".tmp." + std::to_string(::getpid());
-  return t;
+// The run record of `agglo flow` beside the state: a 1-D char dataset /flow_run (absent: none).
+constexpr const char* kRunDataset = "flow_run";
+
+void write_text(hid_t file, const char* name, const std::string& text) {
+  const hsize_t size = text.size();
+  Handle space(checked(H5Screate_simple(1, &size, nullptr), "H5Screate_simple"), H5Sclose);
+  Handle d(checked(H5Dcreate2(file, name, H5T_NATIVE_CHAR, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), name),
+           H5Dclose);
+  if (size > 0) check(H5Dwrite(d, H5T_NATIVE_CHAR, H5S_ALL, H5S_ALL, H5P_DEFAULT, text.data()), name);
+  d.close(std::string("closing ") + name);
 }
 
-void commit(const std::filesystem::path& temporary, const std::filesystem::path& final_path) {
-  std::error_code ec;
-  std::filesystem::rename(temporary, final_path, ec);
-  if (ec) {
-    std::filesystem::remove(temporary, ec);
-    throw std::runtime_error("cannot rename " + temporary.string() + " to " + final_path.string());
-  }
+std::string read_text(hid_t file, const char* name) {
+  if (H5Lexists(file, name, H5P_DEFAULT) <= 0) return {};
+  Handle d(checked(H5Dopen2(file, name, H5P_DEFAULT), std::string("dataset ") + name), H5Dclose);
+  Handle space(checked(H5Dget_space(d), "H5Dget_space"), H5Sclose);
+  const hssize_t count = H5Sget_simple_extent_npoints(space);
+  if (count < 0) throw std::runtime_error(std::string("dataset ") + name + " has a bad size");
+  hdf5::check_fits_in_file(d, static_cast<std::size_t>(count), 1, std::string("dataset ") + name);
+  std::string text(static_cast<std::size_t>(count), '\0');
+  if (count > 0) check(H5Dread(d, H5T_NATIVE_CHAR, H5S_ALL, H5S_ALL, H5P_DEFAULT, text.data()), name);
+  return text;
 }
 
 const char* kComponents[3] = {"x", "y", "z"};
 }  // namespace
 
-void write_flow_state(const std::filesystem::path& path, const FlowState& s) {
-  const auto temporary = temporary_for(path);
-  try {
-    QuietErrors quiet;
-    Handle file(checked(H5Fcreate(temporary.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
-                        "creating " + temporary.string()),
-                H5Fclose);
-    Handle g(checked(H5Gcreate2(file, "flow", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "group /flow"), H5Gclose);
-    attr_string(g, "format", kFormat);
-    attr_int64(g, "version", kVersion);
-    attr_int64(g, "n", s.n);
-    attr_string(g, "dealiasing", to_string(s.dealiasing));
-    attr_double(g, "viscosity", s.parameters.viscosity);
-    attr_double(g, "dt", s.parameters.dt);
-    attr_int64(g, "step", s.step);
-    attr_int64(g, "step_origin", s.step_origin);
-    attr_double(g, "time_origin", s.time_origin);
-    attr_double(g, "time", s.time_origin + static_cast<double>(s.step - s.step_origin) * s.parameters.dt);
-    attr_int64(g, "has_history", s.has_history ? 1 : 0);
-    attr_string(g, "forcing_scheme", to_string(s.forcing.scheme));
-    attr_double(g, "forcing_band_wavenumber", s.forcing.band_wavenumber);
-    attr_double(g, "forcing_power", s.forcing.power);
-    attr_double(g, "forcing_target_energy", s.forcing.target_energy);
-    attr_double(g, "forcing_relaxation_time", s.forcing.relaxation_time);
-    attr_double(g, "forcing_work", s.forcing_work);
-    attr_double(g, "body_force_work", s.body_force_work);
-    attr_double(g, "previous_forcing_power", s.previous_forcing_power);
-    attr_double(g, "previous_body_force_power", s.previous_body_force_power);
-    attr_uint64(g, "seed", s.seed);
-    attr_string(g, "initial_condition", s.initial_condition);
-    attr_string(g, "fftw_wisdom", s.fftw_wisdom);
-    const std::vector<hsize_t> dims{static_cast<hsize_t>(s.n), static_cast<hsize_t>(s.n),
-                                    static_cast<hsize_t>(s.n / 2 + 1), 2};
-    for (int c = 0; c < 3; ++c) {
-      const std::string name = std::string("velocity_hat_") + kComponents[c];
-      write_dataset(g, name.c_str(), reinterpret_cast<const double*>(s.velocity_hat[c].data()), dims);
-      if (s.has_history) {
-        const std::string h = std::string("history_") + kComponents[c];
-        write_dataset(g, h.c_str(), reinterpret_cast<const double*>(s.history[c].data()), dims);
-      }
+void write_flow_group(hid_t file, const FlowState& s) {
+  Handle g(checked(H5Gcreate2(file, "flow", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "group /flow"), H5Gclose);
+  attr_string(g, "format", kFormat);
+  attr_int64(g, "version", kVersion);
+  attr_int64(g, "n", s.n);
+  attr_string(g, "dealiasing", to_string(s.dealiasing));
+  attr_double(g, "viscosity", s.parameters.viscosity);
+  attr_double(g, "dt", s.parameters.dt);
+  attr_int64(g, "step", s.step);
+  attr_int64(g, "step_origin", s.step_origin);
+  attr_double(g, "time_origin", s.time_origin);
+  attr_double(g, "time", s.time_origin + static_cast<double>(s.step - s.step_origin) * s.parameters.dt);
+  attr_int64(g, "has_history", s.has_history ? 1 : 0);
+  attr_string(g, "forcing_scheme", to_string(s.forcing.scheme));
+  attr_double(g, "forcing_band_wavenumber", s.forcing.band_wavenumber);
+  attr_double(g, "forcing_power", s.forcing.power);
+  attr_double(g, "forcing_target_energy", s.forcing.target_energy);
+  attr_double(g, "forcing_relaxation_time", s.forcing.relaxation_time);
+  attr_double(g, "forcing_work", s.forcing_work);
+  attr_double(g, "body_force_work", s.body_force_work);
+  attr_double(g, "previous_forcing_power", s.previous_forcing_power);
+  attr_double(g, "previous_body_force_power", s.previous_body_force_power);
+  attr_uint64(g, "seed", s.seed);
+  attr_string(g, "initial_condition", s.initial_condition);
+  attr_string(g, "fftw_wisdom", s.fftw_wisdom);
+  const std::vector<hsize_t> dims{static_cast<hsize_t>(s.n), static_cast<hsize_t>(s.n),
+                                  static_cast<hsize_t>(s.n / 2 + 1), 2};
+  for (int c = 0; c < 3; ++c) {
+    const std::string name = std::string("velocity_hat_") + kComponents[c];
+    write_dataset(g, name.c_str(), reinterpret_cast<const double*>(s.velocity_hat[c].data()), dims);
+    if (s.has_history) {
+      const std::string h = std::string("history_") + kComponents[c];
+      write_dataset(g, h.c_str(), reinterpret_cast<const double*>(s.history[c].data()), dims);
     }
-    check(H5Fflush(file, H5F_SCOPE_GLOBAL), "H5Fflush");
-  } catch (...) {
-    std::error_code ec;
-    std::filesystem::remove(temporary, ec);
-    throw;
   }
-  commit(temporary, path);
+  g.close("closing group /flow");
+}
+
+void write_flow_state(const std::filesystem::path& path, const FlowState& s, const FlowFileRun& run) {
+  write_sealed_hdf5(path, run.fingerprint, [&](hid_t file) {
+    write_flow_group(file, s);
+    if (!run.record.empty()) write_text(file, kRunDataset, run.record);
+  });
 }
 
 bool is_flow_state_file(const std::filesystem::path& path) {
@@ -185,20 +199,20 @@ bool is_flow_state_file(const std::filesystem::path& path) {
   return ok;
 }
 
-FlowState read_flow_state(const std::filesystem::path& path) {
-  if (!std::filesystem::is_regular_file(path)) throw std::runtime_error("no such flow-state file: " + path.string());
-  if (!is_flow_state_file(path))
+FlowState read_flow_group(hid_t file, const std::filesystem::path& path) {
+  if (H5Lexists(file, "flow", H5P_DEFAULT) <= 0)
+    throw std::runtime_error(path.string() + " is not an agglo flow-state file (no HDF5 group /flow)");
+  Handle g(checked(H5Gopen2(file, "flow", H5P_DEFAULT), "group /flow"), H5Gclose);
+  if (H5Aexists(g, "format") <= 0 || read_string(g, "format") != kFormat)
     throw std::runtime_error(path.string() + " is not an agglo flow-state file (HDF5 group /flow, format " +
                              kFormat + ")");
-  QuietErrors quiet;
-  Handle file(checked(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "opening " + path.string()), H5Fclose);
-  Handle g(checked(H5Gopen2(file, "flow", H5P_DEFAULT), "group /flow"), H5Gclose);
   FlowState s;
   const auto version = read_int64(g, "version");
   if (version != kVersion)
     throw std::runtime_error(path.string() + ": flow-state version " + std::to_string(version) + " is not supported");
-  s.n = static_cast<int>(read_int64(g, "n"));
-  if (s.n < 8 || s.n % 2 != 0 || s.n > 4096) throw std::runtime_error(path.string() + ": bad grid size");
+  const auto n = read_int64(g, "n");
+  if (n < 8 || n % 2 != 0 || n > 4096) throw std::runtime_error(path.string() + ": bad grid size");
+  s.n = static_cast<int>(n);
   s.dealiasing = parse_dealiasing(read_string(g, "dealiasing"));
   s.parameters.viscosity = read_double(g, "viscosity");
   s.parameters.dt = read_double(g, "dt");
@@ -220,14 +234,22 @@ FlowState read_flow_state(const std::filesystem::path& path) {
   s.fftw_wisdom = read_string(g, "fftw_wisdom");
   const std::size_t size = static_cast<std::size_t>(s.n) * s.n * (s.n / 2 + 1);
   for (int c = 0; c < 3; ++c) {
-    s.velocity_hat[c].assign(size, Complex(0.0, 0.0));
-    const std::string name = std::string("velocity_hat_") + kComponents[c];
-    read_dataset(g, name.c_str(), reinterpret_cast<double*>(s.velocity_hat[c].data()), 2 * size);
-    if (s.has_history) {
-      s.history[c].assign(size, Complex(0.0, 0.0));
-      const std::string h = std::string("history_") + kComponents[c];
-      read_dataset(g, h.c_str(), reinterpret_cast<double*>(s.history[c].data()), 2 * size);
-    }
+    read_spectral(g, (std::string("velocity_hat_") + kComponents[c]).c_str(), s.velocity_hat[c], size);
+    if (s.has_history) read_spectral(g, (std::string("history_") + kComponents[c]).c_str(), s.history[c], size);
+  }
+  return s;
+}
+
+FlowState read_flow_state(const std::filesystem::path& path, FlowFileRun* run) {
+  if (!std::filesystem::is_regular_file(path)) throw std::runtime_error("no such flow-state file: " + path.string());
+  FileSeal seal;
+  Handle file = open_verified(path, &seal);
+  QuietErrors quiet;
+  FlowState s = read_flow_group(file, path);
+  if (run != nullptr) {
+    run->record = read_text(file, kRunDataset);
+    run->fingerprint = seal.fingerprint;
+    run->sealed = seal.sealed;
   }
   return s;
 }
@@ -248,12 +270,7 @@ void write_snapshot(const std::filesystem::path& base, NavierStokesSolver& solve
                           {"w", &solver.velocity(2)},        {"omega_x", &solver.vorticity(0)},
                           {"omega_y", &solver.vorticity(1)}, {"omega_z", &solver.vorticity(2)}};
   if (q != nullptr) items.push_back({"Q", q});
-  const auto temporary = temporary_for(h5);
-  try {
-    QuietErrors quiet;
-    Handle file(checked(H5Fcreate(temporary.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
-                        "creating " + temporary.string()),
-                H5Fclose);
+  write_sealed_hdf5(h5, "", [&](hid_t file) {
     attr_double(file, "time", solver.time());
     attr_int64(file, "n", n);
     attr_double(file, "dx", grid.dx());
@@ -266,12 +283,7 @@ void write_snapshot(const std::filesystem::path& base, NavierStokesSolver& solve
             transposed[(static_cast<std::size_t>(k) * n + j) * n + i] = (*item.field)[grid.real_index(i, j, k)];
       write_dataset(file, item.name, transposed.data(), dims);
     }
-  } catch (...) {
-    std::error_code ec;
-    std::filesystem::remove(temporary, ec);
-    throw;
-  }
-  commit(temporary, h5);
+  });
 
   std::ostringstream x;
   const std::string file_name = h5.filename().string();
@@ -298,14 +310,7 @@ void write_snapshot(const std::filesystem::path& base, NavierStokesSolver& solve
     x << "   <Attribute Name=\"" << item.name << "\" AttributeType=\"Scalar\" Center=\"Node\">\n    "
       << data_item(item.name) << "\n   </Attribute>\n";
   x << "  </Grid>\n </Domain>\n</Xdmf>\n";
-  const auto xt = temporary_for(xdmf);
-  {
-    std::ofstream out(xt);
-    out << x.str();
-    out.flush();
-    if (!out) throw std::runtime_error("cannot write " + xt.string());
-  }
-  commit(xt, xdmf);
+  write_text_atomically(xdmf, x.str());
 }
 
 }  // namespace agglo::flow

@@ -11,24 +11,45 @@
 //                                  initial_condition, fftw_wisdom
 //   /flow/velocity_hat_{x,y,z}     double [N][N][N/2+1][2]  û (re, im), layout of spectral_grid.hpp
 //   /flow/history_{x,y,z}          the same for G^{n−1} (AB2), present when has_history = 1
-// Values are written bit-exactly, so a restart continues as if never stopped.
+//   /flow_run                      char [L]: the run record of `agglo flow` (JSON text), in the
+//                                  files agglo flow writes; absent in others
+// Values are written bit-exactly, so a restart continues as if never stopped. Every file is sealed
+// (flow/sealed_hdf5.hpp: a checksum of the whole file and the fingerprint of the configuration it
+// belongs to); readers verify the seal first.
 //
 // Snapshot (for ParaView/VisIt): NAME.h5 with double [N][N][N] datasets u, v, w, omega_x, omega_y,
 // omega_z (and Q when given) stored with x fastest, i.e. dataset index [k][j][i] ↔ point
 // (i, j, k)·Δx — the (z, y, x) order XDMF expects — plus NAME.xdmf describing a 3DCoRectMesh with
 // origin 0 and spacing Δx, with u, v, w also joined into the vector attribute "velocity".
-// All files are written under a temporary name and renamed when complete.
+// All files are written under a temporary name and renamed when complete; a failed write throws
+// FileWriteError naming the file and the cause (flow/atomic_file.hpp).
+#include <hdf5.h>
+
 #include <filesystem>
 #include <optional>
+#include <string>
 
 #include "flow/navier_stokes.hpp"
 
 namespace agglo::flow {
 
-void write_flow_state(const std::filesystem::path& path, const FlowState& state);
-// Throws std::runtime_error if the file is missing, unreadable or not a flow-state file.
-FlowState read_flow_state(const std::filesystem::path& path);
+// What a flow-state file holds beside the state.
+struct FlowFileRun {
+  std::string record;       // /flow_run (empty: none)
+  std::string fingerprint;  // of the seal (empty: none)
+  bool sealed = false;      // false: written before files were sealed (not verified)
+};
+
+void write_flow_state(const std::filesystem::path& path, const FlowState& state, const FlowFileRun& run = {});
+// Verifies the seal, then reads. Throws DamagedFile (flow/sealed_hdf5.hpp) for a damaged file,
+// std::runtime_error if the file is missing, unreadable or not a flow-state file.
+FlowState read_flow_state(const std::filesystem::path& path, FlowFileRun* run = nullptr);
 bool is_flow_state_file(const std::filesystem::path& path);
+
+// The /flow group inside a file another writer owns (the DNS-DEM checkpoint); `path` names the
+// file in messages.
+void write_flow_group(hid_t file, const FlowState& state);
+FlowState read_flow_group(hid_t file, const std::filesystem::path& path);
 
 // Writes NAME.h5 and NAME.xdmf (path without extension). Updates the solver's physical fields.
 void write_snapshot(const std::filesystem::path& path_without_extension, NavierStokesSolver& solver,

@@ -1,5 +1,7 @@
 #include "flow/spectral_grid.hpp"
 
+#include "flow/atomic_file.hpp"
+
 #include <fftw3.h>
 
 #include <cstdio>
@@ -90,12 +92,13 @@ SpectralGrid::SpectralGrid(const GridOptions& options)
   if (forward_plan_ == nullptr || inverse_plan_ == nullptr)
     throw std::runtime_error("FFTW could not make the plans for N = " + std::to_string(n_));
   if (!options.wisdom_file.empty()) {
-    // Complete or absent: write beside the target, then rename over it.
-    const std::string temporary = options.wisdom_file + ".tmp." + std::to_string(::getpid());
-    if (fftw_export_wisdom_to_filename(temporary.c_str()) != 0) {
-      std::error_code ec;
-      std::filesystem::rename(temporary, options.wisdom_file, ec);
-      if (ec) std::filesystem::remove(temporary, ec);
+    // Complete or absent (flow/atomic_file.hpp). The file is a cache: failing to update it is not an error.
+    TemporaryPath temporary(options.wisdom_file);
+    if (fftw_export_wisdom_to_filename(temporary.path().c_str()) != 0) {
+      try {
+        temporary.commit();
+      } catch (const FileWriteError&) {
+      }
     }
   }
 }
