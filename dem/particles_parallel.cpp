@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <stdexcept>
 #include <string>
+#include <system_error>
 
 namespace agglo::dem {
 
@@ -10,16 +11,29 @@ ThreadPool::ThreadPool(int threads) : threads_(threads) {
   if (threads < 1) {
     throw std::invalid_argument("threads = " + std::to_string(threads) + " is not allowed: must be >= 1");
   }
-  for (int w = 1; w < threads_; ++w) workers_.emplace_back([this, w] { worker_loop(w); });
+  try {
+    for (int w = 1; w < threads_; ++w) workers_.emplace_back([this, w] { worker_loop(w); });
+  } catch (const std::system_error& e) {
+    // The destructor does not run for a constructor that throws: join what was started here.
+    const std::size_t started = workers_.size();
+    stop_workers();
+    throw std::runtime_error("threads = " + std::to_string(threads) + ": the system refused to start thread " +
+                             std::to_string(started + 2) + " (" + e.code().message() + "); " +
+                             std::to_string(started + 1) + " were running. Give fewer threads (--threads), "
+                             "or raise the limits on processes and memory (ulimit -u, ulimit -v)");
+  }
 }
 
-ThreadPool::~ThreadPool() {
+ThreadPool::~ThreadPool() { stop_workers(); }
+
+void ThreadPool::stop_workers() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     stopping_ = true;
   }
   start_.notify_all();
   for (auto& t : workers_) t.join();
+  workers_.clear();
 }
 
 namespace {

@@ -14,7 +14,8 @@ namespace agglo::dem {
 
 class ThreadPool {
  public:
-  // threads = 1 runs everything on the calling thread. threads must be >= 1.
+  // threads = 1 runs everything on the calling thread. threads must be >= 1. If the system cannot
+  // start all threads, the ones started are joined and std::runtime_error says why.
   explicit ThreadPool(int threads = 1);
   ThreadPool(const ThreadPool&) = delete;
   ThreadPool& operator=(const ThreadPool&) = delete;
@@ -36,6 +37,7 @@ class ThreadPool {
 
  private:
   void worker_loop(int worker);
+  void stop_workers();  // wakes and joins every worker
   // chunk 0: one contiguous range per thread.
   void run(std::size_t count, const std::function<void(std::size_t, std::size_t)>& body, std::size_t chunk,
            std::size_t serial_below);

@@ -1,0 +1,59 @@
+// A ThreadPool that cannot start all its threads (dem/particles_parallel.hpp) joins those it started
+// and says why, instead of hanging in the destruction of its condition variables.
+#include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <stdexcept>
+#include <string>
+
+#include "dem/particles_parallel.hpp"
+
+namespace {
+
+// The process's current address-space size in bytes (/proc/self/statm, first field in pages).
+long long address_space_now() {
+  std::ifstream in("/proc/self/statm");
+  long long pages = 0;
+  in >> pages;
+  return pages * ::sysconf(_SC_PAGESIZE);
+}
+
+TEST(ThreadPool, ThreadsThatCannotStartAreReportedAndTheStartedOnesJoined) {
+  // In a child process: an address-space limit leaves room for a few thread stacks only.
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::alarm(30);  // a hang ends the child with SIGALRM, which the parent reports
+    rlimit limit{};
+    limit.rlim_cur = limit.rlim_max = static_cast<rlim_t>(address_space_now() + (256ll << 20));
+    if (::setrlimit(RLIMIT_AS, &limit) != 0) std::_Exit(3);
+    try {
+      agglo::dem::ThreadPool pool(400);
+      std::_Exit(4);  // all 400 threads started: the limit did not bite
+    } catch (const std::runtime_error& e) {
+      const std::string m = e.what();
+      std::_Exit(m.find("threads = 400") != std::string::npos && m.find("--threads") != std::string::npos ? 0 : 5);
+    } catch (...) {
+      std::_Exit(6);
+    }
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status)) << "the child ended with signal " << WTERMSIG(status) << " (14: it hung)";
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "3: setrlimit failed, 4: no thread failed to start, 5: the message does "
+                                       "not name the threads, 6: another exception";
+  // And a pool that can start its threads still works after such a failure in another process.
+  agglo::dem::ThreadPool pool(3);
+  std::vector<int> hits(1000, 0);
+  pool.parallel_for(hits.size(), [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) hits[i] += 1;
+  }, 1);
+  for (int h : hits) EXPECT_EQ(h, 1);
+}
+
+}  // namespace
