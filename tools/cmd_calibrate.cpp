@@ -42,6 +42,7 @@ int run_calibrate(const std::vector<std::string>& args) {
       ("no-pooling", po::bool_switch()->default_value(false),
        "do not pool replicas (same St, Ad, r_p and bins) into one psi(v_n) measurement")
       ("quiet", po::bool_switch()->default_value(false), "print only the list of fitted and defaulted blocks");
+  add_overwrite_option(options);
   po::positional_options_description positional;
   positional.add("runs", -1);
   const auto cl = parse_command_line("calibrate", "RUN_DIR... [--out calibration.json] [options]", args, options, &positional);
@@ -55,17 +56,13 @@ int run_calibrate(const std::vector<std::string>& args) {
   o.skip_sparse = get<bool>(*cl, "skip-sparse");
   o.pool_replicas = !get<bool>(*cl, "no-pooling");
   const bool quiet = get<bool>(*cl, "quiet");
-  const std::filesystem::path out_path(get<std::string>(*cl, "out"));
-  if (out_path.empty() || std::filesystem::is_directory(out_path))
-    reject("out", out_path.string(), "must be a file name (the calibration.json to write), not a folder");
-  if (out_path.has_parent_path() && !std::filesystem::is_directory(out_path.parent_path()))
-    reject("out", out_path.string(), "its folder does not exist");
-
   std::vector<model::RunFolder> runs;
   for (const auto& p : paths) {
     if (!std::filesystem::is_directory(p)) throw UsageError("run folder '" + p + "' does not exist or is not a folder");
     runs.push_back(model::read_run_folder(p));
   }
+  const OutputFile output(get<std::string>(*cl, "out"), "calibrate", overwrite_given(*cl));
+  const std::filesystem::path& out_path = output.path();
   const auto report = model::calibrate_runs(runs, o, kVersion);
 
   auto& out = std::cout;

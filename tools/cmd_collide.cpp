@@ -70,6 +70,7 @@ po::options_description collide_options() {
       ("tolerance", po::value<double>()->default_value(1e-3), "relative width of the bisected critical sticking velocity")
       ("units", po::value<std::string>()->default_value("dimensionless"), "units of inputs and outputs: dimensionless|si")
       ("out", po::value<std::string>()->default_value("collide-out"), "output folder (run.json, sweep.csv)");
+  add_overwrite_option(experiment);
   po::options_description all;
   all.add(material).add(experiment);
   return all;
@@ -167,7 +168,8 @@ int run_collide(const std::vector<std::string>& args) {
     }
   }
 
-  const auto out_dir = prepare_output_folder(get<std::string>(cl, "out"));
+  const OutputFolder output(get<std::string>(cl, "out"), {.command = "collide", .entries = {"run.json", "sweep.csv"}, .overwrite = overwrite_given(cl)});
+  const auto& out_dir = output.path();
   nlohmann::json record = run_record("collide", cl, std::nullopt);
   record["units"] = {{"system", units_name},
                      {"scales", {{"L0_m", scales::length}, {"U0_m_per_s", scales::velocity}, {"T0_s", scales::time},

@@ -6,6 +6,8 @@
 // pdf_collision.csv, pdf_breakage.csv, agglomerates.csv, breakage_by_size.csv, flow_stats.csv,
 // checkpoint/, log.txt). Every file is rewritten complete at every checkpoint and at the end.
 #include <chrono>
+#include <functional>
+#include <set>
 #include <cmath>
 #include <ctime>
 #include <fstream>
@@ -90,6 +92,7 @@ po::options_description make_options() {
       ("threads", po::value<int>()->default_value(d.threads), "threads (FFTW and DEM force loops)")
       ("progress-interval", po::value<double>()->default_value(10.0), "seconds of wall time between progress lines")
       ("quiet", po::bool_switch(), "no progress lines on stdout (the log file still gets them)");
+  add_overwrite_option(run);
   po::options_description flow("Flow (DNS)");
   flow.add_options()
       ("flow-field", po::value<std::string>()->default_value(""),
@@ -243,35 +246,33 @@ std::string clock_text(double seconds) {
   return o.str();
 }
 
-std::string utc_now() {
-  const auto now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char buffer[32];
-  std::strftime(buffer, sizeof buffer, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buffer;
-}
-
+// The run folder (DESIGN.md §6): its files and the log.
 class RunFolder {
  public:
-  RunFolder(std::filesystem::path dir, bool quiet) : dir_(std::move(dir)), quiet_(quiet) {
-    log_.open(dir_ / "log.txt", std::ios::app);
-    if (!log_) throw UsageError("cannot write the log file " + (dir_ / "log.txt").string());
+  RunFolder(std::filesystem::path dir, bool quiet) : dir_(std::move(dir)), log_(dir_ / "log.txt", quiet ? nullptr : &std::cout) {}
+  void log(const std::string& line, bool echo = true) { log_.line(line, echo); }
+  // The files of the folder, each with the table it holds.
+  using Writer = void (DnsDemRun::*)(std::ostream&) const;
+  static const std::vector<std::pair<std::string, Writer>>& tables() {
+    static const std::vector<std::pair<std::string, Writer>> t{
+        {"events.csv", &DnsDemRun::write_events_csv},
+        {"breakages.csv", &DnsDemRun::write_breakages_csv},
+        {"counts.csv", &DnsDemRun::write_counts_csv},
+        {"pdf_collision.csv", &DnsDemRun::write_pdf_collision_csv},
+        {"pdf_breakage.csv", &DnsDemRun::write_pdf_breakage_csv},
+        {"agglomerates.csv", &DnsDemRun::write_agglomerates_csv},
+        {"breakage_by_size.csv", &DnsDemRun::write_breakage_by_size_csv},
+        {"flow_stats.csv", &DnsDemRun::write_flow_stats_csv}};
+    return t;
   }
-  void log(const std::string& line, bool echo = true) {
-    log_ << "[" << utc_now() << "] " << line << '\n';
-    log_.flush();
-    if (echo && !quiet_) std::cout << line << std::endl;
+  static std::vector<std::string> entries() {
+    std::vector<std::string> e{"run.json", "log.txt", "checkpoint"};
+    for (const auto& [name, writer] : tables()) e.push_back(name);
+    return e;
   }
   void write_files(const DnsDemRun& run, const nlohmann::json& record, const nlohmann::json& extra = {}) {
-    write_file_atomically(dir_ / "events.csv", [&](std::ostream& o) { run.write_events_csv(o); });
-    write_file_atomically(dir_ / "breakages.csv", [&](std::ostream& o) { run.write_breakages_csv(o); });
-    write_file_atomically(dir_ / "counts.csv", [&](std::ostream& o) { run.write_counts_csv(o); });
-    write_file_atomically(dir_ / "pdf_collision.csv", [&](std::ostream& o) { run.write_pdf_collision_csv(o); });
-    write_file_atomically(dir_ / "pdf_breakage.csv", [&](std::ostream& o) { run.write_pdf_breakage_csv(o); });
-    write_file_atomically(dir_ / "agglomerates.csv", [&](std::ostream& o) { run.write_agglomerates_csv(o); });
-    write_file_atomically(dir_ / "breakage_by_size.csv", [&](std::ostream& o) { run.write_breakage_by_size_csv(o); });
-    write_file_atomically(dir_ / "flow_stats.csv", [&](std::ostream& o) { run.write_flow_stats_csv(o); });
+    for (const auto& [name, writer] : tables())
+      write_file_atomically(dir_ / name, [&](std::ostream& o) { (run.*writer)(o); });
     write_run_json(run, record, extra);
   }
   void write_run_json(const DnsDemRun& run, const nlohmann::json& record, const nlohmann::json& extra) {
@@ -285,9 +286,36 @@ class RunFolder {
 
  private:
   std::filesystem::path dir_;
-  bool quiet_;
-  std::ofstream log_;
+  RunLog log_;
 };
+
+// Runs `f`; a failure that is not a rejection (a failed write, a blown-up run) is recorded in the
+// log, with `context()`, before it goes on to main().
+template <class F>
+auto logging_failures(RunFolder& folder, const std::function<std::string()>& context, F&& f) {
+  try {
+    return f();
+  } catch (const UsageError&) {
+    throw;
+  } catch (const std::invalid_argument&) {
+    throw;
+  } catch (const std::exception& e) {
+    folder.log(std::string("FAILED: ") + e.what() + context());
+    throw;
+  }
+}
+
+// The fingerprint in DIR/run.json (empty: none, e.g. a folder of an older agglo).
+std::string recorded_fingerprint(const std::filesystem::path& dir) {
+  std::ifstream in(dir / "run.json");
+  if (!in) return {};
+  try {
+    const auto j = nlohmann::json::parse(in);
+    if (j.contains("fingerprint") && j["fingerprint"].is_string()) return j["fingerprint"].get<std::string>();
+  } catch (const std::exception&) {
+  }
+  return {};
+}
 
 int run_dnsdem(const std::vector<std::string>& args) {
   const auto options = make_options();
@@ -301,20 +329,20 @@ int run_dnsdem(const std::vector<std::string>& args) {
 
   std::unique_ptr<DnsDemRun> run;
   nlohmann::json record;
+  std::unique_ptr<OutputFolder> output;
   std::unique_ptr<RunFolder> folder;
   if (has(cl, "restart")) {
     if (has(cl, "out")) throw UsageError("--restart and --out both given: a restart continues in its own folder");
-    for (const auto& [name, value] : cl.values) {
-      if (value.defaulted() || name == "restart" || name == "t-end" || name == "threads" || name == "quiet" ||
-          name == "progress-interval" || name == "config" || name == "dt-bonded" || name == "bond-settle-time" ||
-          name == "rigid-load-fraction")
-        continue;
-      throw UsageError("--" + name +
-                       " cannot be changed on --restart (only --t-end, --threads, --dt-bonded, --bond-settle-time and --rigid-load-fraction can)");
-    }
     const std::filesystem::path dir = get<std::string>(cl, "restart");
     if (!std::filesystem::is_directory(dir)) reject("restart", dir.string(), "no such run folder");
-    const auto checkpoint = DnsDemRun::latest_checkpoint(dir / "checkpoint");
+    if (const auto kind = run_kind(dir); !kind.empty() && kind != "dnsdem")
+      reject("restart", dir.string(), "holds an agglo " + kind + " run, not a dnsdem run");
+    output = std::make_unique<OutputFolder>(dir.string(), OutputClaim{.command = "dnsdem", .continuing = true}, "restart");
+    const auto checkpoint = DnsDemRun::restart_checkpoint(dir / "checkpoint", recorded_fingerprint(dir));
+    record = nlohmann::json::parse(DnsDemRun::stored_record(checkpoint));
+    std::set<std::string> may_change{"restart", "quiet", "progress-interval"};
+    for (const auto& option : DnsDemConfig::restart_options()) may_change.insert(option);
+    check_restart_options(cl, record["configuration"]["options"], may_change);
     folder = std::make_unique<RunFolder>(dir, quiet);
     std::optional<double> t_end;
     if (given(cl, "t-end")) t_end = require_positive(cl, "t-end");
@@ -324,19 +352,25 @@ int run_dnsdem(const std::vector<std::string>& args) {
     if (given(cl, "dt-bonded")) changes.dt_bonded = get<double>(cl, "dt-bonded");
     if (given(cl, "bond-settle-time")) changes.bond_settle_time = get<double>(cl, "bond-settle-time");
     if (given(cl, "rigid-load-fraction")) changes.rigid_load_fraction = get<double>(cl, "rigid-load-fraction");
-    run = DnsDemRun::restore(checkpoint, changes, [&](const std::string& s) { folder->log(s); });
-    record = nlohmann::json::parse(DnsDemRun::stored_record(checkpoint));
+    run = logging_failures(*folder, [] { return std::string(); }, [&] {
+      return DnsDemRun::restore(checkpoint, changes, [&](const std::string& s) { folder->log(s); });
+    });
     record["restarts"].push_back({{"started_utc", utc_now()}, {"arguments", cl.arguments},
                                   {"checkpoint", checkpoint.filename().string()}});
   } else {
     if (!has(cl, "out")) throw UsageError("--out is required (or --restart DIR to continue a run)");
     DnsDemConfig config = config_from(cl);
-    const auto dir = prepare_output_folder(get<std::string>(cl, "out"));
-    if (std::filesystem::exists(dir / "checkpoint" / "latest"))
-      reject("out", dir.string(), "holds a run already (continue it with --restart, or choose another folder)");
-    folder = std::make_unique<RunFolder>(dir, quiet);
-    folder->log("agglo dnsdem: new run in " + dir.string());
-    run = DnsDemRun::start(config, [&](const std::string& s) { folder->log(s); });
+    const std::string out = get<std::string>(cl, "out");
+    const OutputClaim claim{.command = "dnsdem",
+                            .entries = RunFolder::entries(),
+                            .overwrite = overwrite_given(cl),
+                            .hint = "continue it with agglo dnsdem --restart " + out};
+    output = std::make_unique<OutputFolder>(out, claim);
+    folder = std::make_unique<RunFolder>(output->path(), quiet);
+    folder->log("agglo dnsdem: new run in " + output->path().string());
+    run = logging_failures(*folder, [] { return std::string(); }, [&] {
+      return DnsDemRun::start(config, [&](const std::string& s) { folder->log(s); });
+    });
     if (!config.flow_field.empty()) {
       if (given(cl, "grid") && run->config().grid != config.grid)
         reject("grid", config.grid, "differs from the grid of --flow-field (" + std::to_string(run->config().grid) + ")");
@@ -345,6 +379,7 @@ int run_dnsdem(const std::vector<std::string>& args) {
     }
     record = run_record("dnsdem", cl, config.seed);
   }
+  record["fingerprint"] = run->config().fingerprint();
   const std::filesystem::path checkpoints = folder->dir() / "checkpoint";
 
   using clock = std::chrono::steady_clock;
@@ -377,15 +412,18 @@ int run_dnsdem(const std::vector<std::string>& args) {
     last_checkpoint = r.write_checkpoint(checkpoints, record.dump());
     folder->write_files(r, record, {{"last_checkpoint", last_checkpoint.filename().string()}});
   };
-  // The start itself is a checkpoint, so that a failure in the first interval still leaves one.
-  if (!has(cl, "restart")) hooks.on_checkpoint(*run);
-
+  auto last_good = [&] {
+    return "; the last good checkpoint is " + (last_checkpoint.empty() ? std::string("none") : last_checkpoint.string());
+  };
   DnsDemRun::Outcome outcome;
   try {
-    outcome = run->run(hooks);
+    outcome = logging_failures(*folder, last_good, [&] {
+      // The start itself is a checkpoint, so that a failure in the first interval still leaves one.
+      if (!has(cl, "restart")) hooks.on_checkpoint(*run);
+      return run->run(hooks);
+    });
   } catch (const dem::DnsDemFailure& e) {
     const std::string where = last_checkpoint.empty() ? std::string("none") : last_checkpoint.string();
-    folder->log(std::string("FAILED: ") + e.what() + "; the last good checkpoint is " + where);
     folder->write_run_json(*run, record, {{"error", e.what()}, {"last_checkpoint", where}, {"completed", false}});
     throw std::runtime_error(std::string(e.what()) + " (last good checkpoint: " + where + ")");
   }

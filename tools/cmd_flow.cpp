@@ -7,6 +7,8 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <optional>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -14,6 +16,7 @@
 #include "flow/field_io.hpp"
 #include "flow/forcing.hpp"
 #include "flow/initial_conditions.hpp"
+#include "flow/sealed_hdf5.hpp"
 #include "flow/navier_stokes.hpp"
 #include "flow/statistics.hpp"
 #include "tools/cli.hpp"
@@ -51,7 +54,8 @@ po::options_description flow_options() {
        "peak wavenumber k_p of the random field's spectrum E ~ k^4 exp(-2 k^2/k_p^2) [1/L0]")
       ("tg-velocity", po::value<double>()->default_value(1.0), "Taylor-Green amplitude V0 [U0]")
       ("restart", po::value<std::string>()->default_value(""),
-       "continue bit-identically from this checkpoint (grid, nu, dt, forcing come from it)");
+       "continue the run of this checkpoint (OUT/checkpoint/flow.h5) bit-identically, to the run's own --t-end "
+       "unless given; options of the physics come from it and cannot change");
   po::options_description forcing("Forcing (Lamorgese et al. 2005 band forcing; see flow/forcing.hpp)");
   forcing.add_options()
       ("forcing", po::value<std::string>()->default_value("auto"),
@@ -77,6 +81,7 @@ po::options_description flow_options() {
       ("snapshot-interval", po::value<double>()->default_value(0.0),
        "simulated time between ParaView snapshots (HDF5 + XDMF) in OUT/snapshots [T0] (0: none)")
       ("progress-interval", po::value<double>()->default_value(10.0), "wall-clock seconds between progress lines");
+  add_overwrite_option(output);
   po::options_description all;
   all.add(grid).add(initial).add(forcing).add(output);
   return all;
@@ -110,174 +115,236 @@ std::string format_duration(double seconds) {
   return buffer;
 }
 
-struct Averages {
-  double count = 0, energy = 0, dissipation = 0, dissipation_budget = 0, u_rms = 0, re_lambda = 0, eta = 0,
-         tau_k = 0, t_e = 0, kmax_eta = 0, lambda = 0, length = 0, skewness = 0, q_rms = 0;
-  void add(const fl::FlowStatistics& s, double eps_budget) {
-    count += 1;
-    energy += s.energy;
-    dissipation += s.dissipation;
-    dissipation_budget += eps_budget;
-    u_rms += s.u_rms;
-    re_lambda += s.re_lambda;
-    eta += s.kolmogorov_length;
-    tau_k += s.kolmogorov_time;
-    t_e += s.eddy_turnover_time;
-    kmax_eta += s.kmax_eta;
-    lambda += s.taylor_microscale;
-    length += s.integral_length;
-    skewness += s.derivative_skewness;
-    q_rms += s.q_rms;
+// One statistics row as the time averages of summary.json take it.
+struct AverageRow {
+  double time, energy, dissipation, dissipation_budget, u_rms, re_lambda, eta, tau_k, t_e, kmax_eta, lambda, length,
+      skewness, q_rms;
+  static AverageRow of(const fl::FlowStatistics& s, double eps_budget) {
+    return {s.time, s.energy, s.dissipation, eps_budget, s.u_rms, s.re_lambda, s.kolmogorov_length,
+            s.kolmogorov_time, s.eddy_turnover_time, s.kmax_eta, s.taylor_microscale, s.integral_length,
+            s.derivative_skewness, s.q_rms};
   }
-  nlohmann::json json(double from, double to, double nu, double kmax) const {
-    if (count == 0) return nullptr;
-    const double eps = dissipation / count;
-    const double u = u_rms / count;
-    // The flow scales of the mean state (from <E> and <eps>), beside the means of the per-row values.
-    const double lam = std::sqrt(15.0 * nu * u * u / eps);
-    const double eta_m = std::pow(nu * nu * nu / eps, 0.25);
-    return {{"t_from", from},
-            {"t_to", to},
-            {"rows", count},
-            {"E", energy / count},
-            {"epsilon", eps},
-            {"epsilon_budget", dissipation_budget / count},
-            {"u_rms", u},
-            {"Re_lambda", re_lambda / count},
-            {"eta", eta / count},
-            {"tau_k", tau_k / count},
-            {"T_e", t_e / count},
-            {"kmax_eta", kmax_eta / count},
-            {"lambda", lambda / count},
-            {"L", length / count},
-            {"derivative_skewness", skewness / count},
-            {"Q_rms", q_rms / count},
-            {"of_mean_state",
-             {{"Re_lambda", u * lam / nu},
-              {"eta", eta_m},
-              {"tau_k", std::sqrt(nu / eps)},
-              {"T_e", u * u / eps},
-              {"kmax_eta", kmax * eta_m}}}};
+  double* begin() { return &time; }
+  const double* begin() const { return &time; }
+  static constexpr std::size_t size = 14;
+};
+static_assert(sizeof(AverageRow) == AverageRow::size * sizeof(double));
+
+// Time averages over the rows with t >= from (summed in time order, as the rows came).
+nlohmann::json time_averages(const std::vector<AverageRow>& rows, double from, double to, double dt, double nu,
+                             double kmax) {
+  AverageRow sum{};
+  double count = 0;
+  for (const auto& r : rows) {
+    if (r.time < from - 0.5 * dt) continue;
+    count += 1;
+    for (std::size_t k = 1; k < AverageRow::size; ++k) sum.begin()[k] += r.begin()[k];
+  }
+  if (count == 0) return nullptr;
+  const double eps = sum.dissipation / count;
+  const double u = sum.u_rms / count;
+  // The flow scales of the mean state (from <E> and <eps>), beside the means of the per-row values.
+  const double lam = std::sqrt(15.0 * nu * u * u / eps);
+  const double eta_m = std::pow(nu * nu * nu / eps, 0.25);
+  return {{"t_from", from},
+          {"t_to", to},
+          {"rows", count},
+          {"E", sum.energy / count},
+          {"epsilon", eps},
+          {"epsilon_budget", sum.dissipation_budget / count},
+          {"u_rms", u},
+          {"Re_lambda", sum.re_lambda / count},
+          {"eta", sum.eta / count},
+          {"tau_k", sum.tau_k / count},
+          {"T_e", sum.t_e / count},
+          {"kmax_eta", sum.kmax_eta / count},
+          {"lambda", sum.lambda / count},
+          {"L", sum.length / count},
+          {"derivative_skewness", sum.skewness / count},
+          {"Q_rms", sum.q_rms / count},
+          {"of_mean_state",
+           {{"Re_lambda", u * lam / nu},
+            {"eta", eta_m},
+            {"tau_k", std::sqrt(nu / eps)},
+            {"T_e", u * u / eps},
+            {"kmax_eta", kmax * eta_m}}}};
+}
+
+// JSON keeps finite numbers exactly (shortest round trip); NaN travels as null.
+nlohmann::json number(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
+double number(const nlohmann::json& j) { return j.is_null() ? std::nan("") : j.get<double>(); }
+
+// What a flow checkpoint carries about its run beside the flow state (the /flow_run record of
+// flow/field_io.hpp), so that a restart continues the run as if it had never stopped.
+struct RunState {
+  nlohmann::json record;   // the run record of run.json (with its restarts)
+  nlohmann::json options;  // the effective options of the invocation that wrote the checkpoint
+  double t_start = 0.0;    // the run's start time (time averages begin from it)
+  std::int64_t step_start = 0;
+  std::vector<AverageRow> rows;
+  bool have_budget = false;  // the last row's E, work and t (epsilon_budget of the next row)
+  double budget_energy = 0.0, budget_work = 0.0, budget_time = 0.0;
+
+  nlohmann::json to_json() const {
+    nlohmann::json r = nlohmann::json::array();
+    for (const auto& row : rows) {
+      nlohmann::json v = nlohmann::json::array();
+      for (std::size_t k = 0; k < AverageRow::size; ++k) v.push_back(number(row.begin()[k]));
+      r.push_back(v);
+    }
+    nlohmann::json j{{"record", record}, {"options", options}, {"t_start", t_start}, {"step_start", step_start},
+                     {"rows", r}};
+    if (have_budget) j["budget"] = {number(budget_energy), number(budget_work), number(budget_time)};
+    return j;
+  }
+  static RunState from_json(const nlohmann::json& j) {
+    RunState s;
+    s.record = j.at("record");
+    s.options = j.at("options");
+    s.t_start = j.at("t_start").get<double>();
+    s.step_start = j.at("step_start").get<std::int64_t>();
+    for (const auto& v : j.at("rows")) {
+      if (v.size() != AverageRow::size) throw std::runtime_error("a statistics row of the wrong length");
+      AverageRow row{};
+      for (std::size_t k = 0; k < AverageRow::size; ++k) row.begin()[k] = number(v.at(k));
+      s.rows.push_back(row);
+    }
+    if (j.contains("budget")) {
+      s.have_budget = true;
+      s.budget_energy = number(j["budget"].at(0));
+      s.budget_work = number(j["budget"].at(1));
+      s.budget_time = number(j["budget"].at(2));
+    }
+    return s;
   }
 };
 
-int run_flow(const std::vector<std::string>& args) {
-  const auto options = flow_options();
-  const auto parsed = parse_command_line("flow", "--out DIR [options]", args, options);
-  if (!parsed) return 0;
-  const CommandLine& cl = *parsed;
-  if (!has(cl, "out")) throw UsageError("--out is required: the folder to write the results into");
+// The options a restart may change (output, cadence, speed); every other option is the identity of
+// the run, fingerprinted into its checkpoints and run.json.
+const std::set<std::string>& restart_may_change() {
+  static const std::set<std::string> options{"restart",        "out",          "t-end",         "threads",
+                                             "fftw-planner",   "fftw-wisdom",  "stats-interval", "gradient-stats",
+                                             "average-from",   "checkpoint-interval", "snapshot-interval",
+                                             "progress-interval"};
+  return options;
+}
 
-  // ---- validate every option before any work ----
-  const int grid_n = get<int>(cl, "grid");
-  if (grid_n < 8 || grid_n > 4096 || grid_n % 2 != 0) reject("grid", grid_n, "an even number of points, 8 to 4096");
-  const double viscosity = require_non_negative(cl, "viscosity");
-  const double dt = require_positive(cl, "dt");
-  const double t_end = require_positive(cl, "t-end");
-  const int threads = get<int>(cl, "threads");
-  if (threads < 1 || threads > 256) reject("threads", threads, "1 to 256");
-  const std::string dealias = require_one_of(cl, "dealias", {"cubic", "spherical"});
-  const std::string planner = require_one_of(cl, "fftw-planner", {"estimate", "measure", "patient"});
-  const std::string initial = get<std::string>(cl, "initial");
-  const long long seed = get<long long>(cl, "seed");
-  if (seed < 0) reject("seed", seed, "an integer >= 0");
-  const double initial_energy = require_positive(cl, "initial-energy");
-  const double initial_peak = require_positive(cl, "initial-peak");
-  const double tg_velocity = get<double>(cl, "tg-velocity");
-  if (!std::isfinite(tg_velocity) || tg_velocity == 0.0) reject("tg-velocity", tg_velocity, "a finite number != 0");
-  const std::string restart = get<std::string>(cl, "restart");
-  std::string forcing_mode = require_one_of(cl, "forcing", {"on", "off", "auto"});
-  const std::string scheme = require_one_of(cl, "forcing-scheme", {"constant-energy", "constant-power"});
-  const double kf = require_positive(cl, "forcing-wavenumber");
-  if (kf < 1.0) reject("forcing-wavenumber", kf, "at least 1 (the band 0 < |k| <= k_f must hold modes)");
-  if (kf >= grid_n / 3.0) reject("forcing-wavenumber", kf, "below N/3, the dealiasing cut-off");
-  const double forcing_energy = require_positive(cl, "forcing-energy");
-  const double forcing_power = require_positive(cl, "forcing-power");
-  const double relaxation = require_positive(cl, "forcing-relaxation-time");
-  const double stats_interval = require_positive(cl, "stats-interval");
-  if (stats_interval < dt * (1.0 - 1e-9)) reject("stats-interval", stats_interval, "at least one time step --dt");
-  const std::string gradient_stats = require_one_of(cl, "gradient-stats", {"on", "off"});
-  const double average_from = get<double>(cl, "average-from");
-  if (!std::isfinite(average_from)) reject("average-from", average_from, "a finite time");
-  const double checkpoint_interval = require_non_negative(cl, "checkpoint-interval");
-  const double snapshot_interval = require_non_negative(cl, "snapshot-interval");
-  const double progress_interval = require_positive(cl, "progress-interval");
-  const bool is_file = initial != "random" && initial != "taylor-green";
-  if (is_file && !fl::is_flow_state_file(initial))
-    reject("initial", initial, "random, taylor-green or an existing agglo flow field file (HDF5)");
-  if (!restart.empty() && !fl::is_flow_state_file(restart))
-    reject("restart", restart, "an existing agglo flow checkpoint file (HDF5)");
-  if (forcing_mode == "auto") forcing_mode = initial == "taylor-green" ? "off" : "on";
-  const std::string wisdom_file = get<std::string>(cl, "fftw-wisdom");
+std::string fingerprint_of(const nlohmann::json& options) {
+  nlohmann::json identity = nlohmann::json::object();
+  for (const auto& [name, entry] : options.items())
+    if (!restart_may_change().count(name) && name != "config" && name != "overwrite") identity[name] = entry.at("value");
+  return fl::configuration_fingerprint(identity);
+}
 
-  const auto out = prepare_output_folder(get<std::string>(cl, "out"));
+// The files of a flow run folder.
+const std::vector<std::string>& run_entries() {
+  static const std::vector<std::string> entries{"run.json",     "summary.json", "log.txt",  "flow_stats.csv",
+                                                "flow_stats_extended.csv", "spectrum.csv", "field.h5",
+                                                "checkpoint",   "snapshots"};
+  return entries;
+}
 
-  fl::GridOptions grid;
-  grid.n = grid_n;
-  grid.threads = threads;
-  grid.dealiasing = fl::parse_dealiasing(dealias);
-  grid.planner = fl::parse_fftw_planner(planner);
-  grid.wisdom_file = wisdom_file;
-  fl::ForcingParameters forcing;
-  forcing.scheme = forcing_mode == "off" ? fl::ForcingScheme::none : fl::parse_forcing_scheme(scheme);
-  forcing.band_wavenumber = kf;
-  forcing.power = forcing_power;
-  forcing.target_energy = forcing_energy;
-  forcing.relaxation_time = relaxation;
+std::string recorded_fingerprint(const std::filesystem::path& dir) {
+  std::ifstream in(dir / "run.json");
+  if (!in) return {};
+  try {
+    const auto j = nlohmann::json::parse(in);
+    if (j.contains("fingerprint") && j["fingerprint"].is_string()) return j["fingerprint"].get<std::string>();
+  } catch (const std::exception&) {
+  }
+  return {};
+}
 
-  const auto planning_start = std::chrono::steady_clock::now();
-  std::unique_ptr<fl::NavierStokesSolver> solver;
-  if (!restart.empty()) {
-    const fl::FlowState state = fl::read_flow_state(restart);
-    solver = fl::NavierStokesSolver::from_state(state, grid);
-    std::cerr << "agglo flow: restarting from " << restart << " at t = " << solver->time() << " (step "
-              << solver->step_count() << ", " << solver->n() << "^3)\n";
-  } else {
-    solver = std::make_unique<fl::NavierStokesSolver>(grid, fl::SolverParameters{viscosity, dt}, forcing);
-    if (initial == "random") {
-      fl::set_random_field(*solver, {initial_energy, initial_peak, static_cast<std::uint64_t>(seed)});
-    } else if (initial == "taylor-green") {
-      fl::set_taylor_green(*solver, tg_velocity);
-    } else {
-      const fl::FlowState from = fl::read_flow_state(initial);
-      solver->set_velocity_hat(fl::resample_spectral(from.velocity_hat, from.n, solver->grid()));
-      solver->seed = from.seed;
-      solver->initial_condition = initial;
+// "; the older checkpoint F is intact: restart from it" for the newest intact flow state of the run
+// in `out` other than `bad`, or "; no other intact checkpoint of this run is in OUT".
+std::string intact_alternative(const std::filesystem::path& bad, const std::filesystem::path& out,
+                               const std::string& fingerprint) {
+  std::optional<std::pair<std::int64_t, std::filesystem::path>> best;
+  for (const auto& candidate : {out / "checkpoint" / "flow.h5", out / "field.h5"}) {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(candidate) || std::filesystem::equivalent(candidate, bad, ec)) continue;
+    try {
+      fl::FlowFileRun info;
+      const auto state = fl::read_flow_state(candidate, &info);
+      if (!fingerprint.empty() && info.fingerprint != fingerprint) continue;
+      if (!best || state.step > best->first) best = std::make_pair(state.step, candidate);
+    } catch (const std::exception&) {
     }
   }
-  const double planning_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - planning_start).count();
-  fl::NavierStokesSolver& s = *solver;
-  const double run_dt = s.dt();
-  if (t_end <= s.time() + 0.5 * run_dt) reject("t-end", t_end, "later than the start time " + std::to_string(s.time()));
+  if (!best) return "; no other intact checkpoint of this run is in " + out.string();
+  return "; " + best->second.string() + " is intact: restart from it with --restart " + best->second.string();
+}
 
-  s.update_physical_fields();
-  const double cfl0 = fl::cfl_number(s);
-  if (cfl0 > 1.0) {
-    std::ostringstream m;
-    m << "gives a CFL number max|u| dt/dx = " << cfl0 << " for the initial field; at most 1 is allowed";
-    reject("dt", run_dt, m.str());
+// A restart: the checkpoint (verified), the run it continues, and the command line completed with
+// the run's own settings.
+struct Restart {
+  std::filesystem::path path;
+  fl::FlowState state;
+  std::optional<RunState> run;  // empty: a checkpoint written before checkpoints recorded their run
+};
+
+Restart open_restart(CommandLine& cl, const std::filesystem::path& out) {
+  Restart r;
+  r.path = get<std::string>(cl, "restart");
+  if (!std::filesystem::is_regular_file(r.path))
+    reject("restart", r.path.string(), "an existing agglo flow checkpoint file (HDF5)");
+  const std::string expected = run_kind(out) == "flow" ? recorded_fingerprint(out) : std::string();
+  fl::FlowFileRun info;
+  try {
+    r.state = fl::read_flow_state(r.path, &info);
+  } catch (const fl::DamagedFile& e) {
+    throw UsageError(std::string("--restart: ") + e.what() + intact_alternative(r.path, out, expected));
+  } catch (const std::exception& e) {
+    reject("restart", r.path.string(), std::string("an agglo flow checkpoint file (HDF5): ") + e.what());
   }
+  if (!expected.empty() && !info.fingerprint.empty() && info.fingerprint != expected)
+    throw UsageError("--restart = " + r.path.string() + " belongs to another configuration than the run in --out = " +
+                     out.string() + " (fingerprint " + info.fingerprint + ", its run.json has " + expected + ")" +
+                     intact_alternative(r.path, out, expected));
+  if (info.record.empty()) {
+    // An older checkpoint: the physics it holds is checked; the run's end must be given.
+    if (!has(cl, "t-end") || cl.values["t-end"].defaulted())
+      throw UsageError("--restart = " + r.path.string() +
+                       " was written before checkpoints recorded their run: give --t-end to continue it");
+    const nlohmann::json held{{"grid", {{"value", r.state.n}}},
+                              {"viscosity", {{"value", r.state.parameters.viscosity}}},
+                              {"dt", {{"value", r.state.parameters.dt}}}};
+    std::set<std::string> not_held;
+    for (const auto& [name, value] : cl.values)
+      if (!held.contains(name)) not_held.insert(name);
+    check_restart_options(cl, held, not_held);
+    return r;
+  }
+  try {
+    r.run = RunState::from_json(nlohmann::json::parse(info.record));
+  } catch (const std::exception& e) {
+    reject("restart", r.path.string(), std::string("a flow checkpoint with a readable run record (") + e.what() + ")");
+  }
+  check_restart_options(cl, r.run->options, restart_may_change());
+  take_stored_options(cl, r.run->options);
+  return r;
+}
 
-  nlohmann::json record = run_record("flow", cl, s.seed);
-  record["derived"] = {{"dx", s.dx()},
-                       {"kmax", s.grid().max_resolved_wavenumber()},
-                       {"initial_cfl", cfl0},
-                       {"start_time", s.time()},
-                       {"forcing_scheme", fl::to_string(s.forcing().scheme)},
-                       {"initial_condition", s.initial_condition},
-                       {"fftw_planning_seconds", planning_seconds}};
-  write_json_atomically(out / "run.json", record);
-
+// Steps the flow from where `run` stands to --t-end, writing statistics, checkpoints, snapshots
+// and the summary.
+int continue_flow(const CommandLine& cl, fl::NavierStokesSolver& s, const std::filesystem::path& out, RunLog& log,
+                  RunState& run, const std::string& fingerprint, bool restarted) {
+  const double t_end = get<double>(cl, "t-end");
+  const double average_from = get<double>(cl, "average-from");
+  const bool gradients = get<std::string>(cl, "gradient-stats") == "on";
+  const double progress_interval = get<double>(cl, "progress-interval");
+  const double run_dt = s.dt();
   const auto stats_file = out / "flow_stats.csv";
   const auto extended_file = out / "flow_stats_extended.csv";
   const auto spectrum_file = out / "spectrum.csv";
   std::vector<std::string> stats_rows, extended_rows, spectrum_rows;
-  if (!restart.empty()) {  // continue the files of the run that wrote the checkpoint
+  if (restarted) {  // continue the files of the run that wrote the checkpoint
     stats_rows = rows_up_to(stats_file, s.time() + 0.5 * run_dt);
     extended_rows = rows_up_to(extended_file, s.time() + 0.5 * run_dt);
     spectrum_rows = rows_up_to(spectrum_file, s.time() + 0.5 * run_dt);
   }
+  // Rows of the run after the checkpoint (a restart from an older checkpoint) are dropped.
+  std::erase_if(run.rows, [&](const AverageRow& r) { return r.time > s.time() + 0.5 * run_dt; });
   auto write_csv = [](const std::filesystem::path& path, const char* header, const std::vector<std::string>& rows) {
     write_file_atomically(path, [&](std::ostream& o) {
       o << header << "\n";
@@ -296,29 +363,25 @@ int run_flow(const std::vector<std::string>& args) {
   const auto steps_of = [&](double interval) -> std::int64_t {
     return interval > 0 ? std::max<std::int64_t>(1, std::llround(interval / run_dt)) : 0;
   };
-  const std::int64_t stats_every = steps_of(stats_interval);
-  const std::int64_t checkpoint_every = steps_of(checkpoint_interval);
-  const std::int64_t snapshot_every = steps_of(snapshot_interval);
+  const std::int64_t stats_every = steps_of(get<double>(cl, "stats-interval"));
+  const std::int64_t checkpoint_every = steps_of(get<double>(cl, "checkpoint-interval"));
+  const std::int64_t snapshot_every = steps_of(get<double>(cl, "snapshot-interval"));
   const std::int64_t first_step = s.step_count();
   const std::int64_t last_step = first_step + std::llround((t_end - s.time()) / run_dt);
-  const double average_start = average_from >= 0 ? average_from : s.time() + 0.5 * (t_end - s.time());
-  Averages averages;
+  const double average_start = average_from >= 0 ? average_from : run.t_start + 0.5 * (t_end - run.t_start);
   fl::FlowStatistics last;
 
-  double last_energy = 0.0, last_work = 0.0, last_time = 0.0;
-  bool have_last = false;
   auto record_statistics = [&]() {
-    const bool gradients = gradient_stats == "on";
     const fl::FlowStatistics st = fl::compute_statistics(s, gradients);
     s.update_physical_fields();
     const double work = s.forcing_work() + s.body_force_work();
     double eps_budget = std::nan("");
-    if (have_last && s.time() > last_time)
-      eps_budget = ((work - last_work) - (st.energy - last_energy)) / (s.time() - last_time);
-    last_energy = st.energy;
-    last_work = work;
-    last_time = s.time();
-    have_last = true;
+    if (run.have_budget && s.time() > run.budget_time)
+      eps_budget = ((work - run.budget_work) - (st.energy - run.budget_energy)) / (s.time() - run.budget_time);
+    run.budget_energy = st.energy;
+    run.budget_work = work;
+    run.budget_time = s.time();
+    run.have_budget = true;
     std::ostringstream row;
     row.precision(10);
     row << st.time << ',' << st.energy << ',' << st.dissipation << ',' << st.u_rms << ',' << st.re_lambda << ','
@@ -341,16 +404,17 @@ int run_flow(const std::vector<std::string>& args) {
       sp << st.time << ',' << k << ',' << st.spectrum[k];
       spectrum_rows.push_back(sp.str());
     }
-    if (st.time >= average_start - 0.5 * run_dt) averages.add(st, std::isnan(eps_budget) ? st.dissipation : eps_budget);
+    run.rows.push_back(AverageRow::of(st, std::isnan(eps_budget) ? st.dissipation : eps_budget));
     if (!std::isfinite(st.energy)) throw std::runtime_error("the flow blew up (energy is not finite) at t = " +
                                                             std::to_string(st.time) + "; reduce --dt");
     last = st;
   };
 
   const auto checkpoint_dir = out / "checkpoint";
+  auto state_file = [&]() { return fl::FlowFileRun{run.to_json().dump(), fingerprint, true}; };
   auto write_checkpoint = [&]() {
     std::filesystem::create_directories(checkpoint_dir);
-    fl::write_flow_state(checkpoint_dir / "flow.h5", s.state());
+    fl::write_flow_state(checkpoint_dir / "flow.h5", s.state(), state_file());
     write_tables(true);
   };
   auto write_snapshot = [&]() {
@@ -365,10 +429,14 @@ int run_flow(const std::vector<std::string>& args) {
   install_interrupt_handlers();
   const auto wall_start = std::chrono::steady_clock::now();
   auto last_progress = wall_start;
-  std::cerr << "agglo flow: " << s.n() << "^3, nu = " << s.viscosity() << ", dt = " << run_dt << ", t = " << s.time()
-            << " -> " << t_end << ", forcing " << fl::to_string(s.forcing().scheme) << ", " << threads
-            << " thread(s); output in " << out.string() << "\n";
-  if (restart.empty()) record_statistics();
+  {
+    std::ostringstream m;
+    m << "agglo flow: " << s.n() << "^3, nu = " << s.viscosity() << ", dt = " << run_dt << ", t = " << s.time()
+      << " -> " << t_end << ", forcing " << fl::to_string(s.forcing().scheme) << ", " << get<int>(cl, "threads")
+      << " thread(s); output in " << out.string();
+    log.line(m.str());
+  }
+  if (!restarted) record_statistics();
   bool interrupted = false;
   while (s.step_count() < last_step) {
     if (stop_requested()) {
@@ -395,20 +463,22 @@ int run_flow(const std::vector<std::string>& args) {
            << s.step_count() << ", E = " << std::setprecision(5) << last.energy << ", eps = " << last.dissipation
            << ", Re_lambda = " << std::setprecision(1) << last.re_lambda << ", " << std::setprecision(3)
            << per_step << " s/step, ETA " << format_duration(per_step * static_cast<double>(last_step - s.step_count()));
-      std::cerr << line.str() << "\n";
+      log.line(line.str());
     }
   }
 
   write_checkpoint();
-  if (!interrupted) fl::write_flow_state(out / "field.h5", s.state());
+  if (!interrupted) fl::write_flow_state(out / "field.h5", s.state(), state_file());
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  const std::int64_t steps = s.step_count() - first_step;
   nlohmann::json summary;
   summary["interrupted"] = interrupted;
-  summary["t_start"] = first_step == s.step_count() ? s.time() : s.time() - (s.step_count() - first_step) * run_dt;
+  summary["t_start"] = run.t_start;
   summary["t_end"] = s.time();
-  summary["steps"] = s.step_count() - first_step;
+  summary["steps"] = s.step_count() - run.step_start;
+  summary["restarts"] = run.record.value("restarts", nlohmann::json::array()).size();
   summary["wall_seconds"] = wall;
-  summary["seconds_per_step"] = s.step_count() > first_step ? wall / double(s.step_count() - first_step) : 0.0;
+  summary["seconds_per_step"] = steps > 0 ? wall / double(steps) : 0.0;
   summary["grid"] = s.n();
   summary["viscosity"] = s.viscosity();
   summary["dt"] = run_dt;
@@ -417,7 +487,8 @@ int run_flow(const std::vector<std::string>& args) {
                         {"target_energy", s.forcing().target_energy},
                         {"power", s.forcing().power},
                         {"relaxation_time", s.forcing().relaxation_time}};
-  summary["time_average"] = averages.json(average_start, s.time(), s.viscosity(), s.grid().max_resolved_wavenumber());
+  summary["time_average"] =
+      time_averages(run.rows, average_start, s.time(), run_dt, s.viscosity(), s.grid().max_resolved_wavenumber());
   summary["final"] = {{"t", last.time},
                       {"E", last.energy},
                       {"epsilon", last.dissipation},
@@ -438,10 +509,11 @@ int run_flow(const std::vector<std::string>& args) {
   std::ostringstream table;
   table << std::setprecision(4);
   table << (interrupted ? "agglo flow: interrupted" : "agglo flow: done") << " at t = " << s.time() << " after "
-        << (s.step_count() - first_step) << " steps (" << format_duration(wall) << ")\n";
-  if (averages.count > 0) {
-    const auto a = summary["time_average"];
-    table << "  time average over t in [" << average_start << ", " << s.time() << "], " << averages.count << " rows:\n"
+        << steps << " steps (" << format_duration(wall) << ")\n";
+  const auto& a = summary["time_average"];
+  if (!a.is_null()) {
+    table << "  time average over t in [" << average_start << ", " << s.time() << "], " << a["rows"].get<double>()
+          << " rows:\n"
           << "    Re_lambda = " << a["Re_lambda"].get<double>() << "   u' = " << a["u_rms"].get<double>()
           << "   epsilon = " << a["epsilon"].get<double>() << "   eta = " << a["eta"].get<double>()
           << "   tau_k = " << a["tau_k"].get<double>() << "   T_e = " << a["T_e"].get<double>()
@@ -449,13 +521,158 @@ int run_flow(const std::vector<std::string>& args) {
   }
   if (interrupted)
     table << "  checkpoint: " << (checkpoint_dir / "flow.h5").string() << " (continue with --restart "
-          << (checkpoint_dir / "flow.h5").string() << ")\n";
+          << (checkpoint_dir / "flow.h5").string() << " --out " << out.string() << ")\n";
   else
     table << "  field for agglo dnsdem: " << (out / "field.h5").string() << "\n";
   std::cout << table.str();
+  log.line(table.str().substr(0, table.str().find('\n')), false);
   return 0;
 }
 
+int run_flow(const std::vector<std::string>& args) {
+  const auto options = flow_options();
+  auto parsed = parse_command_line("flow", "--out DIR [options]", args, options);
+  if (!parsed) return 0;
+  CommandLine& cl = *parsed;
+  if (!has(cl, "out")) throw UsageError("--out is required: the folder to write the results into");
+  std::optional<Restart> restart;
+  if (!get<std::string>(cl, "restart").empty()) restart = open_restart(cl, get<std::string>(cl, "out"));
+
+  // ---- validate every option before any work ----
+  const int grid_n = get<int>(cl, "grid");
+  if (grid_n < 8 || grid_n > 4096 || grid_n % 2 != 0) reject("grid", grid_n, "an even number of points, 8 to 4096");
+  const double viscosity = require_non_negative(cl, "viscosity");
+  const double dt = require_positive(cl, "dt");
+  const double t_end = require_positive(cl, "t-end");
+  const int threads = get<int>(cl, "threads");
+  if (threads < 1 || threads > 256) reject("threads", threads, "1 to 256");
+  const std::string dealias = require_one_of(cl, "dealias", {"cubic", "spherical"});
+  const std::string planner = require_one_of(cl, "fftw-planner", {"estimate", "measure", "patient"});
+  const std::string initial = get<std::string>(cl, "initial");
+  const long long seed = get<long long>(cl, "seed");
+  if (seed < 0) reject("seed", seed, "an integer >= 0");
+  const double initial_energy = require_positive(cl, "initial-energy");
+  const double initial_peak = require_positive(cl, "initial-peak");
+  const double tg_velocity = get<double>(cl, "tg-velocity");
+  if (!std::isfinite(tg_velocity) || tg_velocity == 0.0) reject("tg-velocity", tg_velocity, "a finite number != 0");
+  std::string forcing_mode = require_one_of(cl, "forcing", {"on", "off", "auto"});
+  const std::string scheme = require_one_of(cl, "forcing-scheme", {"constant-energy", "constant-power"});
+  const double kf = require_positive(cl, "forcing-wavenumber");
+  if (kf < 1.0) reject("forcing-wavenumber", kf, "at least 1 (the band 0 < |k| <= k_f must hold modes)");
+  if (kf >= grid_n / 3.0) reject("forcing-wavenumber", kf, "below N/3, the dealiasing cut-off");
+  const double forcing_energy = require_positive(cl, "forcing-energy");
+  const double forcing_power = require_positive(cl, "forcing-power");
+  const double relaxation = require_positive(cl, "forcing-relaxation-time");
+  const double stats_interval = require_positive(cl, "stats-interval");
+  if (stats_interval < dt * (1.0 - 1e-9)) reject("stats-interval", stats_interval, "at least one time step --dt");
+  const std::string gradient_stats = require_one_of(cl, "gradient-stats", {"on", "off"});
+  const double average_from = get<double>(cl, "average-from");
+  if (!std::isfinite(average_from)) reject("average-from", average_from, "a finite time");
+  require_non_negative(cl, "checkpoint-interval");
+  require_non_negative(cl, "snapshot-interval");
+  require_positive(cl, "progress-interval");
+  const bool is_file = initial != "random" && initial != "taylor-green";
+  if (!restart && is_file && !fl::is_flow_state_file(initial))
+    reject("initial", initial, "random, taylor-green or an existing agglo flow field file (HDF5)");
+  if (forcing_mode == "auto") forcing_mode = initial == "taylor-green" ? "off" : "on";
+  const std::string wisdom_file = get<std::string>(cl, "fftw-wisdom");
+
+  const OutputClaim claim{.command = "flow",
+                          .entries = run_entries(),
+                          .overwrite = overwrite_given(cl),
+                          .continuing = restart.has_value(),
+                          .hint = "continue it with --restart " + get<std::string>(cl, "out") + "/checkpoint/flow.h5"};
+  const OutputFolder folder(get<std::string>(cl, "out"), claim);
+  const auto& out = folder.path();
+
+  fl::GridOptions grid;
+  grid.n = grid_n;
+  grid.threads = threads;
+  grid.dealiasing = fl::parse_dealiasing(dealias);
+  grid.planner = fl::parse_fftw_planner(planner);
+  grid.wisdom_file = wisdom_file;
+  fl::ForcingParameters forcing;
+  forcing.scheme = forcing_mode == "off" ? fl::ForcingScheme::none : fl::parse_forcing_scheme(scheme);
+  forcing.band_wavenumber = kf;
+  forcing.power = forcing_power;
+  forcing.target_energy = forcing_energy;
+  forcing.relaxation_time = relaxation;
+
+  const auto planning_start = std::chrono::steady_clock::now();
+  std::unique_ptr<fl::NavierStokesSolver> solver;
+  if (restart) {
+    solver = fl::NavierStokesSolver::from_state(restart->state, grid);
+  } else {
+    solver = std::make_unique<fl::NavierStokesSolver>(grid, fl::SolverParameters{viscosity, dt}, forcing);
+    if (initial == "random") {
+      fl::set_random_field(*solver, {initial_energy, initial_peak, static_cast<std::uint64_t>(seed)});
+    } else if (initial == "taylor-green") {
+      fl::set_taylor_green(*solver, tg_velocity);
+    } else {
+      const fl::FlowState from = fl::read_flow_state(initial);
+      solver->set_velocity_hat(fl::resample_spectral(from.velocity_hat, from.n, solver->grid()));
+      solver->seed = from.seed;
+      solver->initial_condition = initial;
+    }
+  }
+  const double planning_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - planning_start).count();
+  fl::NavierStokesSolver& s = *solver;
+  const double run_dt = s.dt();
+  if (t_end <= s.time() + 0.5 * run_dt)
+    reject("t-end", t_end,
+           restart ? "later than the checkpoint's time " + std::to_string(s.time()) +
+                         " (the run reached its --t-end; give a later one to continue it)"
+                   : "later than the start time " + std::to_string(s.time()));
+
+  s.update_physical_fields();
+  const double cfl0 = fl::cfl_number(s);
+  if (cfl0 > 1.0) {
+    std::ostringstream m;
+    m << "gives a CFL number max|u| dt/dx = " << cfl0 << " for the initial field; at most 1 is allowed";
+    reject("dt", run_dt, m.str());
+  }
+
+  RunLog log(out / "log.txt", &std::cerr);
+  if (restart) {
+    std::ostringstream m;
+    m << "agglo flow: restarting from " << restart->path.string() << " at t = " << s.time() << " (step "
+      << s.step_count() << ", " << s.n() << "^3)";
+    log.line(m.str());
+  }
+
+  // The run this invocation continues (or starts): its record, start, statistics rows and budget.
+  RunState run;
+  if (restart && restart->run) {
+    run = *restart->run;
+    run.record["restarts"].push_back({{"started_utc", utc_now()},
+                                      {"arguments", cl.arguments},
+                                      {"checkpoint", restart->path.string()},
+                                      {"t", s.time()}});
+  } else {
+    run.t_start = s.time();
+    run.step_start = s.step_count();
+    run.record = run_record("flow", cl, s.seed);
+    run.record["derived"] = {{"dx", s.dx()},
+                             {"kmax", s.grid().max_resolved_wavenumber()},
+                             {"initial_cfl", cfl0},
+                             {"start_time", s.time()},
+                             {"forcing_scheme", fl::to_string(s.forcing().scheme)},
+                             {"initial_condition", s.initial_condition},
+                             {"fftw_planning_seconds", planning_seconds}};
+    run.record["fingerprint"] = fingerprint_of(run.record["configuration"]["options"]);
+  }
+  run.options = resolved_configuration("flow", cl)["options"];
+  const std::string fingerprint = run.record.value("fingerprint", std::string());
+  write_json_atomically(out / "run.json", run.record);
+
+  try {
+    return continue_flow(cl, s, out, log, run, fingerprint, restart.has_value());
+  } catch (const std::exception& e) {
+    log.line(std::string("agglo flow: FAILED: ") + e.what(), false);
+    throw;
+  }
+}
 }  // namespace
 
 AGGLO_COMMAND(flow, "DNS of forced isotropic turbulence or the Taylor-Green vortex; statistics and field files",

@@ -96,6 +96,7 @@ po::options_description predict_options() {
       ("units", po::value<std::string>()->default_value("dimensionless"), "units of inputs and outputs: dimensionless|si")
       ("out", po::value<std::string>()->default_value("predict-out"), "output folder")
       ("quiet", po::bool_switch(), "no summary table or progress line");
+  add_overwrite_option(run);
   po::options_description all;
   all.add(flow).add(particles).add(model).add(run);
   return all;
@@ -243,7 +244,12 @@ int run_predict(const std::vector<std::string>& args) {
   } catch (const std::domain_error& e) {
     throw UsageError(e.what());
   }
-  const auto out_dir = prepare_output_folder(get<std::string>(cl, "out"));
+  const OutputFolder output(get<std::string>(cl, "out"),
+                            {.command = "predict",
+                             .entries = {"size_distribution.csv", "moments.csv", "rates.csv", "breakage_rates.csv",
+                                         "summary.json"},
+                             .overwrite = overwrite_given(cl)});
+  const auto& out_dir = output.path();
 
   // Output in the unit system of the inputs.
   const double t_out = 1.0 / u.time, n_out = 1.0 / u.number_density, rate_out = 1.0 / u.rate;

@@ -88,7 +88,8 @@ fs::path run_case(const fs::path& ini, const fs::path& runs_dir, int threads, st
   if (fs::exists(dir / "checkpoint" / "latest"))
     command += "--restart " + quote(dir.string());
   else
-    command += "--config " + quote(ini.string()) + " --out " + quote(dir.string());
+    // The folder is validate's own: leftovers of an attempt that never reached a checkpoint go.
+    command += "--config " + quote(ini.string()) + " --out " + quote(dir.string()) + " --overwrite";
   command += " --threads " + std::to_string(threads) + " --quiet > " + quote(log.string()) + " 2>&1";
   std::cout << "[validate] running " << name << " (log: " << log.string() << ")\n" << std::flush;
   const auto start = std::chrono::steady_clock::now();
@@ -127,18 +128,34 @@ int run_validate(const std::vector<std::string>& args) {
       ("min-breakages", po::value<double>()->default_value(20.0), "as agglo calibrate --min-breakages")
       ("min-size-breakages", po::value<double>()->default_value(20.0), "as agglo calibrate --min-size-breakages")
       ("threads", po::value<int>()->default_value(2), "threads of the DNS-DEM runs");
+  add_overwrite_option(options);
   const auto cl = parse_command_line("validate", "--out DIR [--quick | --full] [--runs RUN_DIR...]", args, options);
   if (!cl) return 0;
   if (!has(*cl, "out")) throw UsageError("--out is required: the folder to write report.html and summary.json into");
   const bool quick_flag = get<bool>(*cl, "quick"), full = get<bool>(*cl, "full");
   if (quick_flag && full) throw UsageError("--quick and --full both given: choose one");
   const int threads = static_cast<int>(require_positive(*cl, "threads"));
-  const auto out = prepare_output_folder(get<std::string>(*cl, "out"));
   const auto source = find_source_dir(get<std::string>(*cl, "source-dir"));
   std::vector<std::string> given_runs;
   if (has(*cl, "runs")) given_runs = get<std::vector<std::string>>(*cl, "runs");
-  for (const auto& r : given_runs)
+  // The given run folders are read before anything is written: a damaged one is refused (exit 2).
+  std::vector<model::RunFolder> runs;
+  for (const auto& r : given_runs) {
     if (!fs::is_directory(r)) throw UsageError("--runs: run folder '" + r + "' does not exist or is not a folder");
+    try {
+      runs.push_back(model::read_run_folder(r));
+    } catch (const std::exception& e) {
+      throw UsageError("--runs: run folder '" + r + "' cannot be read: " + e.what());
+    }
+  }
+  // A re-run into the same folder resumes (finished DNS-DEM cases are reused) and replaces the report.
+  const OutputFolder output(get<std::string>(*cl, "out"),
+                            {.command = "validate",
+                             .entries = {"report.html", "summary.json", "synthetic", "runs", "calibration.json",
+                                         "figure_data.json", "figures.json", "figures.log"},
+                             .overwrite = overwrite_given(*cl),
+                             .same_command_may_reuse = true});
+  const auto& out = output.path();
   const std::string mode = !given_runs.empty() ? (full ? "full + runs" : "quick + runs") : (full ? "full" : "quick");
 
   CheckTable table;
@@ -199,8 +216,7 @@ int run_validate(const std::vector<std::string>& args) {
                              "fitted constants vs the paper's"})
       table.not_run("model vs DNS-DEM", name, no_runs_reason, "issue 6 item 2");
   } else {
-    std::vector<model::RunFolder> runs;
-    for (const auto& p : run_paths) runs.push_back(model::read_run_folder(p));
+    for (std::size_t k = runs.size(); k < run_paths.size(); ++k) runs.push_back(model::read_run_folder(run_paths[k]));
     model::CalibrationOptions co;
     co.min_breakages = require_non_negative(*cl, "min-breakages");
     co.min_size_breakages = require_non_negative(*cl, "min-size-breakages");

@@ -10,6 +10,7 @@
 #include "tools/cli.hpp"
 #include "tools/command_registry.hpp"
 #include "tools/huge_pages.hpp"
+#include "tools/output.hpp"
 
 namespace {
 void print_usage(std::ostream& out) {
@@ -48,10 +49,12 @@ int main(int argc, char** argv) {
   try {
     return found->second.run(args);
   } catch (const agglo::tools::UsageError& e) {
+    agglo::tools::discard_rejected_output();  // a rejected run leaves nothing behind
     std::cerr << "agglo " << name << ": " << e.what() << "\n";
     return 2;
   } catch (const std::invalid_argument& e) {
     // Parameter checks inside the libraries throw invalid_argument naming the parameter.
+    agglo::tools::discard_rejected_output();
     std::cerr << "agglo " << name << ": " << e.what() << "\n";
     return 2;
   } catch (const std::exception& e) {

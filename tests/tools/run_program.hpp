@@ -1,9 +1,12 @@
 #pragma once
 // Runs the agglo program from a test and captures exit status and output.
+#include <sys/resource.h>
 #include <sys/wait.h>
 
 #include <array>
+#include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -42,6 +45,45 @@ inline ProgramResult run_agglo_arguments(const std::vector<std::string>& args) {
   while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) result.output.append(buffer.data(), n);
   const int raw = ::pclose(pipe);
   result.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  return result;
+}
+
+// Runs agglo with the arguments under a limit on the size of every file it writes (SIGXFSZ
+// ignored): a write past `file_size` bytes fails with EFBIG ("File too large"), as a write to a
+// full disk fails with ENOSPC. No mount and no privileges needed.
+inline ProgramResult run_agglo_with_file_size_limit(rlim_t file_size, const std::vector<std::string>& args) {
+  int pipe_fds[2];
+  ProgramResult result;
+  if (::pipe(pipe_fds) != 0) return result;
+  const pid_t pid = ::fork();
+  if (pid < 0) return result;
+  if (pid == 0) {
+    ::dup2(pipe_fds[1], 1);
+    ::dup2(pipe_fds[1], 2);
+    ::close(pipe_fds[0]);
+    ::close(pipe_fds[1]);
+    std::signal(SIGXFSZ, SIG_IGN);
+    rlimit limit{};
+    ::getrlimit(RLIMIT_FSIZE, &limit);
+    limit.rlim_cur = file_size;
+    ::setrlimit(RLIMIT_FSIZE, &limit);
+    std::vector<char*> argv;
+    std::string binary = AGGLO_BINARY;
+    argv.push_back(binary.data());
+    std::vector<std::string> copy = args;
+    for (auto& a : copy) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execv(binary.c_str(), argv.data());
+    std::_Exit(127);
+  }
+  ::close(pipe_fds[1]);
+  std::array<char, 4096> buffer{};
+  ssize_t n = 0;
+  while ((n = ::read(pipe_fds[0], buffer.data(), buffer.size())) > 0) result.output.append(buffer.data(), static_cast<std::size_t>(n));
+  ::close(pipe_fds[0]);
+  int raw = 0;
+  ::waitpid(pid, &raw, 0);
+  result.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw);
   return result;
 }
 
