@@ -92,6 +92,7 @@ std::vector<T> read_vector(hid_t g, const char* name, std::size_t columns = 1) {
   const hssize_t count = H5Sget_simple_extent_npoints(space);
   if (count < 0 || static_cast<std::size_t>(count) % columns != 0)
     throw std::runtime_error(std::string("checkpoint: dataset ") + name + " has a bad size");
+  flow::hdf5::check_stored_type(d, native_type<T>(), std::string("checkpoint: dataset ") + name);
   flow::hdf5::check_fits_in_file(d, static_cast<std::size_t>(count), sizeof(T), name);
   std::vector<T> v(static_cast<std::size_t>(count));
   if (count > 0) check(H5Dread(d, native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), name);

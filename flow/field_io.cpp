@@ -98,6 +98,7 @@ void read_spectral(hid_t group, const char* name, SpectralArray& data, std::size
   const hssize_t count = H5Sget_simple_extent_npoints(space);
   if (count < 0 || static_cast<std::size_t>(count) != 2 * size)
     throw std::runtime_error(std::string("dataset ") + name + " has the wrong size");
+  hdf5::check_stored_type(d, H5T_IEEE_F64LE, std::string("dataset ") + name);
   hdf5::check_fits_in_file(d, 2 * size, sizeof(double), std::string("dataset ") + name);
   data.assign(size, Complex(0.0, 0.0));
   check(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, reinterpret_cast<double*>(data.data())), name);
@@ -121,6 +122,7 @@ std::string read_text(hid_t file, const char* name) {
   Handle space(checked(H5Dget_space(d), "H5Dget_space"), H5Sclose);
   const hssize_t count = H5Sget_simple_extent_npoints(space);
   if (count < 0) throw std::runtime_error(std::string("dataset ") + name + " has a bad size");
+  hdf5::check_stored_type(d, H5T_NATIVE_CHAR, std::string("dataset ") + name);
   hdf5::check_fits_in_file(d, static_cast<std::size_t>(count), 1, std::string("dataset ") + name);
   std::string text(static_cast<std::size_t>(count), '\0');
   if (count > 0) check(H5Dread(d, H5T_NATIVE_CHAR, H5S_ALL, H5S_ALL, H5P_DEFAULT, text.data()), name);

@@ -51,6 +51,11 @@ void check_fits_in_file(hid_t object, std::size_t count, std::size_t value_size,
                              " bytes, more than the file's " + std::to_string(size) + " bytes hold");
 }
 
+void check_stored_type(hid_t dataset, hid_t type, const std::string& name) {
+  Handle stored(checked(H5Dget_type(dataset), "H5Dget_type"), H5Tclose);
+  if (H5Tequal(stored, type) <= 0) throw std::runtime_error(name + " is not stored with the type agglo writes");
+}
+
 void check_single_value(hid_t attribute, const std::string& name) {
   Handle space(checked(H5Aget_space(attribute), "H5Aget_space"), H5Sclose);
   if (H5Sget_simple_extent_npoints(space) != 1) throw std::runtime_error(name + " does not hold one value");

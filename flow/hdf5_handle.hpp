@@ -52,6 +52,10 @@ inline void check(herr_t status, const std::string& what) {
 // cannot hold — a damaged or forged size — before anything is allocated for it.
 void check_fits_in_file(hid_t object, std::size_t count, std::size_t value_size, const std::string& name);
 
+// Refuses a dataset not stored as `type` (the type agglo writes it with): a damaged type would make
+// HDF5 convert, slowly or into garbage.
+void check_stored_type(hid_t dataset, hid_t type, const std::string& name);
+
 // Refuses an attribute that holds other than one value (before it is read into one variable).
 void check_single_value(hid_t attribute, const std::string& name);
 
