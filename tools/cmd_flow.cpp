@@ -255,8 +255,8 @@ std::string recorded_fingerprint(const std::filesystem::path& dir) {
   return {};
 }
 
-// "; the older checkpoint F is intact: restart from it" for the newest intact flow state of the run
-// in `out` other than `bad`, or "; no other intact checkpoint of this run is in OUT".
+// "; F is intact: restart from it with --restart F" for the newest intact flow state of the run in
+// `out` (its checkpoint or its field file) other than `bad`, or "; no other intact checkpoint ...".
 std::string intact_alternative(const std::filesystem::path& bad, const std::filesystem::path& out,
                                const std::string& fingerprint) {
   std::optional<std::pair<std::int64_t, std::filesystem::path>> best;
@@ -574,6 +574,14 @@ int run_flow(const std::vector<std::string>& args) {
   const bool is_file = initial != "random" && initial != "taylor-green";
   if (!restart && is_file && !fl::is_flow_state_file(initial))
     reject("initial", initial, "random, taylor-green or an existing agglo flow field file (HDF5)");
+  std::optional<fl::FlowState> initial_state;
+  if (!restart && is_file) {
+    try {
+      initial_state = fl::read_flow_state(initial);
+    } catch (const std::exception& e) {
+      reject("initial", initial, std::string("a readable agglo flow field file: ") + e.what());
+    }
+  }
   if (forcing_mode == "auto") forcing_mode = initial == "taylor-green" ? "off" : "on";
   const std::string wisdom_file = get<std::string>(cl, "fftw-wisdom");
 
@@ -609,7 +617,7 @@ int run_flow(const std::vector<std::string>& args) {
     } else if (initial == "taylor-green") {
       fl::set_taylor_green(*solver, tg_velocity);
     } else {
-      const fl::FlowState from = fl::read_flow_state(initial);
+      const fl::FlowState& from = *initial_state;
       solver->set_velocity_hat(fl::resample_spectral(from.velocity_hat, from.n, solver->grid()));
       solver->seed = from.seed;
       solver->initial_condition = initial;
