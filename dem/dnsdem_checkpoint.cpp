@@ -512,16 +512,17 @@ std::filesystem::path DnsDemRun::write_checkpoint(const std::filesystem::path& f
 
 std::filesystem::path DnsDemRun::latest_checkpoint(const std::filesystem::path& folder) {
   const auto pointer = folder / "latest";
+  const std::string run = "--restart = " + folder.parent_path().string();
   std::ifstream in(pointer);
   std::string name;
-  if (!(in >> name)) throw std::invalid_argument("--restart = " + folder.string() + ": no checkpoint (missing " + pointer.string() + ")");
+  if (!(in >> name)) throw std::invalid_argument(run + ": no checkpoint (missing " + pointer.string() + ")");
   // The pointer names a file of this folder, never a path (it may not lead outside the run folder).
   if (!std::regex_match(name, std::regex("checkpoint_[0-9]{1,18}\\.h5")))
-    throw std::invalid_argument("--restart = " + folder.string() + ": " + pointer.string() + " names '" + name +
+    throw std::invalid_argument(run + ": " + pointer.string() + " names '" + name +
                                 "', not a checkpoint file of this folder (checkpoint_<step>.h5)");
   const auto path = folder / name;
   if (!std::filesystem::is_regular_file(path))
-    throw std::invalid_argument("--restart = " + folder.string() + ": the latest checkpoint " + path.string() + " is missing");
+    throw std::invalid_argument(run + ": the latest checkpoint " + path.string() + " is missing");
   return path;
 }
 

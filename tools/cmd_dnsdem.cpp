@@ -360,6 +360,11 @@ int run_dnsdem(const std::vector<std::string>& args) {
   } else {
     if (!has(cl, "out")) throw UsageError("--out is required (or --restart DIR to continue a run)");
     DnsDemConfig config = config_from(cl);
+    {  // the checks of the options themselves, before the folder is taken (start() repeats them)
+      DnsDemConfig checked = config;
+      checked.resolve();
+      checked.validate();
+    }
     const std::string out = get<std::string>(cl, "out");
     const OutputClaim claim{.command = "dnsdem",
                             .entries = RunFolder::entries(),

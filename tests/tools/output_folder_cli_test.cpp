@@ -69,10 +69,11 @@ TEST(OutputFolder, ARejectedRunLeavesNothingBehind) {
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("--grid"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir / "c"));
-  // A folder that existed keeps what it held, and only that.
+  // A folder that existed keeps what it held, and only that (the log.txt the run had begun is gone).
   fs::create_directories(dir / "d");
   std::ofstream(dir / "d" / "notes.txt") << "mine\n";
-  r = run_agglo_arguments(dnsdem(dir / "d", {"--dt-fluid", "0.0051"}));
+  r = run_agglo_arguments(dnsdem(dir / "d", {"--flow-field", (dir / "field" / "field.h5").string(), "--grid", "24",
+                                             "--radius", "0.02"}));
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_EQ(names_in(dir / "d"), std::set<std::string>{"notes.txt"});
   // validate --runs with a damaged run folder: refused before anything is written.
