@@ -6,13 +6,12 @@
 // pdf_collision.csv, pdf_breakage.csv, agglomerates.csv, breakage_by_size.csv, flow_stats.csv,
 // checkpoint/, log.txt). Every file is rewritten complete at every checkpoint and at the end.
 #include <chrono>
-#include <functional>
-#include <set>
 #include <cmath>
-#include <ctime>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <iostream>
+#include <set>
 #include <sstream>
 
 #include "dem/dnsdem.hpp"
@@ -303,18 +302,6 @@ auto logging_failures(RunFolder& folder, const std::function<std::string()>& con
     folder.log(std::string("FAILED: ") + e.what() + context());
     throw;
   }
-}
-
-// The fingerprint in DIR/run.json (empty: none, e.g. a folder of an older agglo).
-std::string recorded_fingerprint(const std::filesystem::path& dir) {
-  std::ifstream in(dir / "run.json");
-  if (!in) return {};
-  try {
-    const auto j = nlohmann::json::parse(in);
-    if (j.contains("fingerprint") && j["fingerprint"].is_string()) return j["fingerprint"].get<std::string>();
-  } catch (const std::exception&) {
-  }
-  return {};
 }
 
 int run_dnsdem(const std::vector<std::string>& args) {

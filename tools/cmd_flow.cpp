@@ -244,17 +244,6 @@ const std::vector<std::string>& run_entries() {
   return entries;
 }
 
-std::string recorded_fingerprint(const std::filesystem::path& dir) {
-  std::ifstream in(dir / "run.json");
-  if (!in) return {};
-  try {
-    const auto j = nlohmann::json::parse(in);
-    if (j.contains("fingerprint") && j["fingerprint"].is_string()) return j["fingerprint"].get<std::string>();
-  } catch (const std::exception&) {
-  }
-  return {};
-}
-
 // "; F is intact: restart from it with --restart F" for the newest intact flow state of the run in
 // `out` (its checkpoint or its field file) other than `bad`, or "; no other intact checkpoint ...".
 std::string intact_alternative(const std::filesystem::path& bad, const std::filesystem::path& out,

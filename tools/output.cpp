@@ -133,6 +133,17 @@ std::string run_kind(const std::filesystem::path& dir) {
   return {};
 }
 
+std::string recorded_fingerprint(const std::filesystem::path& dir) {
+  std::ifstream in(dir / "run.json");
+  if (!in) return {};
+  try {
+    const auto j = nlohmann::json::parse(in);
+    if (j.contains("fingerprint") && j["fingerprint"].is_string()) return j["fingerprint"].get<std::string>();
+  } catch (const std::exception&) {
+  }
+  return {};
+}
+
 OutputFolder::OutputFolder(const std::string& value, const OutputClaim& claim, const std::string& option)
     : uncaught_(std::uncaught_exceptions()) {
   const std::string named = "--" + option + " = " + value;

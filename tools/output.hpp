@@ -94,6 +94,8 @@ void discard_rejected_output();
 // The kind of run a folder holds ("flow", "dnsdem", ...: the command of its run.json or
 // summary.json), empty if none.
 std::string run_kind(const std::filesystem::path& dir);
+// The configuration fingerprint in DIR/run.json (empty: none, e.g. a folder of an older agglo).
+std::string recorded_fingerprint(const std::filesystem::path& dir);
 
 // The log.txt of a run: each line time-stamped, appended and flushed (checked) as it comes, and
 // echoed to `echo` if given. A line that cannot be written (a full disk) is reported once on stderr.
