@@ -5,7 +5,7 @@ find_package(GSL REQUIRED)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
-find_package(ZLIB REQUIRED)  # gzip-compressed event logs of the campaign runs (model/compressed_text.hpp)
+find_package(ZLIB REQUIRED)  # gzip-compressed event logs (model/compressed_text.hpp) and the CRC-32 of sealed HDF5 files (flow/sealed_hdf5.hpp)
 
 # Debian's libfftw3-dev ships pkg-config files but no CMake package.
 find_package(PkgConfig REQUIRED)

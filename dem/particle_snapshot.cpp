@@ -1,7 +1,5 @@
 #include "dem/particle_snapshot.hpp"
 
-#include <unistd.h>
-
 #include <charconv>
 #include <cstdint>
 #include <fstream>
@@ -9,7 +7,9 @@
 #include <stdexcept>
 
 #include "dem/jkr.hpp"
+#include "flow/atomic_file.hpp"
 #include "flow/hdf5_handle.hpp"
+#include "flow/sealed_hdf5.hpp"
 
 namespace agglo::dem {
 
@@ -18,7 +18,7 @@ namespace {
 using flow::hdf5::check;
 using flow::hdf5::checked;
 using flow::hdf5::Handle;
-using flow::hdf5::QuietErrors;
+using flow::write_text_atomically;
 
 template <class T>
 hid_t file_type();
@@ -53,36 +53,6 @@ std::vector<double> flatten(const std::vector<Vec3>& v) {
   out.reserve(3 * v.size());
   for (const Vec3& x : v) out.insert(out.end(), {x.x(), x.y(), x.z()});
   return out;
-}
-
-std::filesystem::path temporary_for(const std::filesystem::path& p) {
-  std::filesystem::path t = p;
-  t += ".tmp." + std::to_string(::getpid());
-  return t;
-}
-
-void commit(const std::filesystem::path& temporary, const std::filesystem::path& final_path) {
-  std::error_code ec;
-  std::filesystem::rename(temporary, final_path, ec);
-  if (ec) {
-    std::filesystem::remove(temporary, ec);
-    throw std::runtime_error("cannot rename " + temporary.string() + " to " + final_path.string() + ": " + ec.message());
-  }
-}
-
-void write_text_atomically(const std::filesystem::path& path, const std::string& text) {
-  const auto temporary = temporary_for(path);
-  {
-    std::ofstream out(temporary);
-    out << text;
-    out.close();
-    if (!out) {
-      std::error_code ec;
-      std::filesystem::remove(temporary, ec);
-      throw std::runtime_error("cannot write " + path.string());
-    }
-  }
-  commit(temporary, path);
 }
 
 // The shortest text that reads back as exactly t.
@@ -175,38 +145,27 @@ void write_particle_snapshot(const std::filesystem::path& base, const System& sy
   for (std::size_t i = 0; i < n; ++i) wrapped[i] = system.box().wrap(p.position[i]);
   const BondTable bonds = bond_table(system);
   const std::size_t nb = bonds.age.size();
-  const auto temporary = temporary_for(h5);
-  try {
-    QuietErrors quiet;
-    {
-      Handle file(checked(H5Fcreate(temporary.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), "creating " + temporary.string()),
-                  H5Fclose);
-      write_attribute(file, "time", system.time());
-      write_attribute(file, "box_length", system.box().length());
-      write_attribute(file, "particle_count", static_cast<double>(n));
-      write_attribute(file, "bond_count", static_cast<double>(nb));
-      Handle particles(checked(H5Gcreate2(file, "particles", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "group particles"), H5Gclose);
-      write_array(particles, "position", flatten(wrapped), n, 3);
-      write_array(particles, "velocity", flatten(p.velocity), n, 3);
-      write_array(particles, "angular_velocity", flatten(p.angular_velocity), n, 3);
-      write_array(particles, "radius", p.radius, n, 1);
-      write_array(particles, "agglomerate", label, n, 1);
-      write_array(particles, "agglomerate_size", size, n, 1);
-      Handle b(checked(H5Gcreate2(file, "bonds", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "group bonds"), H5Gclose);
-      write_array(b, "points", bonds.points, 2 * nb, 3);
-      write_array(b, "connectivity", bonds.connectivity, nb, 2);
-      write_array(b, "particles", bonds.particles, nb, 2);
-      write_array(b, "age", bonds.age, nb, 1);
-      write_array(b, "normal_load", bonds.load, nb, 1);
-      write_array(b, "overlap", bonds.overlap, nb, 1);
-      check(H5Fflush(file, H5F_SCOPE_GLOBAL), "flushing " + temporary.string());
-    }
-  } catch (...) {
-    std::error_code ec;
-    std::filesystem::remove(temporary, ec);
-    throw;
-  }
-  commit(temporary, h5);
+  // Built in memory and written by checked writes under a temporary name (flow/sealed_hdf5.hpp).
+  flow::write_sealed_hdf5(h5, "", [&](hid_t file) {
+    write_attribute(file, "time", system.time());
+    write_attribute(file, "box_length", system.box().length());
+    write_attribute(file, "particle_count", static_cast<double>(n));
+    write_attribute(file, "bond_count", static_cast<double>(nb));
+    Handle particles(checked(H5Gcreate2(file, "particles", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "group particles"), H5Gclose);
+    write_array(particles, "position", flatten(wrapped), n, 3);
+    write_array(particles, "velocity", flatten(p.velocity), n, 3);
+    write_array(particles, "angular_velocity", flatten(p.angular_velocity), n, 3);
+    write_array(particles, "radius", p.radius, n, 1);
+    write_array(particles, "agglomerate", label, n, 1);
+    write_array(particles, "agglomerate_size", size, n, 1);
+    Handle b(checked(H5Gcreate2(file, "bonds", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "group bonds"), H5Gclose);
+    write_array(b, "points", bonds.points, 2 * nb, 3);
+    write_array(b, "connectivity", bonds.connectivity, nb, 2);
+    write_array(b, "particles", bonds.particles, nb, 2);
+    write_array(b, "age", bonds.age, nb, 1);
+    write_array(b, "normal_load", bonds.load, nb, 1);
+    write_array(b, "overlap", bonds.overlap, nb, 1);
+  });
   std::ostringstream x;
   x << kHeader << "<Xdmf Version=\"2.0\">\n <Domain>\n  <Grid Name=\"dem\" GridType=\"Collection\" CollectionType=\"Spatial\">\n"
     << grids_xml(h5.filename().string(), n, nb, system.time(), "   ") << "  </Grid>\n </Domain>\n</Xdmf>\n";

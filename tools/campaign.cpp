@@ -103,7 +103,8 @@ int launch_run(const CampaignRun& run, const fs::path& run_dir, const LaunchOpti
   if (run_state(run_dir) == RunState::resumable) {
     args.insert(args.end(), {"--restart", run_dir.string()});
   } else {
-    args.insert(args.end(), {"--config", run.case_file.string(), "--out", run_dir.string()});
+    // The folder is the campaign's own: leftovers of an attempt that never reached a checkpoint go.
+    args.insert(args.end(), {"--config", run.case_file.string(), "--out", run_dir.string(), "--overwrite"});
     if (!options.flow_field.empty()) args.insert(args.end(), {"--flow-field", options.flow_field.string()});
     args.insert(args.end(), run.options.begin(), run.options.end());
   }

@@ -22,6 +22,15 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// Creates `dir` (and its parents) for --<option>; refuses a file of that name or a folder that
+// cannot be created.
+void make_folder(const std::string& option, const fs::path& dir) {
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) reject(option, dir.string(), "a folder, not an existing file");
+  fs::create_directories(dir, ec);
+  if (ec) reject(option, dir.string(), "a folder that can be created (" + ec.message() + ")");
+}
+
 std::vector<CampaignRun> selected(const std::vector<CampaignRun>& all, const std::vector<std::string>& only) {
   if (only.empty()) return all;
   std::vector<CampaignRun> out;
@@ -77,8 +86,10 @@ int run_campaign(const std::vector<std::string>& args) {
     print_list(runs, runs_dir, collect);
     return 0;
   }
-  prepare_output_folder(runs_dir.string());
-  if (!collect.empty()) prepare_output_folder(collect.string());
+  // The runs folder is the campaign's own (its lock keeps a second campaign out); the collect folder
+  // gathers finished runs by name and may be under version control, so it takes no lock.
+  const OutputFolder runs_folder(runs_dir.string(), {.command = "campaign", .same_command_may_reuse = true}, "runs");
+  if (!collect.empty()) make_folder("collect", collect);
   LaunchOptions launch{this_program(), flow_field.empty() ? fs::path() : fs::absolute(flow_field), threads};
   install_interrupt_handlers();
   std::size_t finished = 0;
