@@ -70,6 +70,8 @@ TabulatedImpactVelocity::TabulatedImpactVelocity(std::vector<double> edges, std:
     second_moment += density_[i] * (b * b * b - a * a * a) / 3.0;
   }
   rms_ = std::sqrt(second_moment);
+  if (!std::isfinite(rms_))
+    throw std::invalid_argument("tabulated impact-velocity PDF: the rms velocity overflows (bin edges out of range)");
 }
 
 double TabulatedImpactVelocity::pdf(double v) const {

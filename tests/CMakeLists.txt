@@ -1,5 +1,15 @@
 # One GoogleTest executable per module: tests/<module>/*_test.cpp -> <module>_tests.
 # Tests find their inputs through AGGLO_SOURCE_DIR and the agglo program through AGGLO_BINARY.
+# Every test is labelled with its module; the few that take minutes under ASan/UBSan are labelled
+# <module>-asan-slow instead (`-L dem` still selects them: labels are matched as regular
+# expressions), which the sanitizer pass of CI (.ci/asan) leaves out with -LE asan-slow.
+set(AGGLO_ASAN_SLOW_TESTS
+    DnsDemRun.SmallCaseEventsAreConsistent
+    DnsDemRun.RestartIsBitIdentical
+    DnsDemRun.RestartWithSettledClustersIsBitIdentical
+    DnsDemCli.RunFolderAndRestartThatContinuesExactly
+    TaylorGreen.Re1600On64CubedFollowsTheSpectralReference)
+list(JOIN AGGLO_ASAN_SLOW_TESTS ":" asan_slow_filter)
 function(agglo_module_tests module)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
   if(NOT sources)
@@ -20,7 +30,13 @@ function(agglo_module_tests module)
   endif()
   gtest_discover_tests(${module}_tests
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+    TEST_FILTER "-${asan_slow_filter}"
     PROPERTIES LABELS ${module}
+    DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${module}_tests
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+    TEST_FILTER "${asan_slow_filter}"
+    PROPERTIES LABELS ${module}-asan-slow
     DISCOVERY_TIMEOUT 60)
 endfunction()
 

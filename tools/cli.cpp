@@ -33,6 +33,12 @@ std::string trim_blanks(const std::string& s) {
   return s.substr(b, s.find_last_not_of(" \t\r\n") - b + 1);
 }
 
+bool is_text_option(const po::option_description& d) {
+  const po::value_semantic* s = d.semantic().get();
+  return dynamic_cast<const po::typed_value<std::string>*>(s) != nullptr ||
+         dynamic_cast<const po::typed_value<std::vector<std::string>>*>(s) != nullptr;
+}
+
 bool is_unsigned_option(const po::option_description& d) {
   const po::value_semantic* s = d.semantic().get();
   return dynamic_cast<const po::typed_value<unsigned>*>(s) != nullptr ||
@@ -47,6 +53,10 @@ void check_tokens(const po::option_description& d, const std::string& key, const
     if (!is_utf8(token))
       throw UsageError(where + "--" + key + " = " + printable(token) +
                        " is not allowed: not valid UTF-8 text (names and values are recorded in run.json)");
+    // No number or switch holds '%'; and Boost's message for a bad value never ends when the value holds
+    // one of its placeholders ("%value%"): refused here, before Boost formats anything.
+    if (!is_text_option(d) && token.find('%') != std::string::npos)
+      throw UsageError(where + "--" + key + " = " + printable(token) + " is not allowed: not a valid value for it");
     // Boost converts "-1" to 2^64 - 1 for an unsigned option.
     if (is_unsigned_option(d) && trim_blanks(token).rfind('-', 0) == 0)
       throw UsageError(where + "--" + key + " = " + token + " is not allowed: must be a whole number >= 0");

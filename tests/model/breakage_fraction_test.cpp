@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <sstream>
 
 #include "model/breakage_fraction.hpp"
 
@@ -84,4 +85,14 @@ TEST(BreakageFraction, HistogramFromCsvWithCountsAndClasses) {
   }
   EXPECT_THROW(TabulatedImpactVelocity::read_csv(empty), std::invalid_argument);
   EXPECT_THROW(TabulatedImpactVelocity::read_csv(::testing::TempDir() + "/does_not_exist.csv"), std::invalid_argument);
+}
+
+// Found by fuzzing the reader: bins whose edges are finite but whose second moment overflows gave an
+// infinite rms velocity (and with it an infinite Ad_n downstream).
+TEST(BreakageFraction, HistogramWhoseRmsOverflowsIsRefused) {
+  EXPECT_THROW(TabulatedImpactVelocity({0.0, 1e100, 1e200}, {1e-300, 1e-300}), std::invalid_argument);
+  std::istringstream in("v_lo,v_hi,pdf\n0,0.1,1\n0.1,1e200,1e-300\n");
+  EXPECT_THROW(TabulatedImpactVelocity::read_csv(in, "overflow.csv"), std::invalid_argument);
+  const TabulatedImpactVelocity fine({0.0, 1e100}, {1e-100});  // rms 1e100 / sqrt(3): representable
+  EXPECT_NEAR(fine.rms() / 1e100, 1.0 / std::sqrt(3.0), 1e-12);
 }

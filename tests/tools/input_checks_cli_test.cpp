@@ -96,6 +96,19 @@ TEST(InputChecks, TextThatIsNotUtf8IsRefusedBeforeAnyWork) {
   std::filesystem::remove_all(dir);
 }
 
+// Found by fuzzing the INI reader: Boost's message for a bad value never finished when the value
+// held one of its placeholders, on the command line as in a file.
+TEST(InputChecks, BadValuesHoldingPercentSignsAreReportedNotHung) {
+  const auto dir = fresh_directory("percent");
+  std::filesystem::create_directories(dir);
+  expect_refused(run_bounded(20, {"predict", "--t-end", "x%value%", "--out", (dir / "a").string()}),
+                 "--t-end = x%value% is not allowed");
+  std::ofstream(dir / "run.ini") << "t-end = 2%value%\n";
+  expect_refused(run_bounded(20, {"predict", "--config", (dir / "run.ini").string(), "--out", (dir / "b").string()}),
+                 "run.ini, line 1: --t-end = 2%value% is not allowed");
+  std::filesystem::remove_all(dir);
+}
+
 TEST(InputChecks, ConfigFileWithByteOrderMarkIsRead) {
   const auto dir = fresh_directory("ini_bom");
   std::filesystem::create_directories(dir);
