@@ -27,9 +27,9 @@ endif()
 
 if(AGGLO_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
-    message(FATAL_ERROR "AGGLO_FUZZ needs clang's libFuzzer: configure with CC=clang CXX=clang++")
+    message(FATAL_ERROR "AGGLO_FUZZ needs Clang's libFuzzer: configure with CC=clang CXX=clang++")
   endif()
-  # Coverage for libFuzzer in every target, and ASan/UBSan (an error stops the run).
+  # Every library is instrumented, so that a finding inside a reader's callees is caught too.
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
                       -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address,undefined)
@@ -52,4 +52,7 @@ if(AGGLO_FUZZ)
 endif()
 if(AGGLO_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(AGGLO_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

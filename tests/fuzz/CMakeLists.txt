@@ -1,14 +1,14 @@
-# libFuzzer targets (configure with AGGLO_FUZZ=ON and clang: CC=clang CXX=clang++; the top-level
-# CMakeLists.txt then builds everything with ASan and UBSan). Run one for a bounded time:
-#   build-fuzz/tests/fuzz/fuzz_checkpoint_flow CORPUS_DIR -max_total_time=180
-# Each section below is one group of targets with its own seed corpus.
-
-# ---- checkpoint readers: fuzz_checkpoint_flow, fuzz_checkpoint_dnsdem ----------------------------
-# Seed corpus: tests/fuzz/checkpoint_corpus.sh AGGLO CORPUS_DIR writes small real checkpoints;
-# tests/fuzz/run_checkpoint_fuzzers.sh AGGLO FUZZ_BUILD_DIR [SECONDS] makes it and runs both.
-foreach(reader flow dnsdem)
-  add_executable(fuzz_checkpoint_${reader} fuzz_checkpoint_${reader}.cpp)
-  target_link_libraries(fuzz_checkpoint_${reader} PRIVATE agglo_dem agglo_flow)
-  target_link_options(fuzz_checkpoint_${reader} PRIVATE -fsanitize=fuzzer)
+# libFuzzer targets (AGGLO_FUZZ=ON, Clang): one executable per fuzz_*.cpp in BUILD/fuzz/, linked with
+# the agglo libraries, which AGGLO_FUZZ instruments with ASan and UBSan.
+#  * tests/fuzz/run.sh runs the readers of user files (INI, CSV, calibration.json) for a bounded
+#    time each on seed corpora made from the repository's own files (tests/fuzz/<target>.seeds);
+#  * tests/fuzz/run_checkpoint_fuzzers.sh runs fuzz_checkpoint_flow and fuzz_checkpoint_dnsdem on a
+#    seed corpus of small real checkpoints (tests/fuzz/checkpoint_corpus.sh).
+file(GLOB fuzz_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
+foreach(source IN LISTS fuzz_sources)
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE agglo_cli agglo_warnings)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)
 endforeach()
-# ---- end of the checkpoint readers ----------------------------------------------------------------

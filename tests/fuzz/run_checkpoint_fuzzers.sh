@@ -17,7 +17,7 @@ export LSAN_OPTIONS=suppressions=$here/lsan.supp
 export ASAN_OPTIONS=allocator_may_return_null=1
 status=0
 for reader in flow dnsdem; do
-  "$build/tests/fuzz/fuzz_checkpoint_$reader" "$work/corpus/$reader" -max_total_time="$seconds" -timeout=20 \
+  "$build/fuzz/fuzz_checkpoint_$reader" "$work/corpus/$reader" -max_total_time="$seconds" -timeout=20 \
     -max_len=262144 -artifact_prefix="$work/artifacts/$reader-" -print_final_stats=1 > "$work/$reader.log" 2>&1 || status=1
   echo "fuzz_checkpoint_$reader: $(grep -E '^stat::number_of_executed_units' "$work/$reader.log" | awk '{print $2}') executions," \
        "$(ls "$work/artifacts" | grep -c "^$reader-" || true) findings (log: $work/$reader.log)"
