@@ -150,7 +150,8 @@ void DnsDemConfig::validate() const {
     reject("size-window", window_text(size_window), "must be T0:T1 with 0 <= T0 < T1");
   if (pdf_bins < 1) reject("pdf-bins", pdf_bins, "must be >= 1");
   require_non_negative("pdf-max-velocity", pdf_max_velocity);
-  if (threads < 1) reject("threads", threads, "must be >= 1");
+  if (threads < 1 || threads > flow::kMaxThreads)
+    reject("threads", threads, "1 to " + std::to_string(flow::kMaxThreads));
 }
 
 int DnsDemConfig::particle_steps_per_fluid_step() const {
@@ -373,7 +374,7 @@ void DnsDemRun::build(const Log& log) {
   field_ = std::make_shared<DnsFluidField>(config_.grid, flow::SpectralGrid::length(), config_.interpolation);
 }
 
-std::unique_ptr<DnsDemRun> DnsDemRun::start(DnsDemConfig config, const Log& log) {
+std::unique_ptr<DnsDemRun> DnsDemRun::start(DnsDemConfig config, const Log& log, const std::function<bool()>& stop) {
   config.resolve();
   config.validate();
   {
@@ -437,10 +438,16 @@ std::unique_ptr<DnsDemRun> DnsDemRun::start(DnsDemConfig config, const Log& log)
     run->flow_->initial_condition = "random";
     const std::int64_t steps = config.fluid_steps(config.spin_up);
     for (std::int64_t s = 0; s < steps; ++s) {
+      if (stop && stop()) {
+        std::ostringstream m;
+        m << "interrupted during the spin-up at t = " << run->flow_->time() << " of " << config.spin_up
+          << ", before the run's first checkpoint";
+        throw DnsDemInterrupted(m.str());
+      }
       run->flow_->step();
       if (!std::isfinite(run->flow_->energy())) {
         std::ostringstream m;
-        m << "the spin-up flow blew up at t = " << run->flow_->time() << " (reduce --dt-fluid or raise --viscosity)";
+        m << "the spin-up flow blew up at t = " << run->flow_->time() << " (reduce --dt-fluid, or check --viscosity and the forcing)";
         throw DnsDemFailure(m.str());
       }
       if (log && (s + 1) % std::max<std::int64_t>(1, steps / 10) == 0) {

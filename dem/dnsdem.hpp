@@ -173,13 +173,22 @@ class DnsDemFailure : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Thrown by DnsDemRun::start when `stop` asks it to end before the run exists (during the
+// spin-up): there is nothing to checkpoint yet.
+class DnsDemInterrupted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 class DnsDemRun {
  public:
   using Log = std::function<void(const std::string&)>;
 
   // A new run: flow from the field file or spun up, particles seeded. Throws std::invalid_argument
-  // (naming the option) for settings that cannot work.
-  static std::unique_ptr<DnsDemRun> start(DnsDemConfig config, const Log& log = {});
+  // (naming the option) for settings that cannot work, DnsDemInterrupted if `stop` returns true
+  // during the spin-up (polled every fluid step).
+  static std::unique_ptr<DnsDemRun> start(DnsDemConfig config, const Log& log = {},
+                                          const std::function<bool()>& stop = {});
   // Continues from a checkpoint file; t_end (if given) replaces the stored one, threads likewise.
   static std::unique_ptr<DnsDemRun> restore(const std::filesystem::path& checkpoint, std::optional<double> t_end,
                                             std::optional<int> threads, const Log& log = {});

@@ -64,9 +64,13 @@ std::string to_string(Dealiasing d);
 FftwPlanner parse_fftw_planner(const std::string& name);  // "estimate" | "measure" | "patient"
 std::string to_string(FftwPlanner p);
 
+// The most threads a run may ask for (FFTW's and the DEM pool's): more only adds start-up cost
+// and memory on any machine agglo targets.
+inline constexpr int kMaxThreads = 256;
+
 struct GridOptions {
   int n = 64;                      // points per direction, even, >= 8
-  int threads = 1;                 // FFTW threads
+  int threads = 1;                 // FFTW threads, 1 to kMaxThreads
   Dealiasing dealiasing = Dealiasing::cubic;
   FftwPlanner planner = FftwPlanner::estimate;  // estimate: deterministic plans, instant planning
   std::string wisdom_file;         // optional FFTW wisdom cache: read before planning, updated after

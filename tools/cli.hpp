@@ -31,6 +31,14 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// SIGINT/SIGTERM before a run had anything worth keeping (e.g. during dnsdem's spin-up, before the
+// first checkpoint): main() removes what the run created in its output folder, as for a rejected
+// run, and exits with status 130.
+class InterruptedBeforeOutput : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 struct CommandLine {
   po::variables_map values;
   std::vector<std::string> config_files;  // INI files that were read, in order

@@ -394,6 +394,14 @@ auto logging_failures(RunFolder& folder, const std::function<std::string()>& con
   }
 }
 
+// The physical inputs the user gave (an extreme one is the likely cause of a blown-up run).
+std::string physical_inputs_given(const CommandLine& cl) {
+  return given_values(cl, {"flow-field", "grid", "viscosity", "forcing", "forcing-band", "forcing-power",
+                           "target-energy", "forcing-relaxation", "initial-energy", "peak-wavenumber", "dt-fluid",
+                           "dt-particle", "dt-collision", "young", "radius", "density", "stokes", "surface-energy",
+                           "adhesion"});
+}
+
 int run_dnsdem(const std::vector<std::string>& args) {
   const auto options = make_options();
   const auto parsed = parse_command_line(
@@ -452,9 +460,16 @@ int run_dnsdem(const std::vector<std::string>& args) {
     output = std::make_unique<OutputFolder>(out, claim);
     folder = std::make_unique<RunFolder>(output->path(), quiet);
     folder->log("agglo dnsdem: new run in " + output->path().string());
-    run = logging_failures(*folder, [] { return std::string(); }, [&] {
-      return DnsDemRun::start(config, [&](const std::string& s) { folder->log(s); });
-    });
+    try {
+      run = logging_failures(*folder, [] { return std::string(); }, [&] {
+        return DnsDemRun::start(
+            config, [&](const std::string& s) { folder->log(s); }, [] { return stop_requested(); });
+      });
+    } catch (const dem::DnsDemFailure& e) {
+      throw std::runtime_error(std::string(e.what()) + "; inputs given: " + physical_inputs_given(cl));
+    } catch (const dem::DnsDemInterrupted& e) {
+      throw InterruptedBeforeOutput(std::string(e.what()) + ": nothing to continue from, the output folder is left as it was");
+    }
     if (!config.flow_field.empty()) {
       if (given(cl, "grid") && run->config().grid != config.grid)
         reject("grid", config.grid, "differs from the grid of --flow-field (" + std::to_string(run->config().grid) + ")");
@@ -515,14 +530,7 @@ int run_dnsdem(const std::vector<std::string>& args) {
     const std::string where = last_checkpoint.empty() ? std::string("none") : last_checkpoint.string();
     folder->write_run_json(*run, record, {{"error", e.what()}, {"last_checkpoint", where}, {"completed", false}});
     // A new run names the physical inputs it was given: an extreme one is the likely cause.
-    const std::string inputs =
-        has(cl, "restart") ? std::string()
-                           : "; inputs given: " + given_values(cl, {"flow-field", "grid", "viscosity", "forcing",
-                                                                    "forcing-band", "forcing-power", "target-energy",
-                                                                    "forcing-relaxation", "initial-energy",
-                                                                    "peak-wavenumber", "dt-fluid", "dt-particle",
-                                                                    "dt-collision", "young", "radius", "density",
-                                                                    "stokes", "surface-energy", "adhesion"});
+    const std::string inputs = has(cl, "restart") ? std::string() : "; inputs given: " + physical_inputs_given(cl);
     throw std::runtime_error(std::string(e.what()) + " (last good checkpoint: " + where + inputs + ")");
   }
   folder->log(progress_line(*run));

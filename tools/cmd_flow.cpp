@@ -549,7 +549,7 @@ int run_flow(const std::vector<std::string>& args) {
   const double dt = require_positive(cl, "dt");
   const double t_end = require_positive(cl, "t-end");
   const int threads = get<int>(cl, "threads");
-  if (threads < 1 || threads > 256) reject("threads", threads, "1 to 256");
+  if (threads < 1 || threads > fl::kMaxThreads) reject("threads", threads, "1 to " + std::to_string(fl::kMaxThreads));
   const std::string dealias = require_one_of(cl, "dealias", {"cubic", "spherical"});
   const std::string planner = require_one_of(cl, "fftw-planner", {"estimate", "measure", "patient"});
   const std::string initial = get<std::string>(cl, "initial");

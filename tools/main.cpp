@@ -52,6 +52,10 @@ int main(int argc, char** argv) {
     agglo::tools::discard_rejected_output();  // a rejected run leaves nothing behind
     std::cerr << "agglo " << name << ": " << e.what() << "\n";
     return 2;
+  } catch (const agglo::tools::InterruptedBeforeOutput& e) {
+    agglo::tools::discard_rejected_output();  // nothing to continue from
+    std::cerr << "agglo " << name << ": " << e.what() << "\n";
+    return 130;
   } catch (const std::invalid_argument& e) {
     // Parameter checks inside the libraries throw invalid_argument naming the parameter.
     agglo::tools::discard_rejected_output();

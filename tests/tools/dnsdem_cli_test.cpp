@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -175,6 +176,36 @@ TEST(DnsDemCli, SigtermWritesACheckpointAndExitsCleanly) {
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_TRUE(read_json(dir / "run.json")["completed"].get<bool>());
   std::filesystem::remove_all(dir);
+}
+
+// SIGTERM during the spin-up, before the run's first checkpoint: the run ends at once (exit 130)
+// and leaves its output folder as it was (nothing to continue from), instead of ignoring the
+// signal until the spin-up is over.
+TEST(DnsDemCli, SigtermDuringTheSpinUpEndsTheRunAndLeavesNothing) {
+  const auto dir = fresh_directory("dnsdem_sigterm_spinup");
+  std::filesystem::remove_all(dir);
+  // 10^6 fluid steps of spin-up: minutes, far beyond the 2 s at which the signal comes.
+  const std::string command = "timeout --preserve-status -s TERM 2 " + agglo::test::shell_quote(AGGLO_BINARY) +
+                              " dnsdem --out " + agglo::test::shell_quote(dir.string()) +
+                              " --grid 16 --spin-up 5000 --particles 200 --t-end 1 --quiet > /dev/null 2>&1";
+  const auto start = std::chrono::steady_clock::now();
+  const int raw = std::system(command.c_str());
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_TRUE(WIFEXITED(raw));
+  EXPECT_EQ(WEXITSTATUS(raw), 130);
+  EXPECT_LT(seconds, 60.0);  // a bound on a hang, not a speed target
+  EXPECT_FALSE(std::filesystem::exists(dir));
+}
+
+// More threads than any machine agglo targets are refused before any work.
+TEST(DnsDemCli, ThreadCountIsBounded) {
+  const auto dir = fresh_directory("dnsdem_threads");
+  std::filesystem::remove_all(dir);
+  const auto r = run_agglo("dnsdem", "--out", dir.string(), "--grid", "16", "--particles", "200", "--threads", "400");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("--threads = 400"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("1 to 256"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir));
 }
 
 // Snapshots for ParaView: particles/bonds and flow at every interval (from t = 0), one series file
