@@ -1,11 +1,13 @@
 #include "flow/spectral_grid.hpp"
 
 #include "flow/atomic_file.hpp"
+#include "flow/thread_pool.hpp"
 
 #include <fftw3.h>
 
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <stdexcept>
@@ -20,12 +22,54 @@ std::mutex& planner_mutex() {
   return m;
 }
 
-void ensure_fftw_threads() {
+// FFTW's parallel loops run on agglo's ThreadPool (fftw_threads_set_callback, FFTW >= 3.3.9), not
+// on FFTW's own threads: those are started lazily inside the first transform, and FFTW waits
+// forever for one the system refused (a process-count or memory limit), ignoring SIGTERM. The pool
+// is started — or refused with a message naming the thread count — when a grid is made, before any
+// work. It grows to the largest thread count of any grid. A transform's jobs are independent, so
+// the results are those of FFTW's own threads, bit for bit.
+std::unique_ptr<ThreadPool>& fft_pool() {
+  static std::unique_ptr<ThreadPool> pool;
+  return pool;
+}
+std::mutex& fft_pool_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+void run_fftw_jobs(void* (*work)(char*), char* jobdata, std::size_t elsize, int njobs, void*) {
+  const auto serial = [&] {
+    for (int j = 0; j < njobs; ++j) work(jobdata + static_cast<std::size_t>(j) * elsize);
+  };
+  // A nested loop (FFTW calling back from inside one of its jobs) or a second thread running a
+  // transform at the same time runs its jobs serially rather than waiting for the busy pool.
+  std::unique_lock<std::mutex> lock(fft_pool_mutex(), std::try_to_lock);
+  if (!lock.owns_lock() || !fft_pool() || fft_pool()->threads() == 1 || njobs < 2) {
+    serial();
+    return;
+  }
+  fft_pool()->parallel_for(
+      static_cast<std::size_t>(njobs),
+      [&](std::size_t begin, std::size_t end) {
+        for (std::size_t j = begin; j < end; ++j) work(jobdata + j * elsize);
+      },
+      /*serial_below=*/2);
+}
+
+// Called with planner_mutex() held.
+void ensure_fftw_threads(int threads) {
   static const bool initialised = [] {
     if (fftw_init_threads() == 0) throw std::runtime_error("fftw_init_threads failed");
+    fftw_threads_set_callback(run_fftw_jobs, nullptr);
     return true;
   }();
   (void)initialised;
+  std::lock_guard<std::mutex> lock(fft_pool_mutex());
+  auto& pool = fft_pool();
+  if (!pool || pool->threads() < threads) {
+    pool.reset();  // its threads are joined before the larger pool starts its own
+    pool = std::make_unique<ThreadPool>(threads);  // throws std::runtime_error naming the count
+  }
 }
 
 unsigned planner_flag(FftwPlanner p) {
@@ -69,9 +113,9 @@ SpectralGrid::SpectralGrid(const GridOptions& options)
     m << "grid size N = " << n_ << " is not allowed: an even number of points per direction, 8 to 4096";
     throw std::invalid_argument(m.str());
   }
-  if (threads_ < 1 || threads_ > 1024) {
+  if (threads_ < 1 || threads_ > kMaxThreads) {
     std::ostringstream m;
-    m << "threads = " << threads_ << " is not allowed: 1 to 1024";
+    m << "threads = " << threads_ << " is not allowed: 1 to " << kMaxThreads;
     throw std::invalid_argument(m.str());
   }
   real_size_ = static_cast<std::size_t>(n_) * n_ * n_;
@@ -80,7 +124,7 @@ SpectralGrid::SpectralGrid(const GridOptions& options)
   RealArray real = make_real();
   SpectralArray spectral = make_spectral();
   std::lock_guard<std::mutex> lock(planner_mutex());
-  ensure_fftw_threads();
+  ensure_fftw_threads(threads_);
   if (!options.wisdom.empty()) fftw_import_wisdom_from_string(options.wisdom.c_str());
   if (!options.wisdom_file.empty() && std::filesystem::is_regular_file(options.wisdom_file))
     fftw_import_wisdom_from_filename(options.wisdom_file.c_str());

@@ -1,11 +1,11 @@
-#include "dem/particles_parallel.hpp"
+#include "flow/thread_pool.hpp"
 
 #include <algorithm>
 #include <stdexcept>
 #include <string>
 #include <system_error>
 
-namespace agglo::dem {
+namespace agglo::flow {
 
 ThreadPool::ThreadPool(int threads) : threads_(threads) {
   if (threads < 1) {
@@ -128,4 +128,4 @@ void ThreadPool::run(std::size_t count, const std::function<void(std::size_t, st
   if (error_) std::rethrow_exception(error_);
 }
 
-}  // namespace agglo::dem
+}  // namespace agglo::flow
