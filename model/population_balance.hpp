@@ -59,6 +59,11 @@
 // Constantinescu & Sandu 2010, J. Sci. Comput. 44, 28), error from the last two columns; about
 // twice as many RHS evaluations as ARK4(3)6L[2]SA at rtol 1e-6. explicit_rk8pd — GSL's
 // Prince-Dormand 8(9) for non-stiff problems and cross-checks (no negativity control).
+//
+// Where the pieces live: the right-hand side in model/population_balance_rhs.hpp; the schemes
+// behind one stepper interface, the run record and the GSL path in
+// model/population_balance_stepper.hpp; the one controller loop of the adaptive schemes (step
+// size, output times, rejections, interruption) in model/population_balance.cpp.
 #include <cstddef>
 #include <functional>
 #include <limits>
