@@ -6,6 +6,8 @@
 #include <numeric>
 #include <set>
 #include <sstream>
+#include <tuple>
+#include <utility>
 
 #include "model/breakage_fraction.hpp"
 #include "model/calibration.hpp"
@@ -104,6 +106,120 @@ nlohmann::json line_json(const LinearFit& f) {
 
 }  // namespace
 
+namespace {
+
+// Event fractions over the whole run (figure fig_nevent2), vbar_n/u' (eq_adn; the 1-sigma from
+// the spread of v_n^2) and Gamma(1,1)/Gamma_0 (a Poisson error from the singlet-singlet
+// collisions of the pdf window).
+void measure_collision_statistics(const RunFolder& run, RunMeasurement& m) {
+  const auto& info = run.info;
+  m.collisions = info.total_collisions;
+  m.sticks = info.total_sticks;
+  m.rebounds = info.total_rebounds;
+  m.breakages = info.total_breakages;
+  if (m.collisions > 0.0 && m.sticks <= m.collisions) m.sticking_fraction = binomial_fraction(m.sticks, m.collisions);
+
+  if (info.mean_impact_velocity > 0.0) {
+    double sigma = 0.0;
+    if (run.events && !run.events->empty()) sigma = sigma_of_rms_from_events(*run.events, info.mean_impact_velocity);
+    else if (const auto* h = run.collision_histogram("all")) {
+      if (auto e = rms_from_histogram(*h)) sigma = e->sigma;
+    }
+    if (sigma > 0.0) m.vbar_over_urms = Estimate{info.mean_impact_velocity / info.u_rms, sigma / info.u_rms};
+  }
+  if (std::isfinite(info.gamma11_over_gamma0) && info.gamma11_over_gamma0 > 0.0) {
+    const auto* ss = run.collision_histogram("singlet-singlet");
+    const double n = ss ? ss->normalisation_count() : 0.0;
+    if (n > 0.0) m.kernel_ratio = Estimate{info.gamma11_over_gamma0, info.gamma11_over_gamma0 / std::sqrt(n)};
+  }
+}
+
+// Doublet breakages by singlets in [t0, t1]: the singlet-doublet class of pdf_breakage.csv (a
+// singlet-doublet collision broke the doublet's own bond), the same events as the numerator of
+// Psi, so that f_br(2) and Psi Gamma(1,2) n(1) (eq_col_bdl2) count alike; breakages.csv rows with
+// size_target 2 and size_hitter 1 are the same events (the fallback when the pdf file is absent).
+double doublet_breakages_by_singlets(const RunFolder& run, double t0, double t1) {
+  double nb2 = 0.0;
+  if (const auto* h = run.breakage_histogram("singlet-doublet")) {
+    nb2 = h->normalisation_count();
+  } else if (run.breakages) {
+    for (const auto& b : *run.breakages)
+      if (b.size_target == 2 && b.size_hitter == 1 && b.mechanism == BreakageMechanism::collision && b.t >= t0 &&
+          b.t <= t1)
+        nb2 += 1.0;
+  }
+  return nb2;
+}
+
+// f_br(2) = N_B(2)/(Nbar(2) (t1 - t0)) over the pdf window and its normalised form (eq_fbr_vs_adn).
+void measure_doublet_breakage(const RunFolder& run, const CalibrationOptions& options, std::vector<std::string>& notes,
+                              RunMeasurement& m) {
+  const auto& info = run.info;
+  const double t0 = info.pdf_window[0], t1 = info.pdf_window[1];
+  if (!run.agglomerates) {
+    m.doublet_not_measured = "no agglomerates.csv (the number of doublets is needed)";
+    return;
+  }
+  std::size_t samples = 0;
+  const double n2 = mean_number_in_window(*run.agglomerates, 2, t0, t1, &samples);
+  const double nb2 = doublet_breakages_by_singlets(run, t0, t1);
+  double n1 = info.singlet_density_pdf_window;
+  if (!(n1 > 0.0) && info.volume > 0.0) n1 = mean_number_in_window(*run.agglomerates, 1, t0, t1) / info.volume;
+  if (samples == 0 || !(n2 > 0.0)) {
+    m.doublet_not_measured = "no doublets sampled in the pdf window";
+  } else if (!(n1 > 0.0)) {
+    m.doublet_not_measured = "the singlet number density of the pdf window is unknown";
+  } else if (nb2 < options.min_breakages) {
+    m.doublet_not_measured = "only " + format(nb2) + " collision-induced doublet breakages";
+    sparse(options, notes,
+           "run " + run.path + ": " + format(nb2) + " collision-induced doublet breakages in the pdf window [" +
+               format(t0) + ", " + format(t1) + "], the f_br(2) fit (eq_fbr_vs_adn) needs at least " +
+               format(options.min_breakages) + " (--min-breakages)");
+  } else {
+    const double rate = nb2 / (n2 * (t1 - t0));
+    const double rel = 1.0 / std::sqrt(nb2);
+    m.doublet_breakages = nb2;
+    m.mean_doublets = n2;
+    m.singlet_density = n1;
+    m.doublet_rate = Estimate{rate, rate * rel};
+    const double y = rate * info.kolmogorov_time / (info.radius * info.radius * info.radius * n1);
+    m.doublet_rate_normalised = Estimate{y, y * rel};
+  }
+}
+
+// Size dependence f_br(A)/G = zeta A + chi over the size window (eq_fbr_vs_A).
+void measure_size_breakage(const RunFolder& run, const CalibrationOptions& options, std::vector<std::string>& notes,
+                           RunMeasurement& m) {
+  const auto& info = run.info;
+  if (!run.breakage_by_size) {
+    m.size_not_fitted = "no breakage_by_size.csv";
+    return;
+  }
+  std::vector<double> a, y, w;
+  for (const auto& r : *run.breakage_by_size)
+    if (r.size >= 2 && r.breakages > options.min_size_breakages && r.rate > 0.0) {
+      m.size_rows.push_back(r);
+      a.push_back(static_cast<double>(r.size));
+      const double yy = r.rate / info.shear_rate;
+      y.push_back(yy);
+      w.push_back(r.breakages / (yy * yy));
+    }
+  if (a.size() < 2) {
+    m.size_not_fitted = "only " + std::to_string(a.size()) + " sizes with more than " +
+                        format(options.min_size_breakages) + " breakages";
+    m.size_rows.clear();
+    sparse(options, notes,
+           "run " + run.path + ": " + std::to_string(a.size()) + " agglomerate sizes A >= 2 with more than " +
+               format(options.min_size_breakages) + " breakages in the size window [" + format(info.size_window[0]) +
+               ", " + format(info.size_window[1]) + "], the fit of f_br(A)/G = zeta A + chi (eq_fbr_vs_A) needs 2 "
+               "(--min-size-breakages)");
+  } else {
+    m.size_fit = fit_line(a, y, w, ErrorScaling::inflate, "f_br(A)/G = zeta A + chi (eq_fbr_vs_A)");
+  }
+}
+
+}  // namespace
+
 RunMeasurement measure_run(const RunFolder& run, const CalibrationOptions& options, std::vector<std::string>& notes) {
   const auto& info = run.info;
   RunMeasurement m;
@@ -117,103 +233,147 @@ RunMeasurement measure_run(const RunFolder& run, const CalibrationOptions& optio
   m.kolmogorov_time = info.kolmogorov_time;
   m.shear_rate = info.shear_rate;
   m.u_rms = info.u_rms;
-  const std::string who = "run " + run.path;
-
-  // Event fractions over the whole run (figure fig_nevent2).
-  m.collisions = info.total_collisions;
-  m.sticks = info.total_sticks;
-  m.rebounds = info.total_rebounds;
-  m.breakages = info.total_breakages;
-  if (m.collisions > 0.0 && m.sticks <= m.collisions) m.sticking_fraction = binomial_fraction(m.sticks, m.collisions);
-
-  // vbar_n / u' (eq_adn); the 1-sigma from the spread of v_n^2.
-  if (info.mean_impact_velocity > 0.0) {
-    double sigma = 0.0;
-    if (run.events && !run.events->empty()) sigma = sigma_of_rms_from_events(*run.events, info.mean_impact_velocity);
-    else if (const auto* h = run.collision_histogram("all")) {
-      if (auto e = rms_from_histogram(*h)) sigma = e->sigma;
-    }
-    if (sigma > 0.0) m.vbar_over_urms = Estimate{info.mean_impact_velocity / info.u_rms, sigma / info.u_rms};
-  }
-  // Gamma(1,1)/Gamma_0 with a Poisson error from the singlet-singlet collisions of the pdf window.
-  if (std::isfinite(info.gamma11_over_gamma0) && info.gamma11_over_gamma0 > 0.0) {
-    const auto* ss = run.collision_histogram("singlet-singlet");
-    const double n = ss ? ss->normalisation_count() : 0.0;
-    if (n > 0.0) m.kernel_ratio = Estimate{info.gamma11_over_gamma0, info.gamma11_over_gamma0 / std::sqrt(n)};
-  }
-
-  // Doublet breakage rate over the pdf window.
-  const double t0 = info.pdf_window[0], t1 = info.pdf_window[1];
-  if (!run.agglomerates) {
-    m.doublet_not_measured = "no agglomerates.csv (the number of doublets is needed)";
-  } else {
-    std::size_t samples = 0;
-    const double n2 = mean_number_in_window(*run.agglomerates, 2, t0, t1, &samples);
-    // Doublet breakages by singlets: the singlet-doublet class of pdf_breakage.csv (a singlet-doublet
-    // collision broke the doublet's own bond), the same events as the numerator of Psi, so that f_br(2)
-    // and Psi Gamma(1,2) n(1) (eq_col_bdl2) count alike; breakages.csv rows with size_target 2 and
-    // size_hitter 1 are the same events (the fallback when the pdf file is absent).
-    double nb2 = 0.0;
-    if (const auto* h = run.breakage_histogram("singlet-doublet")) {
-      nb2 = h->normalisation_count();
-    } else if (run.breakages) {
-      for (const auto& b : *run.breakages)
-        if (b.size_target == 2 && b.size_hitter == 1 && b.mechanism == BreakageMechanism::collision && b.t >= t0 &&
-            b.t <= t1)
-          nb2 += 1.0;
-    }
-    double n1 = info.singlet_density_pdf_window;
-    if (!(n1 > 0.0) && info.volume > 0.0) n1 = mean_number_in_window(*run.agglomerates, 1, t0, t1) / info.volume;
-    if (samples == 0 || !(n2 > 0.0)) {
-      m.doublet_not_measured = "no doublets sampled in the pdf window";
-    } else if (!(n1 > 0.0)) {
-      m.doublet_not_measured = "the singlet number density of the pdf window is unknown";
-    } else if (nb2 < options.min_breakages) {
-      m.doublet_not_measured = "only " + format(nb2) + " collision-induced doublet breakages";
-      sparse(options, notes,
-             who + ": " + format(nb2) + " collision-induced doublet breakages in the pdf window [" + format(t0) + ", " +
-                 format(t1) + "], the f_br(2) fit (eq_fbr_vs_adn) needs at least " + format(options.min_breakages) +
-                 " (--min-breakages)");
-    } else {
-      const double rate = nb2 / (n2 * (t1 - t0));
-      const double rel = 1.0 / std::sqrt(nb2);
-      m.doublet_breakages = nb2;
-      m.mean_doublets = n2;
-      m.singlet_density = n1;
-      m.doublet_rate = Estimate{rate, rate * rel};
-      const double y = rate * info.kolmogorov_time / (info.radius * info.radius * info.radius * n1);
-      m.doublet_rate_normalised = Estimate{y, y * rel};
-    }
-  }
-
-  // Size dependence f_br(A)/G = zeta A + chi over the size window.
-  if (!run.breakage_by_size) {
-    m.size_not_fitted = "no breakage_by_size.csv";
-  } else {
-    std::vector<double> a, y, w;
-    for (const auto& r : *run.breakage_by_size)
-      if (r.size >= 2 && r.breakages > options.min_size_breakages && r.rate > 0.0) {
-        m.size_rows.push_back(r);
-        a.push_back(static_cast<double>(r.size));
-        const double yy = r.rate / info.shear_rate;
-        y.push_back(yy);
-        w.push_back(r.breakages / (yy * yy));
-      }
-    if (a.size() < 2) {
-      m.size_not_fitted = "only " + std::to_string(a.size()) + " sizes with more than " +
-                          format(options.min_size_breakages) + " breakages";
-      m.size_rows.clear();
-      sparse(options, notes,
-             who + ": " + std::to_string(a.size()) + " agglomerate sizes A >= 2 with more than " +
-                 format(options.min_size_breakages) + " breakages in the size window [" + format(info.size_window[0]) +
-                 ", " + format(info.size_window[1]) + "], the fit of f_br(A)/G = zeta A + chi (eq_fbr_vs_A) needs 2 "
-                 "(--min-size-breakages)");
-    } else {
-      m.size_fit = fit_line(a, y, w, ErrorScaling::inflate, "f_br(A)/G = zeta A + chi (eq_fbr_vs_A)");
-    }
-  }
+  measure_collision_statistics(run, m);
+  measure_doublet_breakage(run, options, notes, m);
+  measure_size_breakage(run, options, notes, m);
   return m;
 }
+
+namespace {
+
+// Breakage counts of pdf_breakage.csv's singlet-doublet class on the bins of `pc` (zeros without it).
+std::vector<double> singlet_doublet_breakage_counts(const RunFolder& run, const VelocityHistogram& pc,
+                                                    const VelocityHistogram* pb) {
+  std::vector<double> nb(pc.count.size(), 0.0);
+  if (pb == nullptr) return nb;
+  if (pb->v_lo.size() != pc.v_lo.size())
+    throw std::invalid_argument("run " + run.path + ": pdf_collision.csv and pdf_breakage.csv must use the same bins (" +
+                                std::to_string(pc.v_lo.size()) + " and " + std::to_string(pb->v_lo.size()) + " bins)");
+  for (std::size_t i = 0; i < nb.size(); ++i) {
+    if (!same(pb->v_lo[i], pc.v_lo[i], 1e-9) || !same(pb->v_hi[i], pc.v_hi[i], 1e-9))
+      throw std::invalid_argument("run " + run.path + ": pdf_collision.csv and pdf_breakage.csv must use the same bins");
+    nb[i] = pb->count[i];
+  }
+  return nb;
+}
+
+// The group a run's psi histogram is pooled into: a replica (same St, Ad, r_p and bins) when
+// pooling, else a new one.
+TransferFunctionMeasurement& group_for(std::vector<TransferFunctionMeasurement>& groups, const RunFolder& run,
+                                       const VelocityHistogram& pc, bool pool_replicas) {
+  TransferFunctionMeasurement* target = nullptr;
+  if (pool_replicas)
+    for (auto& g : groups)
+      if (same(g.stokes, run.info.stokes) && same(g.adhesion, run.info.adhesion) && same(g.radius, run.info.radius) &&
+          g.bins.size() == pc.v_lo.size() &&
+          std::equal(g.bins.begin(), g.bins.end(), pc.v_lo.begin(),
+                     [](const TransferFunctionBin& b, double lo) { return same(b.v_lo, lo, 1e-9); }))
+        target = &g;
+  if (target != nullptr) return *target;
+  groups.push_back({});
+  TransferFunctionMeasurement& g = groups.back();
+  g.stokes = run.info.stokes;
+  g.adhesion = run.info.adhesion;
+  g.radius = run.info.radius;
+  g.collision_counts.assign(pc.count.size(), 0.0);
+  std::vector<double> zeros(pc.count.size(), 0.0);
+  g.bins = measure_transfer_function(pc.v_lo, pc.v_hi, zeros, zeros, run.path);
+  return g;
+}
+
+// Sum and number of the v_n of the run's singlet-doublet collisions in the pdf window per bin of
+// `pc` (events.csv); empty unless events.csv and the histogram agree on the counts.
+std::optional<std::pair<std::vector<double>, std::vector<double>>> event_velocities_per_bin(const RunFolder& run,
+                                                                                           const VelocityHistogram& pc) {
+  if (!run.events) return std::nullopt;
+  const double t0 = run.info.pdf_window[0], t1 = run.info.pdf_window[1];
+  std::vector<double> s(pc.count.size(), 0.0), c(pc.count.size(), 0.0);
+  for (const auto& e : *run.events) {
+    if (e.t < t0 || e.t > t1 || std::min(e.size_i, e.size_j) != 1 || std::max(e.size_i, e.size_j) != 2) continue;
+    const auto it = std::upper_bound(pc.v_lo.begin(), pc.v_lo.end(), e.v_n);
+    if (it == pc.v_lo.begin()) continue;
+    const std::size_t i = static_cast<std::size_t>(it - pc.v_lo.begin()) - 1;
+    if (e.v_n >= pc.v_hi[i]) continue;
+    s[i] += e.v_n;
+    c[i] += 1.0;
+  }
+  if (!std::equal(c.begin(), c.end(), pc.count.begin())) return std::nullopt;
+  return std::make_pair(std::move(s), std::move(c));
+}
+
+// Adds one run's singlet-doublet histograms to its group: counts, Ad_n (collision-weighted mean
+// of the replicas' values), psi per bin; a bin's abscissa is the mean v_n of its collisions
+// (events.csv), else the bin centre.
+void pool_run(TransferFunctionMeasurement& g, const RunFolder& run, const VelocityHistogram& pc,
+              const VelocityHistogram* pb, const std::vector<double>& nb) {
+  const double nc = pc.normalisation_count(), nbt = pb ? pb->normalisation_count() : 0.0;
+  g.impact_adhesion = (g.impact_adhesion * g.collisions + run.info.impact_adhesion * nc) / std::max(1.0, g.collisions + nc);
+  g.runs.push_back(run.path);
+  g.collisions += nc;
+  g.breakages += nbt;
+  std::vector<double> ncounts(pc.count.size()), bcounts(pc.count.size());
+  for (std::size_t i = 0; i < ncounts.size(); ++i) {
+    g.collision_counts[i] += pc.count[i];
+    ncounts[i] = g.collision_counts[i];
+    bcounts[i] = g.bins[i].breakages + nb[i];
+  }
+  std::vector<double> vsum(ncounts.size(), 0.0), vcount(ncounts.size(), 0.0);
+  for (std::size_t i = 0; i < ncounts.size(); ++i) {
+    vsum[i] = g.bins[i].v * g.bins[i].collisions;
+    vcount[i] = g.bins[i].collisions;
+  }
+  const auto events = event_velocities_per_bin(run, pc);
+  if (events)
+    for (std::size_t i = 0; i < vsum.size(); ++i) {
+      vsum[i] += events->first[i];
+      vcount[i] += events->second[i];
+    }
+  g.bins = measure_transfer_function(pc.v_lo, pc.v_hi, ncounts, bcounts, run.path);
+  if (events)
+    for (std::size_t i = 0; i < vsum.size(); ++i)
+      if (vcount[i] > 0.0) g.bins[i].v = vsum[i] / vcount[i];
+}
+
+// Psi, the psi(v_n) fit and eq_Psi with the measured P_C and the fitted psi (the consistency of
+// the fit with Psi) for one group; too few events: sparse().
+void fit_group(TransferFunctionMeasurement& g, const CalibrationOptions& options, std::vector<std::string>& notes) {
+  std::string who = "run " + g.runs.front();
+  if (g.runs.size() > 1) who = "runs " + g.runs.front() + " (+" + std::to_string(g.runs.size() - 1) + " replicas)";
+  if (!(g.collisions > 0.0)) {
+    g.not_fitted = "no singlet-doublet collisions in the pdf window";
+    sparse(options, notes, who + ": 0 singlet-doublet collisions in the pdf window, psi(v_n) cannot be measured");
+    return;
+  }
+  g.breakage_fraction = binomial_fraction(std::min(g.breakages, g.collisions), g.collisions);
+  if (g.breakages < options.min_breakages) {
+    g.not_fitted = "only " + format(g.breakages) + " singlet-doublet breakages";
+    sparse(options, notes,
+           who + ": " + format(g.breakages) + " singlet-doublet breakages in the pdf window (of " + format(g.collisions) +
+               " singlet-doublet collisions), the psi(v_n) fit (eq_psi_fitting) needs at least " +
+               format(options.min_breakages) + " (--min-breakages)");
+    return;
+  }
+  TransferFunctionFitOptions fo;
+  fo.min_bin_collisions = options.min_bin_collisions;
+  try {
+    g.fit = fit_transfer_function(g.bins, who, fo);
+  } catch (const std::invalid_argument& e) {
+    g.not_fitted = e.what();
+    sparse(options, notes, std::string(e.what()));
+    return;
+  }
+  if (!g.fit->converged) notes.push_back(who + ": the choice of the linear part of psi(v_n) did not settle; the last fit is used");
+  std::vector<double> edges{g.bins.front().v_lo};
+  for (const auto& b : g.bins) edges.push_back(b.v_hi);
+  if (std::accumulate(g.collision_counts.begin(), g.collision_counts.end(), 0.0) > 0.0 && g.fit->slope.value > 0.0) {
+    std::vector<double> density(g.bins.size());
+    for (std::size_t i = 0; i < g.bins.size(); ++i) density[i] = g.collision_counts[i] / (g.bins[i].v_hi - g.bins[i].v_lo);
+    const TabulatedImpactVelocity pcd(edges, density);
+    g.fitted_breakage_fraction = breakage_fraction(pcd, TransferFunction(std::max(0.0, g.fit->vc1.value), g.fit->slope.value));
+  }
+}
+
+}  // namespace
 
 std::vector<TransferFunctionMeasurement> measure_transfer_functions(const std::vector<RunFolder>& runs,
                                                                     const CalibrationOptions& options,
@@ -226,342 +386,233 @@ std::vector<TransferFunctionMeasurement> measure_transfer_functions(const std::v
       continue;
     }
     const auto* pb = run.breakage_histogram("singlet-doublet");
-    std::vector<double> nb(pc->count.size(), 0.0);
-    if (pb != nullptr) {
-      if (pb->v_lo.size() != pc->v_lo.size())
-        throw std::invalid_argument("run " + run.path + ": pdf_collision.csv and pdf_breakage.csv must use the same bins (" +
-                                    std::to_string(pc->v_lo.size()) + " and " + std::to_string(pb->v_lo.size()) + " bins)");
-      for (std::size_t i = 0; i < nb.size(); ++i) {
-        if (!same(pb->v_lo[i], pc->v_lo[i], 1e-9) || !same(pb->v_hi[i], pc->v_hi[i], 1e-9))
-          throw std::invalid_argument("run " + run.path + ": pdf_collision.csv and pdf_breakage.csv must use the same bins");
-        nb[i] = pb->count[i];
-      }
-    }
-    TransferFunctionMeasurement* target = nullptr;
-    if (options.pool_replicas)
-      for (auto& g : groups)
-        if (same(g.stokes, run.info.stokes) && same(g.adhesion, run.info.adhesion) && same(g.radius, run.info.radius) &&
-            g.bins.size() == pc->v_lo.size() &&
-            std::equal(g.bins.begin(), g.bins.end(), pc->v_lo.begin(),
-                       [](const TransferFunctionBin& b, double lo) { return same(b.v_lo, lo, 1e-9); }))
-          target = &g;
-    if (target == nullptr) {
-      groups.push_back({});
-      target = &groups.back();
-      target->stokes = run.info.stokes;
-      target->adhesion = run.info.adhesion;
-      target->radius = run.info.radius;
-      target->collision_counts.assign(pc->count.size(), 0.0);
-      std::vector<double> zeros(pc->count.size(), 0.0);
-      target->bins = measure_transfer_function(pc->v_lo, pc->v_hi, zeros, zeros, run.path);
-    }
-    // Ad_n of a pool: collision-weighted mean of the replicas' values.
-    const double nc = pc->normalisation_count(), nbt = pb ? pb->normalisation_count() : 0.0;
-    target->impact_adhesion = (target->impact_adhesion * target->collisions + run.info.impact_adhesion * nc) /
-                              std::max(1.0, target->collisions + nc);
-    target->runs.push_back(run.path);
-    target->collisions += nc;
-    target->breakages += nbt;
-    std::vector<double> ncounts(pc->count.size()), bcounts(pc->count.size());
-    for (std::size_t i = 0; i < ncounts.size(); ++i) {
-      target->collision_counts[i] += pc->count[i];
-      ncounts[i] = target->collision_counts[i];
-      bcounts[i] = target->bins[i].breakages + nb[i];
-    }
-    // The abscissa of a bin: the mean v_n of its collisions (events.csv), else the bin centre.
-    std::vector<double> vsum(ncounts.size(), 0.0), vcount(ncounts.size(), 0.0);
-    for (std::size_t i = 0; i < ncounts.size(); ++i) {
-      vsum[i] = target->bins[i].v * target->bins[i].collisions;
-      vcount[i] = target->bins[i].collisions;
-    }
-    bool from_events = false;
-    if (run.events) {
-      const double t0 = run.info.pdf_window[0], t1 = run.info.pdf_window[1];
-      std::vector<double> s(ncounts.size(), 0.0), c(ncounts.size(), 0.0);
-      for (const auto& e : *run.events) {
-        if (e.t < t0 || e.t > t1 || std::min(e.size_i, e.size_j) != 1 || std::max(e.size_i, e.size_j) != 2) continue;
-        const auto it = std::upper_bound(pc->v_lo.begin(), pc->v_lo.end(), e.v_n);
-        if (it == pc->v_lo.begin()) continue;
-        const std::size_t i = static_cast<std::size_t>(it - pc->v_lo.begin()) - 1;
-        if (e.v_n >= pc->v_hi[i]) continue;
-        s[i] += e.v_n;
-        c[i] += 1.0;
-      }
-      // Use them only if events.csv and the histogram agree on the counts.
-      from_events = std::equal(c.begin(), c.end(), pc->count.begin());
-      if (from_events)
-        for (std::size_t i = 0; i < s.size(); ++i) {
-          vsum[i] += s[i];
-          vcount[i] += c[i];
-        }
-    }
-    target->bins = measure_transfer_function(pc->v_lo, pc->v_hi, ncounts, bcounts, run.path);
-    if (from_events)
-      for (std::size_t i = 0; i < vsum.size(); ++i)
-        if (vcount[i] > 0.0) target->bins[i].v = vsum[i] / vcount[i];
+    const std::vector<double> nb = singlet_doublet_breakage_counts(run, *pc, pb);
+    pool_run(group_for(groups, run, *pc, options.pool_replicas), run, *pc, pb, nb);
   }
-
-  for (auto& g : groups) {
-    std::string who = "run " + g.runs.front();
-    if (g.runs.size() > 1) who = "runs " + g.runs.front() + " (+" + std::to_string(g.runs.size() - 1) + " replicas)";
-    if (!(g.collisions > 0.0)) {
-      g.not_fitted = "no singlet-doublet collisions in the pdf window";
-      sparse(options, notes, who + ": 0 singlet-doublet collisions in the pdf window, psi(v_n) cannot be measured");
-      continue;
-    }
-    g.breakage_fraction = binomial_fraction(std::min(g.breakages, g.collisions), g.collisions);
-    if (g.breakages < options.min_breakages) {
-      g.not_fitted = "only " + format(g.breakages) + " singlet-doublet breakages";
-      sparse(options, notes,
-             who + ": " + format(g.breakages) + " singlet-doublet breakages in the pdf window (of " + format(g.collisions) +
-                 " singlet-doublet collisions), the psi(v_n) fit (eq_psi_fitting) needs at least " +
-                 format(options.min_breakages) + " (--min-breakages)");
-      continue;
-    }
-    TransferFunctionFitOptions fo;
-    fo.min_bin_collisions = options.min_bin_collisions;
-    try {
-      g.fit = fit_transfer_function(g.bins, who, fo);
-    } catch (const std::invalid_argument& e) {
-      g.not_fitted = e.what();
-      sparse(options, notes, std::string(e.what()));
-      continue;
-    }
-    if (!g.fit->converged) notes.push_back(who + ": the choice of the linear part of psi(v_n) did not settle; the last fit is used");
-    // eq_Psi with the measured P_C and the fitted psi: the consistency of the fit with Psi.
-    std::vector<double> edges{g.bins.front().v_lo};
-    for (const auto& b : g.bins) edges.push_back(b.v_hi);
-    if (std::accumulate(g.collision_counts.begin(), g.collision_counts.end(), 0.0) > 0.0 && g.fit->slope.value > 0.0) {
-      std::vector<double> density(g.bins.size());
-      for (std::size_t i = 0; i < g.bins.size(); ++i) density[i] = g.collision_counts[i] / (g.bins[i].v_hi - g.bins[i].v_lo);
-      const TabulatedImpactVelocity pcd(edges, density);
-      g.fitted_breakage_fraction =
-          breakage_fraction(pcd, TransferFunction(std::max(0.0, g.fit->vc1.value), g.fit->slope.value));
-    }
-  }
+  for (auto& g : groups) fit_group(g, options, notes);
   return groups;
 }
 
-CalibrationReport calibrate_runs(const std::vector<RunFolder>& runs, const CalibrationOptions& options,
-                                 const std::string& version) {
-  if (runs.empty()) throw std::invalid_argument("calibration needs at least one run folder");
-  CalibrationReport rep;
-  for (const auto& run : runs) rep.runs.push_back(measure_run(run, options, rep.notes));
-  rep.transfer_functions = measure_transfer_functions(runs, options, rep.notes);
+namespace {
 
-  nlohmann::json cal = {{"format", "agglo-calibration"}, {"format_version", 1}, {"version", version}};
-  nlohmann::json run_list = nlohmann::json::array();
-  for (const auto& r : runs) run_list.push_back(r.path);
-  cal["runs"] = run_list;
-  cal["source"] = "agglo calibrate from " + std::to_string(runs.size()) + " DNS-DEM run folder(s)";
-  nlohmann::json unc = nlohmann::json::object();
+// One block of calibration.json: its values and 1-sigma uncertainties when fitted, or why not.
+struct CalibrationBlock {
+  std::string name;
+  nlohmann::json values, uncertainty;
+  std::string left_out;  // empty: fitted
+};
 
-  auto leave = [&](const std::string& block, const std::string& why) { rep.defaulted.push_back(block + ": " + why); };
+CalibrationBlock left_out(const std::string& name, const std::string& why) { return {name, {}, {}, why}; }
 
-  // ---- transfer_function: eq_slopad_fitting and v_C1 = b Ad^2 ---------------------------------
-  {
-    std::vector<double> ad, s, ss, v1, sv1;
-    for (const auto& g : rep.transfer_functions)
-      if (g.fit) {
-        ad.push_back(g.adhesion);
-        s.push_back(g.fit->slope.value);
-        ss.push_back(g.fit->slope.sigma);
-        v1.push_back(g.fit->vc1.value);
-        sv1.push_back(g.fit->vc1.sigma);
-      }
-    if (distinct_count(ad) < 2) {
-      leave("transfer_function", "psi(v_n) was fitted at " + std::to_string(distinct_count(ad)) +
-                                     " adhesion number(s); the Ad laws need at least 2");
-    } else {
-      try {
-        rep.slope_law = fit_logarithmic_law(ad, s, ss);
-        rep.onset_law = fit_fixed_power_law(ad, v1, sv1, 2.0);
-        if (!(rep.slope_law->coefficient.value > 0.0))
-          throw std::invalid_argument("the fitted slope coefficient a = " + format(rep.slope_law->coefficient.value) +
-                                      " is not > 0 (the slope of psi does not fall with Ad)");
-        if (!(rep.onset_law->coefficient.value >= 0.0))
-          throw std::invalid_argument("the fitted onset prefactor b = " + format(rep.onset_law->coefficient.value) +
-                                      " is negative");
-        cal["transfer_function"] = {{"slope_coefficient", rep.slope_law->coefficient.value},
-                                    {"slope_reference_adhesion", rep.slope_law->reference.value},
-                                    {"onset_prefactor", rep.onset_law->coefficient.value},
-                                    {"onset_exponent", 2.0},
-                                    {"fit",
-                                     {{"slope_law", line_json(rep.slope_law->line)},
-                                      {"onset_law", {{"chi2", rep.onset_law->chi2}, {"dof", rep.onset_law->dof},
-                                                     {"points", rep.onset_law->points}}},
-                                      {"onset_exponent", "fixed (the paper's v_C1 = a Ad^2)"}}}};
-        unc["transfer_function"] = {{"slope_coefficient", rep.slope_law->coefficient.sigma},
-                                    {"slope_reference_adhesion", rep.slope_law->reference.sigma},
-                                    {"onset_prefactor", rep.onset_law->coefficient.sigma}};
-        rep.fitted.push_back("transfer_function");
-      } catch (const std::invalid_argument& e) {
-        rep.slope_law.reset();
-        rep.onset_law.reset();
-        leave("transfer_function", e.what());
-      }
+// transfer_function: (v_C2 - v_C1)^-1 = -a ln(Ad/Ad_0) (eq_slopad_fitting) and v_C1 = b Ad^2.
+CalibrationBlock fit_transfer_function_block(CalibrationReport& rep) {
+  const std::string name = "transfer_function";
+  std::vector<double> ad, s, ss, v1, sv1;
+  for (const auto& g : rep.transfer_functions)
+    if (g.fit) {
+      ad.push_back(g.adhesion);
+      s.push_back(g.fit->slope.value);
+      ss.push_back(g.fit->slope.sigma);
+      v1.push_back(g.fit->vc1.value);
+      sv1.push_back(g.fit->vc1.sigma);
     }
+  if (distinct_count(ad) < 2)
+    return left_out(name, "psi(v_n) was fitted at " + std::to_string(distinct_count(ad)) +
+                              " adhesion number(s); the Ad laws need at least 2");
+  try {
+    rep.slope_law = fit_logarithmic_law(ad, s, ss);
+    rep.onset_law = fit_fixed_power_law(ad, v1, sv1, 2.0);
+    if (!(rep.slope_law->coefficient.value > 0.0))
+      throw std::invalid_argument("the fitted slope coefficient a = " + format(rep.slope_law->coefficient.value) +
+                                  " is not > 0 (the slope of psi does not fall with Ad)");
+    if (!(rep.onset_law->coefficient.value >= 0.0))
+      throw std::invalid_argument("the fitted onset prefactor b = " + format(rep.onset_law->coefficient.value) +
+                                  " is negative");
+  } catch (const std::invalid_argument& e) {
+    rep.slope_law.reset();
+    rep.onset_law.reset();
+    return left_out(name, e.what());
   }
+  CalibrationBlock b{name, {}, {}, {}};
+  b.values = {{"slope_coefficient", rep.slope_law->coefficient.value},
+              {"slope_reference_adhesion", rep.slope_law->reference.value},
+              {"onset_prefactor", rep.onset_law->coefficient.value},
+              {"onset_exponent", 2.0},
+              {"fit",
+               {{"slope_law", line_json(rep.slope_law->line)},
+                {"onset_law", {{"chi2", rep.onset_law->chi2}, {"dof", rep.onset_law->dof}, {"points", rep.onset_law->points}}},
+                {"onset_exponent", "fixed (the paper's v_C1 = a Ad^2)"}}}};
+  b.uncertainty = {{"slope_coefficient", rep.slope_law->coefficient.sigma},
+                   {"slope_reference_adhesion", rep.slope_law->reference.sigma},
+                   {"onset_prefactor", rep.onset_law->coefficient.sigma}};
+  return b;
+}
 
-  // ---- doublet_breakage: eq_fbr_vs_adn -----------------------------------------------------
-  {
-    std::vector<double> x, y, w;
-    for (const auto& r : rep.runs)
-      if (r.doublet_rate_normalised) {
-        x.push_back(r.impact_adhesion);
-        y.push_back(r.doublet_rate_normalised->value);
-        w.push_back(*r.doublet_breakages);
-      }
-    if (distinct_count(x) < 2) {
-      leave("doublet_breakage", "f_br(2) was measured at " + std::to_string(distinct_count(x)) + " Ad_n value(s); need 2");
-    } else {
-      rep.doublet_law = fit_exponential_law(x, y, w);
-      cal["doublet_breakage"] = {{"prefactor", rep.doublet_law->prefactor.value},
-                                 {"exponent", rep.doublet_law->rate.value},
-                                 {"fit", line_json(rep.doublet_law->line)}};
-      unc["doublet_breakage"] = {{"prefactor", rep.doublet_law->prefactor.sigma}, {"exponent", rep.doublet_law->rate.sigma}};
-      rep.fitted.push_back("doublet_breakage");
-    }
-  }
-
-  // ---- size_breakage: eq_fbr_vs_A, zeta = a Ad_n^b ---------------------------------------------
-  {
-    std::vector<double> x, z, sz, chi, schi;
-    for (const auto& r : rep.runs) {
-      if (!r.size_fit) continue;
-      const Estimate zeta = r.size_fit->slope_estimate(), c = r.size_fit->intercept_estimate();
-      if (!(zeta.value > 0.0) || !(zeta.sigma > 0.0)) {
-        rep.notes.push_back("run " + r.path + ": fitted zeta = " + format(zeta.value) +
-                            " is not > 0; left out of the power law zeta = a Ad_n^b");
-        continue;
-      }
+// doublet_breakage: f_br(2) tau_k/(r_p^3 n(1)) = C exp(-k Ad_n) (eq_fbr_vs_adn).
+CalibrationBlock fit_doublet_breakage_block(CalibrationReport& rep) {
+  const std::string name = "doublet_breakage";
+  std::vector<double> x, y, w;
+  for (const auto& r : rep.runs)
+    if (r.doublet_rate_normalised) {
       x.push_back(r.impact_adhesion);
-      z.push_back(zeta.value);
-      sz.push_back(zeta.sigma);
-      chi.push_back(c.value);
-      schi.push_back(std::max(c.sigma, 1e-300));
+      y.push_back(r.doublet_rate_normalised->value);
+      w.push_back(*r.doublet_breakages);
     }
-    if (distinct_count(x) < 2) {
-      leave("size_breakage", "zeta was fitted at " + std::to_string(distinct_count(x)) + " Ad_n value(s); need 2");
-    } else {
-      rep.zeta_law = fit_power_law(x, z, sz);
-      rep.size_intercept = weighted_mean(chi, schi);
-      cal["size_breakage"] = {{"zeta_prefactor", rep.zeta_law->prefactor.value},
-                              {"zeta_exponent", rep.zeta_law->exponent.value},
-                              {"intercept", rep.size_intercept->value},
-                              {"fit", {{"zeta_law", line_json(rep.zeta_law->line)},
-                                       {"intercept", "weighted mean of the per-run chi"}}}};
-      unc["size_breakage"] = {{"zeta_prefactor", rep.zeta_law->prefactor.sigma},
-                              {"zeta_exponent", rep.zeta_law->exponent.sigma},
-                              {"intercept", rep.size_intercept->sigma}};
-      rep.fitted.push_back("size_breakage");
-    }
-  }
+  if (distinct_count(x) < 2)
+    return left_out(name, "f_br(2) was measured at " + std::to_string(distinct_count(x)) + " Ad_n value(s); need 2");
+  rep.doublet_law = fit_exponential_law(x, y, w);
+  CalibrationBlock b{name, {}, {}, {}};
+  b.values = {{"prefactor", rep.doublet_law->prefactor.value},
+              {"exponent", rep.doublet_law->rate.value},
+              {"fit", line_json(rep.doublet_law->line)}};
+  b.uncertainty = {{"prefactor", rep.doublet_law->prefactor.sigma}, {"exponent", rep.doublet_law->rate.sigma}};
+  return b;
+}
 
-  // ---- sticking_probability: anchors from the event fractions ----------------------------------
-  {
-    std::vector<std::tuple<double, double, double>> pts;  // Ad_n, N_S, N_C
-    for (const auto& r : rep.runs)
-      if (r.collisions > 0.0 && r.impact_adhesion > 0.0) pts.emplace_back(r.impact_adhesion, r.sticks, r.collisions);
-    std::sort(pts.begin(), pts.end());
-    std::vector<Pooled> pooled;
-    for (const auto& [a, s, c] : pts) {
-      if (!pooled.empty() && same(std::exp(pooled.back().log_x_weighted / pooled.back().collisions), a)) {
-        pooled.back().log_x_weighted += std::log(a) * c;
-        pooled.back().sticks += s;
-        pooled.back().collisions += c;
-      } else {
-        pooled.push_back({std::log(a) * c, s, c});
-      }
-    }
-    if (pooled.size() >= 2) {
-      std::vector<double> x, k, n;
-      for (const auto& p : pooled) {
-        x.push_back(std::exp(p.log_x_weighted / p.collisions));
-        k.push_back(p.sticks);
-        n.push_back(p.collisions);
-      }
-      rep.sticking_law = fit_logistic_law(x, k, n);
-    }
-    const auto monotone = pool_adjacent_violators(pooled);
-    if (monotone.size() < 2) {
-      leave("sticking_probability", pooled.size() < 2 ? "event fractions at " + std::to_string(pooled.size()) +
-                                                            " Ad_n value(s); the anchors need 2"
-                                                      : "the sticking fraction does not increase with Ad_n over the runs");
-    } else {
-      nlohmann::json anchors = nlohmann::json::array(), sig = nlohmann::json::array(), measured = nlohmann::json::array();
-      for (const auto& p : monotone) {
-        const double ad = std::exp(p.log_x_weighted / p.collisions);
-        const double prob = p.p();
-        const double sigma = binomial_fraction(p.sticks, p.collisions).sigma;
-        rep.sticking_anchors.emplace_back(ad, prob);
-        rep.sticking_anchor_sigma.push_back(sigma);
-        anchors.push_back({ad, prob});
-        sig.push_back({0.0, sigma});
-      }
-      for (const auto& [a, s, c] : pts) measured.push_back({a, s, c});
-      cal["sticking_probability"] = {{"anchors", anchors},
-                                     {"measured", measured},
-                                     {"method", "measured N_S/N_C per Ad_n, pooled where equal, made non-decreasing "
-                                                "(pool-adjacent-violators); p = (N_S + 1/2)/(N_C + 1)"}};
-      unc["sticking_probability"] = {{"anchors", sig}};
-      if (rep.sticking_law && rep.sticking_law->line.slope > 0.0) {
-        const Estimate lo = rep.sticking_law->inverse(0.05), hi = rep.sticking_law->inverse(0.95);
-        cal["sticking_probability"]["regime_boundaries"] = {{"rebound_below", lo.value}, {"sticking_above", hi.value}};
-        cal["sticking_probability"]["logistic"] = {{"intercept", rep.sticking_law->line.intercept},
-                                                   {"slope", rep.sticking_law->line.slope},
-                                                   {"fit", line_json(rep.sticking_law->line)}};
-        unc["sticking_probability"]["regime_boundaries"] = {{"rebound_below", lo.sigma}, {"sticking_above", hi.sigma}};
-        unc["sticking_probability"]["logistic"] = {{"intercept", std::sqrt(rep.sticking_law->line.var_intercept)},
-                                                   {"slope", std::sqrt(rep.sticking_law->line.var_slope)}};
-      }
-      rep.fitted.push_back("sticking_probability");
-    }
-  }
-
-  // ---- Stokes tables: mean_impact_velocity and collision_kernel ------------------------------
-  auto stokes_table = [&](auto member, const std::string& block, const std::string& key, double value_at_zero,
-                          std::vector<StokesPoint>& out) {
-    std::vector<const RunMeasurement*> rs;
-    for (const auto& r : rep.runs)
-      if ((r.*member).has_value()) rs.push_back(&r);
-    std::sort(rs.begin(), rs.end(), [](auto a, auto b) { return a->stokes < b->stokes; });
-    for (std::size_t i = 0; i < rs.size();) {
-      std::size_t j = i;
-      std::vector<double> v, s;
-      StokesPoint p;
-      while (j < rs.size() && same(rs[j]->stokes, rs[i]->stokes)) {
-        v.push_back((rs[j]->*member)->value);
-        s.push_back((rs[j]->*member)->sigma);
-        p.runs.push_back(rs[j]->path);
-        ++j;
-      }
-      p.stokes = rs[i]->stokes;
-      p.value = weighted_mean(v, s);
-      out.push_back(p);
-      i = j;
-    }
-    if (out.size() < 2) {
-      leave(block, "measured at " + std::to_string(out.size()) + " Stokes number(s); a table needs 2");
-      return;
-    }
-    nlohmann::json st = nlohmann::json::array(), val = nlohmann::json::array(), sig = nlohmann::json::array();
-    for (const auto& p : out) {
-      st.push_back(p.stokes);
-      val.push_back(p.value.value);
-      sig.push_back(p.value.sigma);
-    }
-    cal[block] = {{"stokes", st}, {key, val}, {"value_at_zero", value_at_zero}};
-    unc[block] = {{key, sig}};
-    rep.fitted.push_back(block);
-  };
-  stokes_table(&RunMeasurement::vbar_over_urms, "mean_impact_velocity", "vbar_over_urms",
-               paper_mean_impact_velocity_table().value_at_zero(), rep.mean_impact_velocity);
-  stokes_table(&RunMeasurement::kernel_ratio, "collision_kernel", "gamma11_over_gamma0", 1.0, rep.kernel_ratio);
-
-  // ---- per-run record ------------------------------------------------------------------------
-  nlohmann::json per_run = nlohmann::json::array();
+// size_breakage: f_br(A)/G = zeta A + chi (eq_fbr_vs_A) with zeta = a Ad_n^b; chi a weighted mean.
+CalibrationBlock fit_size_breakage_block(CalibrationReport& rep) {
+  const std::string name = "size_breakage";
+  std::vector<double> x, z, sz, chi, schi;
   for (const auto& r : rep.runs) {
+    if (!r.size_fit) continue;
+    const Estimate zeta = r.size_fit->slope_estimate(), c = r.size_fit->intercept_estimate();
+    if (!(zeta.value > 0.0) || !(zeta.sigma > 0.0)) {
+      rep.notes.push_back("run " + r.path + ": fitted zeta = " + format(zeta.value) +
+                          " is not > 0; left out of the power law zeta = a Ad_n^b");
+      continue;
+    }
+    x.push_back(r.impact_adhesion);
+    z.push_back(zeta.value);
+    sz.push_back(zeta.sigma);
+    chi.push_back(c.value);
+    schi.push_back(std::max(c.sigma, 1e-300));
+  }
+  if (distinct_count(x) < 2)
+    return left_out(name, "zeta was fitted at " + std::to_string(distinct_count(x)) + " Ad_n value(s); need 2");
+  rep.zeta_law = fit_power_law(x, z, sz);
+  rep.size_intercept = weighted_mean(chi, schi);
+  CalibrationBlock b{name, {}, {}, {}};
+  b.values = {{"zeta_prefactor", rep.zeta_law->prefactor.value},
+              {"zeta_exponent", rep.zeta_law->exponent.value},
+              {"intercept", rep.size_intercept->value},
+              {"fit", {{"zeta_law", line_json(rep.zeta_law->line)}, {"intercept", "weighted mean of the per-run chi"}}}};
+  b.uncertainty = {{"zeta_prefactor", rep.zeta_law->prefactor.sigma},
+                   {"zeta_exponent", rep.zeta_law->exponent.sigma},
+                   {"intercept", rep.size_intercept->sigma}};
+  return b;
+}
+
+// The measured (Ad_n, N_S, N_C) of the runs, sorted, and the same pooled where Ad_n is equal
+// (the pooled Ad_n: the collision-weighted geometric mean).
+std::vector<std::tuple<double, double, double>> sticking_points(const CalibrationReport& rep) {
+  std::vector<std::tuple<double, double, double>> pts;  // Ad_n, N_S, N_C
+  for (const auto& r : rep.runs)
+    if (r.collisions > 0.0 && r.impact_adhesion > 0.0) pts.emplace_back(r.impact_adhesion, r.sticks, r.collisions);
+  std::sort(pts.begin(), pts.end());
+  return pts;
+}
+std::vector<Pooled> pool_equal_adhesion(const std::vector<std::tuple<double, double, double>>& pts) {
+  std::vector<Pooled> pooled;
+  for (const auto& [a, s, c] : pts) {
+    if (!pooled.empty() && same(std::exp(pooled.back().log_x_weighted / pooled.back().collisions), a)) {
+      pooled.back().log_x_weighted += std::log(a) * c;
+      pooled.back().sticks += s;
+      pooled.back().collisions += c;
+    } else {
+      pooled.push_back({std::log(a) * c, s, c});
+    }
+  }
+  return pooled;
+}
+
+// sticking_probability: anchors p_S(Ad_n) from the event fractions (pool-adjacent-violators) and
+// the regime boundaries of a logistic fit.
+CalibrationBlock fit_sticking_block(CalibrationReport& rep) {
+  const std::string name = "sticking_probability";
+  const auto pts = sticking_points(rep);
+  const std::vector<Pooled> pooled = pool_equal_adhesion(pts);
+  if (pooled.size() >= 2) {
+    std::vector<double> x, k, n;
+    for (const auto& p : pooled) {
+      x.push_back(std::exp(p.log_x_weighted / p.collisions));
+      k.push_back(p.sticks);
+      n.push_back(p.collisions);
+    }
+    rep.sticking_law = fit_logistic_law(x, k, n);
+  }
+  const auto monotone = pool_adjacent_violators(pooled);
+  if (monotone.size() < 2)
+    return left_out(name, pooled.size() < 2 ? "event fractions at " + std::to_string(pooled.size()) +
+                                                  " Ad_n value(s); the anchors need 2"
+                                            : "the sticking fraction does not increase with Ad_n over the runs");
+  nlohmann::json anchors = nlohmann::json::array(), sig = nlohmann::json::array(), measured = nlohmann::json::array();
+  for (const auto& p : monotone) {
+    const double ad = std::exp(p.log_x_weighted / p.collisions);
+    const double prob = p.p();
+    const double sigma = binomial_fraction(p.sticks, p.collisions).sigma;
+    rep.sticking_anchors.emplace_back(ad, prob);
+    rep.sticking_anchor_sigma.push_back(sigma);
+    anchors.push_back({ad, prob});
+    sig.push_back({0.0, sigma});
+  }
+  for (const auto& [a, s, c] : pts) measured.push_back({a, s, c});
+  CalibrationBlock b{name, {}, {}, {}};
+  b.values = {{"anchors", anchors},
+              {"measured", measured},
+              {"method", "measured N_S/N_C per Ad_n, pooled where equal, made non-decreasing "
+                         "(pool-adjacent-violators); p = (N_S + 1/2)/(N_C + 1)"}};
+  b.uncertainty = {{"anchors", sig}};
+  if (rep.sticking_law && rep.sticking_law->line.slope > 0.0) {
+    const Estimate lo = rep.sticking_law->inverse(0.05), hi = rep.sticking_law->inverse(0.95);
+    b.values["regime_boundaries"] = {{"rebound_below", lo.value}, {"sticking_above", hi.value}};
+    b.values["logistic"] = {{"intercept", rep.sticking_law->line.intercept},
+                            {"slope", rep.sticking_law->line.slope},
+                            {"fit", line_json(rep.sticking_law->line)}};
+    b.uncertainty["regime_boundaries"] = {{"rebound_below", lo.sigma}, {"sticking_above", hi.sigma}};
+    b.uncertainty["logistic"] = {{"intercept", std::sqrt(rep.sticking_law->line.var_intercept)},
+                                 {"slope", std::sqrt(rep.sticking_law->line.var_slope)}};
+  }
+  return b;
+}
+
+// A table over the Stokes number (mean_impact_velocity: vbar_n/u'; collision_kernel:
+// Gamma(1,1)/Gamma_0): the weighted mean of the runs' `member` per St, into `out`.
+CalibrationBlock fit_stokes_table_block(const CalibrationReport& rep, std::optional<Estimate> RunMeasurement::*member,
+                                        const std::string& name, const std::string& key, double value_at_zero,
+                                        std::vector<StokesPoint>& out) {
+  std::vector<const RunMeasurement*> rs;
+  for (const auto& r : rep.runs)
+    if ((r.*member).has_value()) rs.push_back(&r);
+  std::sort(rs.begin(), rs.end(), [](auto a, auto b) { return a->stokes < b->stokes; });
+  for (std::size_t i = 0; i < rs.size();) {
+    std::size_t j = i;
+    std::vector<double> v, s;
+    StokesPoint p;
+    while (j < rs.size() && same(rs[j]->stokes, rs[i]->stokes)) {
+      v.push_back((rs[j]->*member)->value);
+      s.push_back((rs[j]->*member)->sigma);
+      p.runs.push_back(rs[j]->path);
+      ++j;
+    }
+    p.stokes = rs[i]->stokes;
+    p.value = weighted_mean(v, s);
+    out.push_back(p);
+    i = j;
+  }
+  if (out.size() < 2) return left_out(name, "measured at " + std::to_string(out.size()) + " Stokes number(s); a table needs 2");
+  nlohmann::json st = nlohmann::json::array(), val = nlohmann::json::array(), sig = nlohmann::json::array();
+  for (const auto& p : out) {
+    st.push_back(p.stokes);
+    val.push_back(p.value.value);
+    sig.push_back(p.value.sigma);
+  }
+  return {name, {{"stokes", st}, {key, val}, {"value_at_zero", value_at_zero}}, {{key, sig}}, {}};
+}
+
+// measurements.runs: the per-run record.
+nlohmann::json run_measurements_json(const std::vector<RunMeasurement>& runs) {
+  nlohmann::json per_run = nlohmann::json::array();
+  for (const auto& r : runs) {
     nlohmann::json j = {{"run", r.path}, {"stokes", r.stokes}, {"adhesion", r.adhesion}, {"impact_adhesion", r.impact_adhesion},
                         {"radius", r.radius}, {"N_C", r.collisions}, {"N_S", r.sticks}, {"N_R", r.rebounds}, {"N_B", r.breakages}};
     if (r.doublet_rate_normalised) {
@@ -577,8 +628,13 @@ CalibrationReport calibrate_runs(const std::vector<RunFolder>& runs, const Calib
     if (r.kernel_ratio) j["gamma11_over_gamma0"] = estimate_json(*r.kernel_ratio);
     per_run.push_back(j);
   }
+  return per_run;
+}
+
+// measurements.transfer_function: psi(v_n) of every run or pooled group.
+nlohmann::json transfer_function_measurements_json(const std::vector<TransferFunctionMeasurement>& groups) {
   nlohmann::json psi = nlohmann::json::array();
-  for (const auto& g : rep.transfer_functions) {
+  for (const auto& g : groups) {
     nlohmann::json j = {{"runs", g.runs}, {"stokes", g.stokes}, {"adhesion", g.adhesion},
                         {"impact_adhesion", g.impact_adhesion}, {"singlet_doublet_collisions", g.collisions},
                         {"singlet_doublet_breakages", g.breakages}, {"breakage_fraction", estimate_json(g.breakage_fraction)}};
@@ -594,7 +650,44 @@ CalibrationReport calibrate_runs(const std::vector<RunFolder>& runs, const Calib
     }
     psi.push_back(j);
   }
-  cal["measurements"] = {{"runs", per_run}, {"transfer_function", psi}};
+  return psi;
+}
+
+}  // namespace
+
+CalibrationReport calibrate_runs(const std::vector<RunFolder>& runs, const CalibrationOptions& options,
+                                 const std::string& version) {
+  if (runs.empty()) throw std::invalid_argument("calibration needs at least one run folder");
+  CalibrationReport rep;
+  for (const auto& run : runs) rep.runs.push_back(measure_run(run, options, rep.notes));
+  rep.transfer_functions = measure_transfer_functions(runs, options, rep.notes);
+
+  nlohmann::json cal = {{"format", "agglo-calibration"}, {"format_version", 1}, {"version", version}};
+  nlohmann::json run_list = nlohmann::json::array();
+  for (const auto& r : runs) run_list.push_back(r.path);
+  cal["runs"] = run_list;
+  cal["source"] = "agglo calibrate from " + std::to_string(runs.size()) + " DNS-DEM run folder(s)";
+  nlohmann::json unc = nlohmann::json::object();
+  auto add = [&](CalibrationBlock block) {
+    if (!block.left_out.empty()) {
+      rep.defaulted.push_back(block.name + ": " + block.left_out);
+      return;
+    }
+    cal[block.name] = std::move(block.values);
+    unc[block.name] = std::move(block.uncertainty);
+    rep.fitted.push_back(block.name);
+  };
+  add(fit_transfer_function_block(rep));
+  add(fit_doublet_breakage_block(rep));
+  add(fit_size_breakage_block(rep));
+  add(fit_sticking_block(rep));
+  add(fit_stokes_table_block(rep, &RunMeasurement::vbar_over_urms, "mean_impact_velocity", "vbar_over_urms",
+                             paper_mean_impact_velocity_table().value_at_zero(), rep.mean_impact_velocity));
+  add(fit_stokes_table_block(rep, &RunMeasurement::kernel_ratio, "collision_kernel", "gamma11_over_gamma0", 1.0,
+                             rep.kernel_ratio));
+
+  cal["measurements"] = {{"runs", run_measurements_json(rep.runs)},
+                         {"transfer_function", transfer_function_measurements_json(rep.transfer_functions)}};
   cal["uncertainty"] = unc;
   cal["fitted"] = rep.fitted;
   cal["left_to_paper"] = rep.defaulted;
