@@ -6,7 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "model/breakage_fraction.hpp"
+#include "model/breakage_registry.hpp"
 #include "model/fragment.hpp"
 #include "model/impact_velocity.hpp"
 #include "model/kernel.hpp"
@@ -43,7 +43,9 @@ double empirical_doublet_breakage_fraction(const DoubletBreakageLaw& law, double
   return law.normalised(adn) * radius * radius * radius / (tau_k * gamma12);
 }
 
-PredictionSetup build_prediction(const PredictionInputs& in) {
+namespace {
+
+void validate_inputs(const PredictionInputs& in) {
   in.flow.validate();
   in.particles.validate();
   if (in.max_size < 2) throw std::invalid_argument("max_size = " + std::to_string(in.max_size) + " is not allowed: must be >= 2");
@@ -51,17 +53,20 @@ PredictionSetup build_prediction(const PredictionInputs& in) {
     throw std::invalid_argument("fractal dimension = " + number(in.fractal_dimension) + " is not allowed: must lie in (0, 3]");
   if (!(in.fractal_prefactor > 0.0))
     throw std::invalid_argument("fractal prefactor = " + number(in.fractal_prefactor) + " is not allowed: must be > 0");
+}
 
-  PredictionSetup s;
-  const auto& cal = in.calibration;
-  const auto& p = in.particles;
-  const std::size_t n_max = in.max_size;
-
+// tau_k, G, St and Ad of the flow and the particles.
+void derive_flow_groups(const PredictionInputs& in, PredictionSetup& s) {
   s.kolmogorov_time = kolmogorov_time(in.flow);
   s.shear_rate = mean_shear_rate(in.flow);
-  s.stokes = stokes_number(p, in.flow);
-  s.adhesion = adhesion_number(p, in.flow);
+  s.stokes = stokes_number(in.particles, in.flow);
+  s.adhesion = adhesion_number(in.particles, in.flow);
+}
 
+// Gamma(1,1)/Gamma_0, vbar_n and the impact-velocity PDF P_C (a measured histogram fixes vbar_n
+// too), and Ad_n.
+std::unique_ptr<ImpactVelocityDistribution> derive_collision_statistics(const PredictionInputs& in, PredictionSetup& s) {
+  const auto& cal = in.calibration;
   if (!cal.kernel_ratio.covers(s.stokes))
     s.warnings.push_back("St = " + number(s.stokes) + " is outside the calibrated range [" + number(cal.kernel_ratio.stokes().front()) +
                          ", " + number(cal.kernel_ratio.stokes().back()) + "] of Gamma(1,1)/Gamma_0 and vbar_n: extrapolated");
@@ -69,7 +74,6 @@ PredictionSetup build_prediction(const PredictionInputs& in) {
   if (!(s.kernel_ratio > 0.0)) throw std::invalid_argument("kernel ratio Gamma(1,1)/Gamma_0 = " + number(s.kernel_ratio) + " must be > 0");
   s.mean_impact_velocity = in.mean_impact_velocity.value_or(cal.mean_impact_velocity(s.stokes) * in.flow.u_rms);
 
-  // The impact-velocity PDF: a measured histogram fixes vbar_n too.
   std::unique_ptr<ImpactVelocityDistribution> pc;
   if (!in.impact_velocity_file.empty()) {
     // P_C of singlet-doublet collisions enters Psi; vbar_n of Ad_n is over all collisions (eq_adn).
@@ -88,10 +92,15 @@ PredictionSetup build_prediction(const PredictionInputs& in) {
     pc = make_impact_velocity_distribution(in.impact_velocity_model, s.mean_impact_velocity);
     s.impact_velocity_model = in.impact_velocity_model;
   }
-  s.impact_adhesion = impact_adhesion_number(p, s.mean_impact_velocity);
+  s.impact_adhesion = impact_adhesion_number(in.particles, s.mean_impact_velocity);
+  return pc;
+}
 
-  // Collision kernel: Gamma(i,j) = 2 pi <|w_r|> g (R_i + R_j)^2, a standard kernel, a verification
-  // kernel, or a sum of them; every size-dependent one with the fractal radii R_g(i).
+// Collision kernel: Gamma(i,j) = 2 pi <|w_r|> g (R_i + R_j)^2, a standard kernel, a verification
+// kernel, or a sum of them; every size-dependent one with the fractal radii R_g(i).
+void build_kernel(const PredictionInputs& in, PredictionSetup& s) {
+  const auto& p = in.particles;
+  const std::size_t n_max = in.max_size;
   s.zero_inertia_kernel = zero_inertia_kernel(p.radius, in.flow);
   KernelParameters kp;
   kp.max_size = n_max;
@@ -121,65 +130,25 @@ PredictionSetup build_prediction(const PredictionInputs& in) {
   // S_12 = Gamma(1,2)/Gamma(1,1); undefined (NaN, null in summary.json) for kernels that vanish at
   // equal sizes (differential sedimentation alone).
   s.singlet_doublet_ratio = s.singlet_kernel > 0.0 ? s.problem.kernel(1, 2) / s.singlet_kernel : std::nan("");
+}
 
-  // Sticking probability p_S(Ad_n).
+// Sticking probability p_S(Ad_n), or the given one.
+void choose_sticking_probability(const PredictionInputs& in, PredictionSetup& s) {
   if (in.sticking_probability) {
     require_probability("sticking probability", *in.sticking_probability);
     s.sticking_probability = *in.sticking_probability;
     s.sticking_source = "given";
   } else {
-    s.sticking_probability = cal.sticking(s.impact_adhesion);
-    s.sticking_source = "p_S(Ad_n), " + cal.source;
+    s.sticking_probability = in.calibration.sticking(s.impact_adhesion);
+    s.sticking_source = "p_S(Ad_n), " + in.calibration.source;
   }
   s.problem.sticking_probability = s.sticking_probability;
+}
 
-  // Breakage fraction Psi = int P_C psi (eq_Psi) with psi from eq_psi_fitting at this Ad.
-  auto mechanistic_psi = [&]() {
-    if (in.breakage_fraction) {
-      require_probability("breakage fraction", *in.breakage_fraction);
-      s.breakage_fraction_source = "given";
-      return *in.breakage_fraction;
-    }
-    const auto psi = TransferFunction::from_laws(s.adhesion, cal.slope, cal.onset);  // domain_error for Ad >= 13
-    s.vc1 = psi.vc1();
-    s.vc2 = psi.vc2();
-    s.breakage_fraction_source = "int P_C psi dv_n (eq_Psi, eq_psi_fitting), P_C: " + s.impact_velocity_model;
-    if (const auto* table = dynamic_cast<const TabulatedImpactVelocity*>(pc.get())) return breakage_fraction(*table, psi);
-    return breakage_fraction(*pc, psi).value;
-  };
-
-  // Per-size breakage-rate laws fill an N+1 table; with none (the collision law alone) there is
-  // none, and nothing costs O(N).
-  auto fixed_rates = [&]() -> std::vector<double>& {
-    if (s.problem.fixed_breakage_rate.empty()) s.problem.fixed_breakage_rate.assign(n_max + 1, 0.0);
-    return s.problem.fixed_breakage_rate;
-  };
-  if (in.breakage == "none") {
-    s.breakage_fraction_source = "breakage off";
-  } else if (in.breakage == "collision") {
-    s.breakage_fraction = mechanistic_psi();
-    s.problem.collision_breakage_fraction = s.breakage_fraction;
-  } else if (in.breakage == "empirical") {
-    // Doublets: eq_fbr_vs_adn as a breakage fraction of their collisions (keeps its n(1) scaling);
-    // larger agglomerates: eq_fbr_vs_A.
-    const double psi2 = empirical_doublet_breakage_fraction(cal.doublet_breakage, s.impact_adhesion, p.radius,
-                                                            s.kolmogorov_time, s.problem.kernel(1, 2));
-    s.breakage_fraction = std::min(1.0, psi2);
-    if (psi2 > 1.0) s.warnings.push_back("eq_fbr_vs_adn implies more doublet breakages than collisions (Psi_2 = " + number(psi2) + "): capped at 1");
-    s.breakage_fraction_source = "eq_fbr_vs_adn (doublets) and eq_fbr_vs_A (A >= 3)";
-    s.problem.collision_breakage_fraction_by_size.assign(n_max + 1, 0.0);
-    s.problem.collision_breakage_fraction_by_size[2] = s.breakage_fraction;
-    for (std::size_t k = 3; k <= n_max; ++k)
-      fixed_rates()[k] = cal.size_breakage.rate(k, s.impact_adhesion, s.shear_rate);
-  } else if (in.breakage == "linear") {
-    if (!(in.breakage_scale >= 0.0)) throw std::invalid_argument("breakage scale = " + number(in.breakage_scale) + " is not allowed: must be >= 0");
-    for (std::size_t k = 2; k <= n_max; ++k) fixed_rates()[k] = linear_breakage_rate(k, in.breakage_scale);
-    s.breakage_fraction_source = "linear law s (k - 1)";
-  } else {
-    throw std::invalid_argument("breakage = " + in.breakage + " is not allowed: must be one of none|collision|empirical|linear");
-  }
-
-  // Shear-induced breakage (eq_fbr_sh) and the mechanism ratio (eq_fbr_ratio).
+// Shear-induced breakage (eq_fbr_sh), added to every size >= 2 when asked for, and the mechanism
+// ratio (eq_fbr_ratio).
+void add_shear_breakage(const PredictionInputs& in, PredictionSetup& s) {
+  const auto& p = in.particles;
   const double g_eff = in.effective_shear_rate.value_or(s.shear_rate);
   if (!(g_eff > 0.0)) throw std::invalid_argument("effective shear rate = " + number(g_eff) + " is not allowed: must be > 0");
   ShearBreakageLaw shear;
@@ -191,11 +160,15 @@ PredictionSetup build_prediction(const PredictionInputs& in) {
   s.volume_fraction = in.primary_number_density * 4.0 / 3.0 * std::numbers::pi * p.radius * p.radius * p.radius;
   if (s.volume_fraction > 0.0)
     s.mechanism_ratio_log10 = log10_shear_to_collision_breakage_ratio(s.volume_fraction, s.shear_alpha, s.shear_adhesion,
-                                                                      s.impact_adhesion, cal.doublet_breakage.exponent);
+                                                                      s.impact_adhesion, in.calibration.doublet_breakage.exponent);
   if (in.shear_breakage)
-    for (std::size_t k = 2; k <= n_max; ++k) fixed_rates()[k] += s.shear_breakage_rate;
+    for (std::size_t k = 2; k <= in.max_size; ++k) fixed_breakage_rates(s, in.max_size)[k] += s.shear_breakage_rate;
+}
 
-  // Where the calibrated laws stop meaning anything, say so.
+// Where the calibrated laws stop meaning anything, say so.
+void warn_outside_calibration(const PredictionInputs& in, PredictionSetup& s) {
+  const auto& p = in.particles;
+  const auto& cal = in.calibration;
   const double radius_over_eta = p.radius / kolmogorov_length(in.flow);
   if (radius_over_eta > 1.0)
     s.warnings.push_back("r_p/eta = " + number(radius_over_eta) + " > 1: the kernel and breakage laws hold for particles smaller "
@@ -216,6 +189,20 @@ PredictionSetup build_prediction(const PredictionInputs& in) {
       s.warnings.push_back("--breakage empirical: eq_fbr_vs_A was measured at about 161 primary particles per L0^3, this run has " +
                            number(in.primary_number_density) + "; the doublet law scales with n(1), the size law does not");
   }
+}
+
+}  // namespace
+
+PredictionSetup build_prediction(const PredictionInputs& in) {
+  validate_inputs(in);
+  PredictionSetup s;
+  derive_flow_groups(in, s);
+  const std::unique_ptr<ImpactVelocityDistribution> pc = derive_collision_statistics(in, s);
+  build_kernel(in, s);
+  choose_sticking_probability(in, s);
+  apply_breakage_law(in, *pc, s);  // model/breakage_registry.hpp
+  add_shear_breakage(in, s);
+  warn_outside_calibration(in, s);
 
   s.problem.fragments = make_fragment_distribution(in.fragments);
   const bool any_fixed = std::any_of(s.problem.fixed_breakage_rate.begin(), s.problem.fixed_breakage_rate.end(),

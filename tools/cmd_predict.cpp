@@ -12,6 +12,7 @@
 #include <span>
 #include <sstream>
 
+#include "model/breakage_registry.hpp"
 #include "model/calibration.hpp"
 #include "model/impact_velocity.hpp"
 #include "model/population_balance.hpp"
@@ -211,7 +212,7 @@ int run_predict(const std::vector<std::string>& args) {
   }
   if (has(cl, "sticking-probability")) in.sticking_probability = require_in_range(cl, "sticking-probability", 0.0, 1.0);
   if (has(cl, "breakage-fraction")) in.breakage_fraction = require_in_range(cl, "breakage-fraction", 0.0, 1.0);
-  in.breakage = require_one_of(cl, "breakage", {"none", "collision", "empirical", "linear"});
+  in.breakage = require_one_of(cl, "breakage", m::breakage_law_keywords());
   if (in.breakage == "linear") {
     if (!has(cl, "breakage-scale")) throw UsageError("--breakage linear needs --breakage-scale (s of f_br(k) = s (k-1))");
     in.breakage_scale = require_positive(cl, "breakage-scale") * u.rate;
