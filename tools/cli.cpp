@@ -223,10 +223,46 @@ void store_ini(const std::vector<IniEntry>& entries, const std::string& file, co
   po::store(parsed, values);
 }
 
+namespace {
+
+// The new name of `name` if it is a deprecated spelling (with the message on stderr), else `name`.
+std::string current_name(const std::string& command, const std::string& where, const std::string& name,
+                         const std::vector<RenamedOption>& renamed) {
+  for (const auto& r : renamed) {
+    if (r.old_name != name) continue;
+    std::cerr << "agglo " << command << ": " << where << "--" << r.old_name << " is deprecated; use --" << r.new_name
+              << "\n";
+    return r.new_name;
+  }
+  return name;
+}
+
+// The arguments with every deprecated "--old" or "--old=value" spelled by its new name.
+std::vector<std::string> with_current_names(const std::string& command, const std::vector<std::string>& args,
+                                            const std::vector<RenamedOption>& renamed) {
+  std::vector<std::string> out;
+  out.reserve(args.size());
+  for (const auto& a : args) {
+    if (a.size() > 2 && a.compare(0, 2, "--") == 0) {
+      const auto equals = a.find('=');
+      const std::string name = a.substr(2, equals == std::string::npos ? std::string::npos : equals - 2);
+      const std::string rest = equals == std::string::npos ? std::string() : a.substr(equals);
+      out.push_back("--" + current_name(command, "", name, renamed) + rest);
+    } else {
+      out.push_back(a);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 std::optional<CommandLine> parse_command_line(const std::string& command, const std::string& usage,
-                                              const std::vector<std::string>& args,
+                                              const std::vector<std::string>& raw_args,
                                               const po::options_description& options,
-                                              const po::positional_options_description* positional) {
+                                              const po::positional_options_description* positional,
+                                              const std::vector<RenamedOption>& renamed) {
+  const std::vector<std::string> args = renamed.empty() ? raw_args : with_current_names(command, raw_args, renamed);
   po::options_description generic("General options");
   generic.add_options()("help,h", "print this help and exit")(
       "config", po::value<std::vector<std::string>>()->composing(),
@@ -236,7 +272,7 @@ std::optional<CommandLine> parse_command_line(const std::string& command, const 
   all.add(options).add(generic);
 
   CommandLine cl;
-  cl.arguments = args;
+  cl.arguments = raw_args;
   const std::string see_help = " (see agglo " + command + " --help)";
   try {
     auto parser = po::command_line_parser(args).options(all);
@@ -264,7 +300,10 @@ std::optional<CommandLine> parse_command_line(const std::string& command, const 
       for (const auto& file : cl.values["config"].as<std::vector<std::string>>()) {
         std::ifstream in(require_input_file("config", file));
         if (!in) throw UsageError("--config = " + file + ": cannot be read");
-        store_ini(read_ini(in, file), file, options, cl.values);
+        auto entries = read_ini(in, file);
+        for (auto& e : entries)
+          e.key = current_name(command, file + ", line " + std::to_string(e.line) + ": ", e.key, renamed);
+        store_ini(entries, file, options, cl.values);
         cl.config_files.push_back(file);
       }
     }

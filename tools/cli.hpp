@@ -37,14 +37,22 @@ struct CommandLine {
   std::vector<std::string> arguments;     // the raw arguments, for the run record
 };
 
+// A deprecated spelling of an option, accepted for one release (docs/options.md).
+struct RenamedOption {
+  std::string old_name, new_name;
+};
+
 // Parses args against `options`. Adds --help and --config FILE itself. Returns std::nullopt after
 // printing help (the caller returns 0). Positional arguments are allowed only when `positional`
-// is given. Throws UsageError for unknown options, positional arguments, malformed or non-finite
-// values, text that is not UTF-8, a missing config file or a bad line in it.
+// is given. An option spelled by an old name of `renamed`, on the command line or in an INI file,
+// is taken as its new name, with "agglo <command>: --old is deprecated; use --new" on stderr.
+// Throws UsageError for unknown options, positional arguments, malformed or non-finite values,
+// text that is not UTF-8, a missing config file or a bad line in it.
 std::optional<CommandLine> parse_command_line(const std::string& command, const std::string& usage,
                                               const std::vector<std::string>& args,
                                               const po::options_description& options,
-                                              const po::positional_options_description* positional = nullptr);
+                                              const po::positional_options_description* positional = nullptr,
+                                              const std::vector<RenamedOption>& renamed = {});
 
 // One `key = value` line of an INI file (key with its [section] prefix).
 struct IniEntry {

@@ -336,6 +336,17 @@ void check_restart_options(const CommandLine& cl, const nlohmann::json& stored_o
   }
 }
 
+nlohmann::json current_option_names(const nlohmann::json& stored_options, const std::vector<RenamedOption>& renamed) {
+  if (!stored_options.is_object()) return stored_options;
+  nlohmann::json out = stored_options;
+  for (const auto& r : renamed) {
+    if (!out.contains(r.old_name)) continue;
+    if (!out.contains(r.new_name)) out[r.new_name] = out[r.old_name];
+    out.erase(r.old_name);
+  }
+  return out;
+}
+
 void take_stored_options(CommandLine& cl, const nlohmann::json& stored_options) {
   if (!stored_options.is_object()) return;
   for (auto& [name, v] : cl.values) {

@@ -132,6 +132,10 @@ nlohmann::json run_record(const std::string& command, const CommandLine& cl, std
 void check_restart_options(const CommandLine& cl, const nlohmann::json& stored_options,
                            const std::set<std::string>& may_change);
 
+// The "options" of a stored resolved_configuration() with every deprecated name (`renamed`) taken
+// as its new name, so that a run recorded before a rename is checked and continued as it was.
+nlohmann::json current_option_names(const nlohmann::json& stored_options, const std::vector<RenamedOption>& renamed);
+
 // Gives every option not given now (defaulted) the value it has in `stored_options`, so that a
 // restart continues with the run's own settings (its t-end, intervals, ...) unless told otherwise.
 void take_stored_options(CommandLine& cl, const nlohmann::json& stored_options);
