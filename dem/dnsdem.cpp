@@ -8,8 +8,11 @@
 #include <stdexcept>
 
 #include "flow/field_io.hpp"
+#include "flow/flow_run.hpp"
+#include "flow/flow_options.hpp"
 #include "flow/initial_conditions.hpp"
 #include "flow/statistics.hpp"
+#include "model/csv.hpp"
 #include "model/units.hpp"
 
 namespace agglo::dem {
@@ -17,16 +20,7 @@ namespace agglo::dem {
 namespace {
 template <class T>
 [[noreturn]] void reject(const std::string& option, const T& value, const std::string& allowed) {
-  std::ostringstream m;
-  m << "--" << option << " = " << value << " is not allowed: " << allowed;
-  throw std::invalid_argument(m.str());
-}
-
-void require_positive(const std::string& option, double v) {
-  if (!(v > 0.0) || !std::isfinite(v)) reject(option, v, "must be a finite number > 0");
-}
-void require_non_negative(const std::string& option, double v) {
-  if (!(v >= 0.0) || !std::isfinite(v)) reject(option, v, "must be a finite number >= 0");
+  flow::reject_value("--" + option, value, allowed);
 }
 
 // n = a / b when a is an integer multiple of b to within 1e-9 relative; -1 otherwise.
@@ -56,44 +50,230 @@ void DnsDemConfig::resolve() {
   if (!std::isnan(adhesion)) surface_energy = model::surface_energy_for_adhesion(adhesion, radius, density, reference);
 }
 
+namespace {
+using C = DnsDemConfig;
+namespace fo = flow::flow_option;
+using flow::positive, flow::non_negative, flow::allowed_if, flow::at_least;
+const std::string kRun = "Run", kFlow = "Flow (DNS)", kParticles = "Particles",
+                  kContact = "Contact (dem/contact.hpp defaults)", kSteps = "Time steps", kCoupling = "Coupling";
+
+flow::ValueCheck<double> within(double lo, bool lo_open, double hi, bool hi_open, const std::string& allowed) {
+  return allowed_if<double>([=](const double& v) { return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi); },
+                            allowed);
+}
+
+// T0:T1 on the command line, [T0, T1] when stored.
+flow::OptionSpec<C> window_option(std::string name, std::string help, TimeWindow C::*member) {
+  flow::OptionSpec<C> s;
+  s.stored_key = name;
+  std::replace(s.stored_key.begin(), s.stored_key.end(), '-', '_');
+  s.name = std::move(name);
+  s.group = kRun;
+  s.help = std::move(help);
+  s.get = [member](const C& c) { return flow::OptionValue(window_text(c.*member)); };
+  s.set = [member, option = "--" + s.name](C& c, const flow::OptionValue& v) {
+    const std::string& text = std::get<std::string>(v);
+    const auto colon = text.find(':');
+    const auto begin = colon == std::string::npos ? std::nullopt : model::parse_number(text.substr(0, colon));
+    const auto end = colon == std::string::npos ? std::nullopt : model::parse_number(text.substr(colon + 1));
+    if (!begin || !end) flow::reject_value(option, text, "must be T0:T1 (two finite times separated by a colon)");
+    c.*member = TimeWindow{*begin, *end};
+    if (!((c.*member).begin >= 0.0 && (c.*member).end > (c.*member).begin))
+      flow::reject_value(option, text, "must be T0:T1 with 0 <= T0 < T1");
+  };
+  s.to_json = [member](const C& c) { return nlohmann::json{(c.*member).begin, (c.*member).end}; };
+  s.from_json = [member](C& c, const nlohmann::json& j) {
+    c.*member = TimeWindow{j.at(0).get<double>(), j.at(1).get<double>()};
+  };
+  s.check = [member, option = "--" + s.name](const C& c) {
+    const TimeWindow& w = c.*member;
+    if (!(w.begin >= 0.0 && w.end > w.begin)) flow::reject_value(option, window_text(w), "must be T0:T1 with 0 <= T0 < T1");
+  };
+  return s;
+}
+
+flow::OptionTable<C> run_rows() {
+  return {
+      flow::real_option<C>("t-end", kRun, "simulated end time (T0 = 1e-4 s)", &C::t_end, positive()).may_change_on_restart(),
+      flow::real_option<C>("output-interval", kRun,
+                           "interval of the counts/agglomerates/flow_stats rows (multiple of --dt-fluid)",
+                           &C::output_interval),
+      flow::real_option<C>("checkpoint-interval", kRun,
+                           "interval of checkpoints and file rewrites (multiple of --dt-fluid)", &C::checkpoint_interval),
+      flow::int_option<C>("keep-checkpoints", kRun, "checkpoint files kept", &C::keep_checkpoints, at_least(1)),
+      flow::real_option<C>("snapshot-interval", kRun,
+                           "interval of the ParaView snapshots in OUT/snapshots: particles, agglomerates and bonds, and "
+                           "the flow (HDF5 + XDMF; series.xdmf opens them all as one time series); multiple of "
+                           "--dt-fluid, 0: none",
+                           &C::snapshot_interval)
+          .may_change_on_restart()
+          .stored_before_it_existed(0.0),
+      window_option("pdf-window", "T0:T1 of the v_n PDFs and Gamma(1,1)", &C::pdf_window),
+      window_option("size-window", "T0:T1 of N_mean(A) and f_br(A)", &C::size_window),
+      flow::int_option<C>("pdf-bins", kRun, "number of v_n bins", &C::pdf_bins, at_least(1)),
+      flow::real_option<C>("pdf-max-velocity", kRun,
+                           "upper edge of the v_n bins (U0 = 10 m/s); 0: the largest v_n in the window",
+                           &C::pdf_max_velocity, non_negative()),
+      flow::int_option<C>("threads", kRun, "threads (FFTW and DEM force loops)", &C::threads, at_least(1))
+          .may_change_on_restart()
+};
+}
+
+flow::OptionTable<C> flow_rows() {
+  return {
+      flow::text_option<C>("flow-field", kFlow,
+                           "flow-state file written by `agglo flow` to start from (grid, viscosity and forcing are "
+                           "taken from it); empty: spin up a random field",
+                           &C::flow_field),
+      flow::shared_int<C>(fo::grid, kFlow, &C::grid,
+                          allowed_if<int>([](const int& n) { return n >= 8 && n % 2 == 0; }, "must be an even number >= 8")),
+      flow::shared_real<C>(fo::viscosity, kFlow, &C::viscosity, positive()),
+      flow::shared_choice<C>(fo::dealias, kFlow, &C::dealiasing, {"cubic", "spherical"}).stored_as("dealiasing"),
+      flow::choice_option<C>("forcing", kFlow, "auto|none|constant-power|constant-energy (auto: the field file's, else "
+                             "constant-energy)", &C::forcing, {"auto", "none", "constant-power", "constant-energy"})
+          .command_line_default(std::string("auto")),
+      flow::shared_real<C>(fo::forcing_wavenumber, kFlow, &C::forcing_band, positive()).stored_as("forcing_band"),
+      flow::shared_real<C>(fo::forcing_power, kFlow, &C::forcing_power, non_negative()),
+      flow::shared_real<C>(fo::forcing_energy, kFlow, &C::target_energy, positive()).stored_as("target_energy"),
+      flow::shared_real<C>(fo::forcing_relaxation_time, kFlow, &C::forcing_relaxation, positive())
+          .stored_as("forcing_relaxation"),
+      flow::real_option<C>("spin-up", kFlow, "spin-up time of a random start before seeding (T0)", &C::spin_up,
+                           non_negative()),
+      flow::shared_real<C>(fo::initial_energy, kFlow, &C::initial_energy, positive()),
+      flow::shared_real<C>(fo::initial_peak, kFlow, &C::peak_wavenumber, positive()).stored_as("peak_wavenumber"),
+      flow::shared_count<C>(fo::flow_seed, kFlow, &C::flow_seed)
+};
+}
+
+flow::OptionTable<C> particle_rows() {
+  return {
+      flow::count_option<C>("particles", kParticles, "number of primary particles N", &C::particles,
+                            [](const std::uint64_t& n) -> std::optional<std::string> {
+                              if (n < 1) return "must be >= 1";
+                              if (n > 0xffffffffULL) return "must be below 2^32";
+                              return std::nullopt;
+                            }),
+      flow::real_option<C>("radius", kParticles, "radius r_p (L0 = 1 mm)", &C::radius, positive()),
+      flow::real_option<C>("density", kParticles, "density rho_p (1 kg/m^3); or --stokes", &C::density, positive()),
+      flow::real_option<C>("surface-energy", kParticles, "surface energy gamma (0.1 J/m^2); or --adhesion", &C::surface_energy,
+                           non_negative()),
+      flow::optional_real_option<C>("stokes", kParticles, "St = tau_p/tau_k: sets --density at --radius (reference flow)",
+                                    &C::stokes, positive()),
+      flow::optional_real_option<C>("adhesion", kParticles,
+                                    "Ad = gamma/(rho_p u'^2 r_p): sets --surface-energy (reference flow)", &C::adhesion,
+                                    non_negative()),
+      flow::real_option<C>("reference-dissipation", kParticles, "epsilon used to turn St into rho_p (paper Table 1)",
+                           &C::reference_dissipation, positive()),
+      flow::real_option<C>("reference-u-rms", kParticles, "u' used to turn Ad into gamma (paper Table 1)", &C::reference_u_rms,
+                           positive()),
+      flow::choice_option<C>("initial-velocity", kParticles, "fluid (v = u(x), Omega = omega/2) | rest", &C::initial_velocity,
+                             {"fluid", "rest"}),
+      flow::count_option<C>("particle-seed", kParticles, "seed of the particle positions", &C::seed)
+          .stored_as("seed")
+          .formerly({"seed"})
+};
+}
+
+flow::OptionTable<C> contact_rows() {
+  return {
+      flow::real_option<C>("young", kContact, "Young's modulus E (100 Pa)", &C::young, positive()),
+      flow::real_option<C>("poisson", kContact, "Poisson ratio", &C::poisson,
+                           within(0.0, false, 0.5, true, "must lie in [0, 0.5)")),
+      flow::real_option<C>("restitution", kContact, "restitution e0 of a non-adhesive impact", &C::restitution,
+                           within(0.0, true, 1.0, false, "must lie in (0, 1]")),
+      flow::real_option<C>("friction", kContact, "sliding friction coefficient mu_S", &C::friction, non_negative()),
+      flow::real_option<C>("rolling-angle", kContact, "critical rolling angle theta_crit (rad)", &C::rolling_angle,
+                           non_negative()),
+      flow::on_off_option<C>("lubrication", kContact, "on|off squeeze-film force eq:lubrication", &C::lubrication),
+      flow::list_option<C>("fluid-forces", kContact, "comma list of fluid force laws (dem/fluid_force.hpp)", &C::fluid_forces),
+      flow::real_option<C>("volume-fraction-sampling", kContact, "sampling radius / r_p of the local volume fraction (eq:di)",
+                           &C::volume_fraction_sampling, allowed_if<double>([](const double& v) { return v > 1.0; }, "must be > 1"))
+};
+}
+
+flow::OptionTable<C> time_step_rows() {
+  return {
+      flow::real_option<C>("dt-fluid", kSteps, "fluid time step dt_F (T0)", &C::dt_fluid, positive()),
+      flow::real_option<C>("dt-particle", kSteps, "particle time step dt_P (T0)", &C::dt_particle, positive()),
+      flow::real_option<C>("dt-collision", kSteps, "collision time step dt_C (T0)", &C::dt_collision, positive()),
+      flow::real_option<C>("dt-bonded", kSteps,
+                           "time step dt_B of settled agglomerates (T0): a multiple of dt_C dividing dt_P, resolving "
+                           "the bonded vibration with >= 30 steps per period; 0 = dt_C everywhere (the paper's scheme)",
+                           &C::dt_bonded)
+          .may_change_on_restart()
+          .stored_before_it_existed(0.0),  // checkpoints before settled clusters used dt_C everywhere
+      flow::real_option<C>("bond-settle-time", kSteps,
+                           "age (T0) after which a contact counts as settled for --dt-bonded and --rigid-load-fraction",
+                           &C::bond_settle_time, non_negative())
+          .may_change_on_restart()
+          .stored_before_it_existed(0.01),
+      flow::real_option<C>("rigid-load-fraction", kSteps,
+                           "settled agglomerates whose quasi-static bond loads stay below this fraction of every bond "
+                           "limit move as rigid bodies over dt_P (0 = off; in [0, 1))",
+                           &C::rigid_load_fraction,
+                           within(0.0, false, 1.0, true, "must lie in [0, 1) (0 = no rigid agglomerates)"))
+          .may_change_on_restart()
+          .stored_before_it_existed(0.0),
+      flow::real_option<C>("tau-c", kSteps, "critical contact time tau_C: rebound below (T0)", &C::tau_c, positive()),
+      flow::real_option<C>("collision-window", kSteps, "a hit this recent makes a breakage collision-induced (T0)",
+                           &C::collision_window, non_negative()),
+      flow::real_option<C>("max-impact-speed", kSteps, "impact speed dt_C must resolve (start-up check, U0)",
+                           &C::max_impact_speed, positive()),
+      flow::real_option<C>("steps-per-contact", kSteps, "dt_C steps per contact required", &C::steps_per_contact,
+                           positive()),
+      flow::real_option<C>("max-overlap", kSteps,
+                           "a contact overlap above this fraction of r_p stops the run (blown-up contact)",
+                           &C::max_overlap, within(0.0, true, 1.0, false, "must lie in (0, 1] (a fraction of r_p)"))
+};
+}
+
+flow::OptionTable<C> coupling_rows() {
+  return {
+      flow::on_off_option<C>("two-way", kCoupling, "on|off particle back-reaction (delta_twoway)", &C::two_way),
+      flow::int_option<C>("interpolation", kCoupling, "Lagrange points per direction: 4|6", &C::interpolation,
+                          allowed_if<int>([](const int& n) { return n == 4 || n == 6; }, "must be 4 or 6")),
+      flow::text_option<C>("fluid-sampling", kCoupling,
+                           "flow seen by the particles between fluid steps: linearised (interpolate u, omega and "
+                           "their slopes once per fluid step, carry them along the path) | every-step (interpolate "
+                           "at every particle step)",
+                           &C::fluid_sampling,
+                           allowed_if<std::string>(
+                               [](const std::string& v) {
+                                 try {
+                                   parse_fluid_sampling(v);
+                                   return true;
+                                 } catch (const std::invalid_argument&) {
+                                   return false;
+                                 }
+                               },
+                               "must be every-step or linearised"))
+          .stored_before_it_existed("every-step"),  // checkpoints before the option sampled at every step
+};
+}
+
+}  // namespace
+
+// The options of `agglo dnsdem` (flow/option_spec.hpp): one row each, in --help order. The stored
+// keys of renamed options keep their first names, so that checkpoints and fingerprints of earlier
+// runs stay valid.
+const flow::OptionTable<DnsDemConfig>& DnsDemConfig::options() {
+  static const flow::OptionTable<C> table = [] {
+    flow::OptionTable<C> t;
+    for (auto rows : {run_rows(), flow_rows(), particle_rows(), contact_rows(), time_step_rows(), coupling_rows()})
+      t.insert(t.end(), rows.begin(), rows.end());
+    return t;
+  }();
+  return table;
+}
+
+// The rows' own checks (DnsDemConfig::options), then the rules that join several options.
 void DnsDemConfig::validate() const {
-  if (grid < 8 || grid % 2 != 0) reject("grid", grid, "must be an even number >= 8");
-  require_positive("viscosity", viscosity);
-  if (dealiasing != "cubic" && dealiasing != "spherical") reject("dealiasing", dealiasing, "must be cubic|spherical");
-  if (forcing != "auto" && forcing != "none" && forcing != "constant-power" && forcing != "constant-energy")
-    reject("forcing", forcing, "must be auto|none|constant-power|constant-energy");
-  require_positive("forcing-band", forcing_band);
-  require_non_negative("forcing-power", forcing_power);
-  require_positive("target-energy", target_energy);
-  require_positive("forcing-relaxation", forcing_relaxation);
-  require_non_negative("spin-up", spin_up);
-  require_positive("initial-energy", initial_energy);
-  require_positive("peak-wavenumber", peak_wavenumber);
-  if (particles < 1) reject("particles", particles, "must be >= 1");
-  if (particles > 0xffffffffULL) reject("particles", particles, "must be below 2^32");
-  require_positive("radius", radius);
-  require_positive("density", density);
-  require_non_negative("surface-energy", surface_energy);
-  if (!std::isnan(stokes)) require_positive("stokes", stokes);
-  if (!std::isnan(adhesion)) require_non_negative("adhesion", adhesion);
-  require_positive("reference-dissipation", reference_dissipation);
-  require_positive("reference-u-rms", reference_u_rms);
-  if (initial_velocity != "fluid" && initial_velocity != "rest")
-    reject("initial-velocity", initial_velocity, "must be fluid|rest");
-  require_positive("young", young);
-  if (!(poisson >= 0.0 && poisson < 0.5)) reject("poisson", poisson, "must lie in [0, 0.5)");
-  if (!(restitution > 0.0 && restitution <= 1.0)) reject("restitution", restitution, "must lie in (0, 1]");
-  require_non_negative("friction", friction);
-  require_non_negative("rolling-angle", rolling_angle);
+  flow::check_options(options(), *this);
   try {
     FluidForceModel check(fluid_forces, FluidProperties{viscosity, 1.0});
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(std::string("--fluid-forces: ") + e.what());
   }
-  if (!(volume_fraction_sampling > 1.0)) reject("volume-fraction-sampling", volume_fraction_sampling, "must be > 1");
-  require_positive("dt-fluid", dt_fluid);
-  require_positive("dt-particle", dt_particle);
-  require_positive("dt-collision", dt_collision);
   if (integer_ratio(dt_fluid, dt_particle) < 1) {
     std::ostringstream a;
     a << "must be an integer multiple of --dt-particle = " << dt_particle;
@@ -113,44 +293,19 @@ void DnsDemConfig::validate() const {
       reject("dt-bonded", dt_bonded, a.str());
     }
   }
-  require_non_negative("bond-settle-time", bond_settle_time);
-  if (!(rigid_load_fraction >= 0.0 && rigid_load_fraction < 1.0))
-    reject("rigid-load-fraction", rigid_load_fraction, "must lie in [0, 1) (0 = no rigid agglomerates)");
-  require_positive("tau-c", tau_c);
-  require_non_negative("collision-window", collision_window);
-  require_positive("max-impact-speed", max_impact_speed);
-  require_positive("steps-per-contact", steps_per_contact);
-  if (!(max_overlap > 0.0 && max_overlap <= 1.0)) reject("max-overlap", max_overlap, "must lie in (0, 1] (a fraction of r_p)");
-  if (interpolation != 4 && interpolation != 6) reject("interpolation", interpolation, "must be 4 or 6");
-  try {
-    parse_fluid_sampling(fluid_sampling);
-  } catch (const std::invalid_argument&) {
-    reject("fluid-sampling", fluid_sampling, "must be every-step or linearised");
-  }
-  require_positive("t-end", t_end);
-  if (integer_ratio(output_interval, dt_fluid) < 1) {
-    std::ostringstream a;
-    a << "must be a positive multiple of --dt-fluid = " << dt_fluid;
-    reject("output-interval", output_interval, a.str());
+  for (const auto& [option, interval] :
+       {std::pair{"output-interval", output_interval}, {"checkpoint-interval", checkpoint_interval}}) {
+    if (integer_ratio(interval, dt_fluid) < 1) {
+      std::ostringstream a;
+      a << "must be a positive multiple of --dt-fluid = " << dt_fluid;
+      reject(option, interval, a.str());
+    }
   }
   if (snapshot_interval != 0.0 && integer_ratio(snapshot_interval, dt_fluid) < 1) {
     std::ostringstream a;
     a << "must be 0 (no snapshots) or a positive multiple of --dt-fluid = " << dt_fluid;
     reject("snapshot-interval", snapshot_interval, a.str());
   }
-  if (integer_ratio(checkpoint_interval, dt_fluid) < 1) {
-    std::ostringstream a;
-    a << "must be a positive multiple of --dt-fluid = " << dt_fluid;
-    reject("checkpoint-interval", checkpoint_interval, a.str());
-  }
-  if (keep_checkpoints < 1) reject("keep-checkpoints", keep_checkpoints, "must be >= 1");
-  if (!(pdf_window.begin >= 0.0 && pdf_window.end > pdf_window.begin))
-    reject("pdf-window", window_text(pdf_window), "must be T0:T1 with 0 <= T0 < T1");
-  if (!(size_window.begin >= 0.0 && size_window.end > size_window.begin))
-    reject("size-window", window_text(size_window), "must be T0:T1 with 0 <= T0 < T1");
-  if (pdf_bins < 1) reject("pdf-bins", pdf_bins, "must be >= 1");
-  require_non_negative("pdf-max-velocity", pdf_max_velocity);
-  if (threads < 1) reject("threads", threads, "must be >= 1");
 }
 
 int DnsDemConfig::particle_steps_per_fluid_step() const {
@@ -161,129 +316,9 @@ std::int64_t DnsDemConfig::fluid_steps(double interval) const {
   return static_cast<std::int64_t>(std::llround(interval / dt_fluid));
 }
 
-nlohmann::json DnsDemConfig::to_json() const {
-  auto number_or_null = [](double v) { return std::isnan(v) ? nlohmann::json(nullptr) : nlohmann::json(v); };
-  return {{"grid", grid},
-          {"viscosity", viscosity},
-          {"dealiasing", dealiasing},
-          {"forcing", forcing},
-          {"forcing_band", forcing_band},
-          {"forcing_power", forcing_power},
-          {"target_energy", target_energy},
-          {"forcing_relaxation", forcing_relaxation},
-          {"flow_field", flow_field},
-          {"spin_up", spin_up},
-          {"initial_energy", initial_energy},
-          {"peak_wavenumber", peak_wavenumber},
-          {"flow_seed", flow_seed},
-          {"particles", particles},
-          {"radius", radius},
-          {"density", density},
-          {"surface_energy", surface_energy},
-          {"stokes", number_or_null(stokes)},
-          {"adhesion", number_or_null(adhesion)},
-          {"reference_dissipation", reference_dissipation},
-          {"reference_u_rms", reference_u_rms},
-          {"initial_velocity", initial_velocity},
-          {"seed", seed},
-          {"young", young},
-          {"poisson", poisson},
-          {"restitution", restitution},
-          {"friction", friction},
-          {"rolling_angle", rolling_angle},
-          {"lubrication", lubrication},
-          {"fluid_forces", fluid_forces},
-          {"volume_fraction_sampling", volume_fraction_sampling},
-          {"dt_fluid", dt_fluid},
-          {"dt_particle", dt_particle},
-          {"dt_collision", dt_collision},
-          {"dt_bonded", dt_bonded},
-          {"bond_settle_time", bond_settle_time},
-          {"rigid_load_fraction", rigid_load_fraction},
-          {"tau_c", tau_c},
-          {"collision_window", collision_window},
-          {"max_impact_speed", max_impact_speed},
-          {"steps_per_contact", steps_per_contact},
-          {"max_overlap", max_overlap},
-          {"two_way", two_way},
-          {"interpolation", interpolation},
-          {"fluid_sampling", fluid_sampling},
-          {"t_end", t_end},
-          {"output_interval", output_interval},
-          {"checkpoint_interval", checkpoint_interval},
-          {"snapshot_interval", snapshot_interval},
-          {"keep_checkpoints", keep_checkpoints},
-          {"pdf_window", {pdf_window.begin, pdf_window.end}},
-          {"size_window", {size_window.begin, size_window.end}},
-          {"pdf_bins", pdf_bins},
-          {"pdf_max_velocity", pdf_max_velocity},
-          {"threads", threads}};
-}
+nlohmann::json DnsDemConfig::to_json() const { return flow::stored_json(options(), *this); }
 
-DnsDemConfig DnsDemConfig::from_json(const nlohmann::json& j) {
-  DnsDemConfig c;
-  auto number = [](const nlohmann::json& v) {
-    return v.is_null() ? std::numeric_limits<double>::quiet_NaN() : v.get<double>();
-  };
-  c.grid = j.at("grid").get<int>();
-  c.viscosity = j.at("viscosity").get<double>();
-  c.dealiasing = j.at("dealiasing").get<std::string>();
-  c.forcing = j.at("forcing").get<std::string>();
-  c.forcing_band = j.at("forcing_band").get<double>();
-  c.forcing_power = j.at("forcing_power").get<double>();
-  c.target_energy = j.at("target_energy").get<double>();
-  c.forcing_relaxation = j.at("forcing_relaxation").get<double>();
-  c.flow_field = j.at("flow_field").get<std::string>();
-  c.spin_up = j.at("spin_up").get<double>();
-  c.initial_energy = j.at("initial_energy").get<double>();
-  c.peak_wavenumber = j.at("peak_wavenumber").get<double>();
-  c.flow_seed = j.at("flow_seed").get<std::uint64_t>();
-  c.particles = j.at("particles").get<std::uint64_t>();
-  c.radius = j.at("radius").get<double>();
-  c.density = j.at("density").get<double>();
-  c.surface_energy = j.at("surface_energy").get<double>();
-  c.stokes = number(j.at("stokes"));
-  c.adhesion = number(j.at("adhesion"));
-  c.reference_dissipation = j.at("reference_dissipation").get<double>();
-  c.reference_u_rms = j.at("reference_u_rms").get<double>();
-  c.initial_velocity = j.at("initial_velocity").get<std::string>();
-  c.seed = j.at("seed").get<std::uint64_t>();
-  c.young = j.at("young").get<double>();
-  c.poisson = j.at("poisson").get<double>();
-  c.restitution = j.at("restitution").get<double>();
-  c.friction = j.at("friction").get<double>();
-  c.rolling_angle = j.at("rolling_angle").get<double>();
-  c.lubrication = j.at("lubrication").get<bool>();
-  c.fluid_forces = j.at("fluid_forces").get<std::vector<std::string>>();
-  c.volume_fraction_sampling = j.at("volume_fraction_sampling").get<double>();
-  c.dt_fluid = j.at("dt_fluid").get<double>();
-  c.dt_particle = j.at("dt_particle").get<double>();
-  c.dt_collision = j.at("dt_collision").get<double>();
-  // Checkpoints written before settled clusters existed used dt_C everywhere.
-  c.dt_bonded = j.value("dt_bonded", 0.0);
-  c.bond_settle_time = j.value("bond_settle_time", 0.01);
-  c.rigid_load_fraction = j.value("rigid_load_fraction", 0.0);
-  c.tau_c = j.at("tau_c").get<double>();
-  c.collision_window = j.at("collision_window").get<double>();
-  c.max_impact_speed = j.at("max_impact_speed").get<double>();
-  c.steps_per_contact = j.at("steps_per_contact").get<double>();
-  c.max_overlap = j.at("max_overlap").get<double>();
-  c.two_way = j.at("two_way").get<bool>();
-  c.interpolation = j.at("interpolation").get<int>();
-  // Checkpoints written before the option existed sampled the flow at every particle step.
-  c.fluid_sampling = j.value("fluid_sampling", std::string("every-step"));
-  c.t_end = j.at("t_end").get<double>();
-  c.output_interval = j.at("output_interval").get<double>();
-  c.checkpoint_interval = j.at("checkpoint_interval").get<double>();
-  c.snapshot_interval = j.value("snapshot_interval", 0.0);  // absent before the option existed
-  c.keep_checkpoints = j.at("keep_checkpoints").get<int>();
-  c.pdf_window = {j.at("pdf_window").at(0).get<double>(), j.at("pdf_window").at(1).get<double>()};
-  c.size_window = {j.at("size_window").at(0).get<double>(), j.at("size_window").at(1).get<double>()};
-  c.pdf_bins = j.at("pdf_bins").get<int>();
-  c.pdf_max_velocity = j.at("pdf_max_velocity").get<double>();
-  c.threads = j.at("threads").get<int>();
-  return c;
-}
+DnsDemConfig DnsDemConfig::from_json(const nlohmann::json& j) { return flow::from_stored_json(options(), j); }
 
 void check_startup(const DnsDemConfig& c, const PairInteraction& pair) {
   const double dx = flow::SpectralGrid::length() / c.grid;
@@ -373,6 +408,82 @@ void DnsDemRun::build(const Log& log) {
   field_ = std::make_shared<DnsFluidField>(config_.grid, flow::SpectralGrid::length(), config_.interpolation);
 }
 
+namespace {
+
+flow::ForcingParameters configured_forcing(const DnsDemConfig& config) {
+  flow::ForcingParameters f;
+  f.scheme = flow::parse_forcing_scheme(config.forcing);
+  f.band_wavenumber = config.forcing_band;
+  f.power = config.forcing_power;
+  f.target_energy = config.target_energy;
+  f.relaxation_time = config.forcing_relaxation;
+  return f;
+}
+
+// The flow of a run that starts from --flow-field: its grid, viscosity and dealiasing (and with
+// --forcing auto its forcing) go into `config`, which is then validated.
+std::unique_ptr<flow::NavierStokesSolver> flow_from_field(DnsDemConfig& config, const DnsDemRun::Log& log) {
+  if (!std::filesystem::is_regular_file(config.flow_field)) reject("flow-field", config.flow_field, "no such file");
+  flow::FlowState state;
+  try {
+    state = flow::read_flow_state(config.flow_field);
+  } catch (const std::exception& e) {
+    reject("flow-field", config.flow_field, std::string("not a readable flow-state file (") + e.what() + ")");
+  }
+  config.grid = state.n;
+  config.viscosity = state.parameters.viscosity;
+  config.dealiasing = flow::to_string(state.dealiasing);
+  if (config.forcing == "auto") {
+    config.forcing = flow::to_string(state.forcing.scheme);
+    config.forcing_band = state.forcing.band_wavenumber;
+    config.forcing_power = state.forcing.power;
+    config.target_energy = state.forcing.target_energy;
+    config.forcing_relaxation = state.forcing.relaxation_time;
+  }
+  config.resolve();
+  config.validate();
+  flow::GridOptions grid;
+  grid.threads = config.threads;
+  auto solver = flow::NavierStokesSolver::from_state(state, grid);
+  solver->set_forcing(configured_forcing(config));
+  if (state.parameters.dt != config.dt_fluid) solver->set_time_step(config.dt_fluid);
+  std::ostringstream m;
+  m << "flow: " << config.flow_field << " (" << state.n << "^3, nu = " << state.parameters.viscosity
+    << ", t = " << solver->time() << ", E = " << solver->energy() << ")";
+  if (log) log(m.str());
+  return solver;
+}
+
+// The flow of a run without --flow-field: a random field (flow/flow_run.hpp) spun up for --spin-up.
+std::unique_ptr<flow::NavierStokesSolver> spun_up_flow(DnsDemConfig& config, const DnsDemRun::Log& log) {
+  if (config.forcing == "auto") config.forcing = "constant-energy";
+  config.validate();
+  flow::GridOptions grid;
+  grid.threads = config.threads;
+  grid.n = config.grid;
+  grid.dealiasing = flow::parse_dealiasing(config.dealiasing);
+  flow::InitialField initial;
+  initial.random = flow::RandomFieldParameters{config.initial_energy, config.peak_wavenumber, config.flow_seed};
+  auto solver = flow::new_flow(grid, flow::SolverParameters{config.viscosity, config.dt_fluid},
+                               configured_forcing(config), initial);
+  const std::int64_t steps = config.fluid_steps(config.spin_up);
+  const bool finite = flow::spin_up(*solver, steps, [&](const flow::NavierStokesSolver& s) {
+    if (!log) return;
+    std::ostringstream m;
+    m << "spin-up: t = " << s.time() << " of " << config.spin_up << ", E = " << s.energy()
+      << ", epsilon = " << s.dissipation();
+    log(m.str());
+  });
+  if (!finite) {
+    std::ostringstream m;
+    m << "the spin-up flow blew up at t = " << solver->time() << " (reduce --dt-fluid or raise --viscosity)";
+    throw DnsDemFailure(m.str());
+  }
+  return solver;
+}
+
+}  // namespace
+
 std::unique_ptr<DnsDemRun> DnsDemRun::start(DnsDemConfig config, const Log& log) {
   config.resolve();
   config.validate();
@@ -383,74 +494,8 @@ std::unique_ptr<DnsDemRun> DnsDemRun::start(DnsDemConfig config, const Log& log)
     check_seeding(config, pair);
   }
   std::unique_ptr<DnsDemRun> run(new DnsDemRun());
-  flow::GridOptions grid;
-  grid.threads = config.threads;
-  flow::ForcingParameters forcing;
-  auto configured_forcing = [&]() {
-    flow::ForcingParameters f;
-    f.scheme = flow::parse_forcing_scheme(config.forcing);
-    f.band_wavenumber = config.forcing_band;
-    f.power = config.forcing_power;
-    f.target_energy = config.target_energy;
-    f.relaxation_time = config.forcing_relaxation;
-    return f;
-  };
-  if (!config.flow_field.empty()) {
-    if (!std::filesystem::is_regular_file(config.flow_field)) reject("flow-field", config.flow_field, "no such file");
-    flow::FlowState state;
-    try {
-      state = flow::read_flow_state(config.flow_field);
-    } catch (const std::exception& e) {
-      reject("flow-field", config.flow_field, std::string("not a readable flow-state file (") + e.what() + ")");
-    }
-    config.grid = state.n;
-    config.viscosity = state.parameters.viscosity;
-    config.dealiasing = flow::to_string(state.dealiasing);
-    if (config.forcing == "auto") {
-      config.forcing = flow::to_string(state.forcing.scheme);
-      config.forcing_band = state.forcing.band_wavenumber;
-      config.forcing_power = state.forcing.power;
-      config.target_energy = state.forcing.target_energy;
-      config.forcing_relaxation = state.forcing.relaxation_time;
-    }
-    config.resolve();
-    config.validate();
-    run->config_ = config;
-    run->flow_ = flow::NavierStokesSolver::from_state(state, grid);
-    run->flow_->set_forcing(configured_forcing());
-    if (state.parameters.dt != config.dt_fluid) run->flow_->set_time_step(config.dt_fluid);
-    std::ostringstream m;
-    m << "flow: " << config.flow_field << " (" << state.n << "^3, nu = " << state.parameters.viscosity
-      << ", t = " << run->flow_->time() << ", E = " << run->flow_->energy() << ")";
-    if (log) log(m.str());
-  } else {
-    if (config.forcing == "auto") config.forcing = "constant-energy";
-    config.validate();
-    run->config_ = config;
-    grid.n = config.grid;
-    grid.dealiasing = flow::parse_dealiasing(config.dealiasing);
-    run->flow_ = std::make_unique<flow::NavierStokesSolver>(grid, flow::SolverParameters{config.viscosity, config.dt_fluid},
-                                                            configured_forcing());
-    flow::set_random_field(*run->flow_, flow::RandomFieldParameters{config.initial_energy, config.peak_wavenumber,
-                                                                    config.flow_seed});
-    run->flow_->seed = config.flow_seed;
-    run->flow_->initial_condition = "random";
-    const std::int64_t steps = config.fluid_steps(config.spin_up);
-    for (std::int64_t s = 0; s < steps; ++s) {
-      run->flow_->step();
-      if (!std::isfinite(run->flow_->energy())) {
-        std::ostringstream m;
-        m << "the spin-up flow blew up at t = " << run->flow_->time() << " (reduce --dt-fluid or raise --viscosity)";
-        throw DnsDemFailure(m.str());
-      }
-      if (log && (s + 1) % std::max<std::int64_t>(1, steps / 10) == 0) {
-        std::ostringstream m;
-        m << "spin-up: t = " << run->flow_->time() << " of " << config.spin_up << ", E = " << run->flow_->energy()
-          << ", epsilon = " << run->flow_->dissipation();
-        log(m.str());
-      }
-    }
-  }
+  run->flow_ = config.flow_field.empty() ? spun_up_flow(config, log) : flow_from_field(config, log);
+  run->config_ = config;
   run->flow_->set_time(0.0);
   run->build(log);
 

@@ -35,6 +35,7 @@
 #include "dem/coupling.hpp"
 #include "dem/system.hpp"
 #include "flow/navier_stokes.hpp"
+#include "flow/option_spec.hpp"
 
 namespace agglo::dem {
 
@@ -44,7 +45,8 @@ struct TimeWindow {
   bool contains(double t) const { return t >= begin && t < end; }
 };
 
-// Every option of `agglo dnsdem` (the CLI names are the field names with '-' for '_').
+// Every option of `agglo dnsdem`. An option is a member here and a row of options() (dem/dnsdem.cpp),
+// which gives its name, help, check, stored key and whether a restart may change it.
 struct DnsDemConfig {
   // ---- flow ----
   int grid = 128;                         // N (grid points per direction)
@@ -118,7 +120,11 @@ struct DnsDemConfig {
   int particle_steps_per_fluid_step() const;  // dt_F / dt_P
   std::int64_t fluid_steps(double interval) const;  // interval / dt_F (rounded)
 
-  nlohmann::json to_json() const;
+  // The option table (flow/option_spec.hpp): the command line, the stored form, the checks and
+  // the restart whitelist are all made from it.
+  static const flow::OptionTable<DnsDemConfig>& options();
+
+  nlohmann::json to_json() const;  // the stored form (checkpoints, fingerprint): every row's stored key
   static DnsDemConfig from_json(const nlohmann::json& j);
 
   // The options a restart may change (CLI names); all others are the run's identity.
@@ -194,6 +200,11 @@ class DnsDemRun {
     std::optional<double> snapshot_interval;
   };
   static std::unique_ptr<DnsDemRun> restore(const std::filesystem::path& checkpoint, const RestartChanges& changes,
+                                            const Log& log = {});
+  // The same with the changes as a function of the stored configuration (tools/ sets the
+  // restart_options() the user gave through their option rows); validated after the change.
+  using ConfigChange = std::function<void(DnsDemConfig&)>;
+  static std::unique_ptr<DnsDemRun> restore(const std::filesystem::path& checkpoint, const ConfigChange& change,
                                             const Log& log = {});
 
   // One fluid step (see the header comment). Throws DnsDemFailure.

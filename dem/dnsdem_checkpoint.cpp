@@ -468,18 +468,13 @@ std::vector<std::pair<std::int64_t, std::filesystem::path>> checkpoint_files(con
 
 std::string DnsDemConfig::fingerprint() const {
   nlohmann::json j = to_json();
-  for (const auto& option : restart_options()) {
-    std::string key = option;
-    std::replace(key.begin(), key.end(), '-', '_');
-    j.erase(key);
-  }
+  for (const auto& key : flow::restart_stored_keys(options())) j.erase(key);
   return flow::configuration_fingerprint(j);
 }
 
 const std::vector<std::string>& DnsDemConfig::restart_options() {
-  static const std::vector<std::string> options{"t-end", "threads", "dt-bonded", "bond-settle-time",
-                                                "rigid-load-fraction", "snapshot-interval"};
-  return options;
+  static const std::vector<std::string> names = flow::restart_options(options());
+  return names;
 }
 
 std::filesystem::path DnsDemRun::write_checkpoint(const std::filesystem::path& folder, const std::string& record) const {
@@ -584,7 +579,22 @@ std::unique_ptr<DnsDemRun> DnsDemRun::restore(const std::filesystem::path& check
 
 std::unique_ptr<DnsDemRun> DnsDemRun::restore(const std::filesystem::path& checkpoint, const RestartChanges& changes,
                                               const Log& log) {
-  const auto& [t_end, threads, dt_bonded, bond_settle_time, rigid_load_fraction, snapshot_interval] = changes;
+  return restore(
+      checkpoint,
+      [&changes](DnsDemConfig& c) {
+        const auto& [t_end, threads, dt_bonded, bond_settle_time, rigid_load_fraction, snapshot_interval] = changes;
+        if (t_end) c.t_end = *t_end;
+        if (threads) c.threads = *threads;
+        if (dt_bonded) c.dt_bonded = *dt_bonded;
+        if (bond_settle_time) c.bond_settle_time = *bond_settle_time;
+        if (rigid_load_fraction) c.rigid_load_fraction = *rigid_load_fraction;
+        if (snapshot_interval) c.snapshot_interval = *snapshot_interval;
+      },
+      log);
+}
+
+std::unique_ptr<DnsDemRun> DnsDemRun::restore(const std::filesystem::path& checkpoint, const ConfigChange& change,
+                                              const Log& log) {
   std::unique_ptr<DnsDemRun> run(new DnsDemRun());
   {
     Handle file = flow::open_verified(checkpoint);
@@ -602,12 +612,7 @@ std::unique_ptr<DnsDemRun> DnsDemRun::restore(const std::filesystem::path& check
     // Checkpoints before the transport split hold five entries.
     run->timing_ = DnsDemTiming{timing.at(0), timing.at(1), timing.at(2), timing.at(3), timing.at(4),
                                 timing.size() > 5 ? timing[5] : 0.0};
-    if (t_end) run->config_.t_end = *t_end;
-    if (threads) run->config_.threads = *threads;
-    if (dt_bonded) run->config_.dt_bonded = *dt_bonded;
-    if (bond_settle_time) run->config_.bond_settle_time = *bond_settle_time;
-    if (rigid_load_fraction) run->config_.rigid_load_fraction = *rigid_load_fraction;
-    if (snapshot_interval) run->config_.snapshot_interval = *snapshot_interval;
+    if (change) change(run->config_);
     run->config_.validate();
     const SystemState state = [&] {
       SystemState s = read_dem(file);

@@ -81,7 +81,7 @@ TEST(CampaignCli, InterruptedCampaignResumesAndCollectsExactly) {
   const fs::path field = dir / "field" / "checkpoint" / "flow.h5";
   ASSERT_TRUE(fs::exists(field));
   write(dir / "cases" / "tiny.ini", kTinyCase);
-  write(dir / "campaign" / "campaign.txt", "# two identical runs\nA ../cases/tiny.ini\nB ../cases/tiny.ini --seed 12345\n");
+  write(dir / "campaign" / "campaign.txt", "# two identical runs\nA ../cases/tiny.ini\nB ../cases/tiny.ini --particle-seed 12345\n");
   const std::vector<std::string> args = {AGGLO_BINARY,          "campaign", "--manifest", (dir / "campaign" / "campaign.txt").string(),
                                          "--runs",              (dir / "runs").string(), "--collect",
                                          (dir / "kept").string(), "--flow-field", field.string(), "--threads", "1"};

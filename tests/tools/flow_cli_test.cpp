@@ -58,7 +58,7 @@ TEST(FlowCli, BadValuesExitWithStatus2NamingTheOption) {
       {{"--dt", "-0.005"}, "--dt"},
       {{"--t-end", "0"}, "--t-end"},
       {{"--threads", "0"}, "--threads"},
-      {{"--seed", "-3"}, "--seed"},
+      {{"--flow-seed", "-3"}, "--flow-seed"},
       {{"--initial", "/no/such/field.h5"}, "--initial"},
       {{"--forcing", "maybe"}, "--forcing"},
       {{"--forcing-scheme", "stochastic"}, "--forcing-scheme"},
@@ -146,7 +146,7 @@ TEST(FlowCli, RestartContinuesBitIdentically) {
   const auto straight = fresh_directory("flow_straight");
   const auto split = fresh_directory("flow_split");
   const std::vector<std::string> common{"--grid", "16", "--dt", "0.01", "--viscosity", "0.01", "--stats-interval",
-                                        "0.05", "--fftw-planner", "estimate", "--seed", "5", "--initial-energy",
+                                        "0.05", "--fftw-planner", "estimate", "--flow-seed", "5", "--initial-energy",
                                         "0.3", "--forcing-energy", "0.3"};
   auto run = [&](std::vector<std::string> extra) {
     std::string command = test::shell_quote(AGGLO_BINARY) + " flow";

@@ -81,7 +81,7 @@ TEST(InputChecks, NonFiniteAndNegativeUnsignedValuesNameTheOption) {
   const auto particles = run_bounded(60, tiny_dnsdem(dir / "c", {"--particles", "-1"}));
   expect_refused(particles, "--particles = -1 ");
   EXPECT_EQ(particles.output.find("18446744073709551615"), std::string::npos) << particles.output;
-  expect_refused(run_bounded(60, tiny_dnsdem(dir / "d", {"--seed", "-1"})), "--seed = -1 ");
+  expect_refused(run_bounded(60, tiny_dnsdem(dir / "d", {"--particle-seed", "-1"})), "--particle-seed = -1 ");
   expect_refused(run_agglo("predict", "--t-end", "inf", "--out", (dir / "e").string()), "--t-end = inf");
   std::filesystem::remove_all(dir);
 }

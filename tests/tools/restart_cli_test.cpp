@@ -112,7 +112,7 @@ TEST(FlowRestart, ContinuesToTheRunsOwnEndWithWholeRunAverages) {
 
   // Physics cannot change on a restart; the output options can.
   for (const auto& [option, value] : std::vector<std::pair<std::string, std::string>>{
-           {"--grid", "16"}, {"--viscosity", "0.002"}, {"--dt", "0.004"}, {"--forcing-energy", "0.2"}, {"--seed", "2"}}) {
+           {"--grid", "16"}, {"--viscosity", "0.002"}, {"--dt", "0.004"}, {"--forcing-energy", "0.2"}, {"--flow-seed", "2"}}) {
     const auto r = run_agglo("flow", "--restart", checkpoint, "--out", split.string(), option, value);
     EXPECT_EQ(r.status, 2) << option << "\n" << r.output;
     EXPECT_NE(r.output.find(option + " = "), std::string::npos) << r.output;
@@ -147,7 +147,7 @@ TEST(FlowRestart, RefusesADamagedOrForeignCheckpoint) {
   const auto other = fresh_directory("restart_other");
   const std::vector<std::string> tiny{"flow", "--grid", "16", "--t-end", "0.1", "--dt", "0.01", "--fftw-planner", "estimate"};
   ASSERT_EQ(run_agglo_arguments(with(tiny, {"--out", run.string()})).status, 0);
-  ASSERT_EQ(run_agglo_arguments(with(tiny, {"--out", other.string(), "--seed", "7"})).status, 0);
+  ASSERT_EQ(run_agglo_arguments(with(tiny, {"--out", other.string(), "--flow-seed", "7"})).status, 0);
   const auto checkpoint = run / "checkpoint" / "flow.h5";
 
   damage(checkpoint);
