@@ -202,13 +202,8 @@ void check_contact(const dem::CollisionSetup& setup, const dem::CollisionResult&
   throw UsageError(m.str());
 }
 
-int run_collide(const std::vector<std::string>& args) {
-  const auto parsed = parse_command_line("collide", "(--speed V | --sweep VMIN:VMAX:COUNT) [options]", args, collide_options());
-  if (!parsed) return 0;
-  const CommandLine& cl = *parsed;
-
-  const std::string units_name = require_one_of(cl, "units", {"dimensionless", "si"});
-  const Units u = Units::make(units_name);
+// The experiment's set-up from the options, in the paper's units (everything but the speeds).
+dem::CollisionSetup setup_from(const CommandLine& cl, const Units& u) {
   dem::CollisionSetup setup;
   setup.radius = require_positive(cl, "radius") * u.length;
   setup.density = require_positive(cl, "density") * u.density;
@@ -234,30 +229,11 @@ int run_collide(const std::vector<std::string>& args) {
   if (has(cl, "dt")) setup.time_step = require_positive(cl, "dt") * u.time;
   if (has(cl, "sticking-time")) setup.sticking_time = require_positive(cl, "sticking-time") * u.time;
   setup.max_overlap = require_in_range(cl, "max-overlap", 1e-6, 1.0);
-  const double tolerance = get<double>(cl, "tolerance");
-  if (!(tolerance > 0.0 && tolerance < 0.5)) reject("tolerance", tolerance, "must lie in (0, 0.5)");
-  if (setup.target == dem::CollisionTarget::doublet && !(setup.contact.surface_energy > 0.0))
-    reject("surface-energy", get<double>(cl, "surface-energy"), "must be > 0 for --target doublet (nothing would hold it)");
+  return setup;
+}
 
-  const bool sweeping = has(cl, "sweep");
-  if (sweeping == has(cl, "speed")) throw UsageError("give exactly one of --speed V or --sweep VMIN:VMAX:COUNT");
-  Sweep sweep;
-  double largest_speed = 0.0;
-  if (sweeping) {
-    sweep = parse_sweep(get<std::string>(cl, "sweep"));
-    largest_speed = sweep.max_speed * u.velocity;
-  } else {
-    largest_speed = require_positive(cl, "speed") * u.velocity;
-  }
-
-  check_resolution(cl, setup, u, largest_speed);
-  // The slowest collision bounds the steps: the approach through the interaction range takes longest.
-  check_step_budget(cl, setup, u, sweeping ? sweep.min_speed * u.velocity : largest_speed);
-  install_interrupt_handlers();
-  setup.stop = [] { return stop_requested(); };
-
-  const OutputFolder output(get<std::string>(cl, "out"), {.command = "collide", .entries = {"run.json", "sweep.csv"}, .overwrite = overwrite_given(cl)});
-  const auto& out_dir = output.path();
+// The run record of the experiment (the results are added to it).
+nlohmann::json collide_record(const CommandLine& cl, const std::string& units_name, const dem::CollisionSetup& setup) {
   nlohmann::json record = run_record("collide", cl, std::nullopt);
   record["units"] = {{"system", units_name},
                      {"scales", {{"L0_m", scales::length}, {"U0_m_per_s", scales::velocity}, {"T0_s", scales::time},
@@ -269,37 +245,43 @@ int run_collide(const std::vector<std::string>& args) {
                                     {"fluid_viscosity", setup.contact.fluid_viscosity},
                                     {"time_step", setup.time_step},
                                     {"sticking_time", setup.sticking_time}};
+  return record;
+}
+
+// One collision at `speed`: run.json and the result on stdout.
+int single_collision(const CommandLine& cl, dem::CollisionSetup& setup, const Units& u, double largest_speed,
+                     nlohmann::json& record, const std::filesystem::path& out_dir) {
   const char* speed_unit = u.speed_unit();
   const char* time_unit = u.time_unit();
   const char* length_unit = u.length_unit();
-  if (u.si)
-    std::cout << "SI inputs converted with L0 = 1e-3 m, U0 = 10 m/s, T0 = 1e-4 s, M0 = 1e-9 kg"
-              << " (stress 100 Pa, surface energy 0.1 J/m^2, viscosity 0.01 Pa s per unit)\n";
-  std::cout << std::setprecision(6);
-
-  if (!sweeping) {
-    setup.normal_impact_speed = largest_speed;
-    const dem::CollisionResult r = guarded_run(cl, [&] { return dem::run_collision(setup); });
-    record["interrupted"] = r.interrupted;
-    if (r.interrupted) {
-      record["result"] = nullptr;
-      write_json_atomically(out_dir / "run.json", record);
-      std::cout << "agglo collide: interrupted (SIGINT/SIGTERM) after " << r.steps << " steps; no result\n";
-      return 130;
-    }
-    check_contact(setup, r, largest_speed, u);
-    record["result"] = result_json(r, largest_speed / u.velocity, u);
+  setup.normal_impact_speed = largest_speed;
+  const dem::CollisionResult r = guarded_run(cl, [&] { return dem::run_collision(setup); });
+  record["interrupted"] = r.interrupted;
+  if (r.interrupted) {
+    record["result"] = nullptr;
     write_json_atomically(out_dir / "run.json", record);
-    std::cout << "outcome                  " << dem::to_string(r.outcome) << "\n"
-              << "restitution coefficient  " << r.restitution << "\n"
-              << "contact duration         " << r.contact_duration / u.time << " " << time_unit << "\n"
-              << "maximum overlap          " << r.max_overlap / u.length << " " << length_unit << "\n"
-              << "normal speed at h_min    " << r.impact_normal_velocity / u.velocity << " " << speed_unit << "\n";
-    if (setup.target == dem::CollisionTarget::doublet)
-      std::cout << "doublet                  " << (r.doublet_broken ? "broken" : "intact") << "\n";
-    return 0;
+    std::cout << "agglo collide: interrupted (SIGINT/SIGTERM) after " << r.steps << " steps; no result\n";
+    return 130;
   }
+  check_contact(setup, r, largest_speed, u);
+  record["result"] = result_json(r, largest_speed / u.velocity, u);
+  write_json_atomically(out_dir / "run.json", record);
+  std::cout << "outcome                  " << dem::to_string(r.outcome) << "\n"
+            << "restitution coefficient  " << r.restitution << "\n"
+            << "contact duration         " << r.contact_duration / u.time << " " << time_unit << "\n"
+            << "maximum overlap          " << r.max_overlap / u.length << " " << length_unit << "\n"
+            << "normal speed at h_min    " << r.impact_normal_velocity / u.velocity << " " << speed_unit << "\n";
+  if (setup.target == dem::CollisionTarget::doublet)
+    std::cout << "doublet                  " << (r.doublet_broken ? "broken" : "intact") << "\n";
+  return 0;
+}
 
+
+// A sweep of speeds with the bisection of the sticking velocity: sweep.csv, run.json and a table.
+int speed_sweep(const CommandLine& cl, const dem::CollisionSetup& setup, const Units& u, const Sweep& sweep,
+                double tolerance, nlohmann::json& record, const std::filesystem::path& out_dir) {
+  const char* speed_unit = u.speed_unit();
+  const char* time_unit = u.time_unit();
   const dem::SweepResult result = guarded_run(cl, [&] {
     return dem::sweep_impact_speeds(setup, sweep.min_speed * u.velocity, sweep.max_speed * u.velocity, sweep.count,
                                     tolerance);
@@ -333,6 +315,46 @@ int run_collide(const std::vector<std::string>& args) {
   else
     std::cout << "critical sticking velocity: no transition from sticking to not sticking in the swept range\n";
   return 0;
+}
+
+int run_collide(const std::vector<std::string>& args) {
+  const auto parsed = parse_command_line("collide", "(--speed V | --sweep VMIN:VMAX:COUNT) [options]", args, collide_options());
+  if (!parsed) return 0;
+  const CommandLine& cl = *parsed;
+
+  const std::string units_name = require_one_of(cl, "units", {"dimensionless", "si"});
+  const Units u = Units::make(units_name);
+  dem::CollisionSetup setup = setup_from(cl, u);
+  const double tolerance = get<double>(cl, "tolerance");
+  if (!(tolerance > 0.0 && tolerance < 0.5)) reject("tolerance", tolerance, "must lie in (0, 0.5)");
+  if (setup.target == dem::CollisionTarget::doublet && !(setup.contact.surface_energy > 0.0))
+    reject("surface-energy", get<double>(cl, "surface-energy"), "must be > 0 for --target doublet (nothing would hold it)");
+
+  const bool sweeping = has(cl, "sweep");
+  if (sweeping == has(cl, "speed")) throw UsageError("give exactly one of --speed V or --sweep VMIN:VMAX:COUNT");
+  Sweep sweep;
+  double largest_speed = 0.0;
+  if (sweeping) {
+    sweep = parse_sweep(get<std::string>(cl, "sweep"));
+    largest_speed = sweep.max_speed * u.velocity;
+  } else {
+    largest_speed = require_positive(cl, "speed") * u.velocity;
+  }
+
+  check_resolution(cl, setup, u, largest_speed);
+  // The slowest collision bounds the steps: the approach through the interaction range takes longest.
+  check_step_budget(cl, setup, u, sweeping ? sweep.min_speed * u.velocity : largest_speed);
+  install_interrupt_handlers();
+  setup.stop = [] { return stop_requested(); };
+
+  const OutputFolder output(get<std::string>(cl, "out"), {.command = "collide", .entries = {"run.json", "sweep.csv"}, .overwrite = overwrite_given(cl)});
+  nlohmann::json record = collide_record(cl, units_name, setup);
+  if (u.si)
+    std::cout << "SI inputs converted with L0 = 1e-3 m, U0 = 10 m/s, T0 = 1e-4 s, M0 = 1e-9 kg"
+              << " (stress 100 Pa, surface energy 0.1 J/m^2, viscosity 0.01 Pa s per unit)\n";
+  std::cout << std::setprecision(6);
+  if (!sweeping) return single_collision(cl, setup, u, largest_speed, record, output.path());
+  return speed_sweep(cl, setup, u, sweep, tolerance, record, output.path());
 }
 
 }  // namespace

@@ -147,16 +147,8 @@ std::string format_number(double x, int precision = 4) {
   return s.str();
 }
 
-int run_predict(const std::vector<std::string>& args) {
-  const auto options = predict_options();
-  const auto parsed = parse_command_line("predict", "[--config FILE] [options]", args, options);
-  if (!parsed) return 0;
-  const CommandLine& cl = *parsed;
-
-  const auto units_name = require_one_of(cl, "units", {"dimensionless", "si"});
-  const UnitSystem u = UnitSystem::make(units_name);
-
-  m::PredictionInputs in;
+// The flow and particle inputs (flow, particles, fractal structure), in the paper's units.
+void read_material(const CommandLine& cl, const UnitSystem& u, m::PredictionInputs& in) {
   const m::FlowConditions paper_flow;
   in.flow.viscosity = positive_or_default(cl, "viscosity", u.viscosity, paper_flow.viscosity);
   in.flow.dissipation = positive_or_default(cl, "dissipation", u.dissipation, paper_flow.dissipation);
@@ -179,6 +171,10 @@ int run_predict(const std::vector<std::string>& args) {
   in.fractal_dimension = require_in_range(cl, "fractal-dimension", 1.0, 3.0);
   in.fractal_prefactor = require_positive(cl, "fractal-prefactor");
 
+}
+
+// The model inputs: kernel, impact velocities, sticking and breakage, fragments, calibration.
+void read_model(const CommandLine& cl, const UnitSystem& u, m::PredictionInputs& in) {
   in.kernel = get<std::string>(cl, "kernel");
   try {
     (void)m::parse_kernel_expression(in.kernel);
@@ -226,182 +222,203 @@ int run_predict(const std::vector<std::string>& args) {
   if (has(cl, "calibration"))
     in.calibration = m::Calibration::read(require_input_file("calibration", get<std::string>(cl, "calibration")));
 
+}
+
+// The run: sizes, the initial distribution, the output times and the integrator.
+struct PredictRun {
+  std::vector<double> n_initial;
+  double t_end = 0.0, interval = 0.0;
+  m::IntegratorOptions integrator;
+};
+
+PredictRun read_run(const CommandLine& cl, const UnitSystem& u, m::PredictionInputs& in) {
+  PredictRun r;
   const long max_size = get<long>(cl, "max-size");
   if (max_size < 2 || max_size > 1'000'000) reject("max-size", max_size, "must be a whole number in [2, 1000000]");
   in.max_size = static_cast<std::size_t>(max_size);
 
-  std::vector<double> n_initial;
   if (has(cl, "initial")) {
     if (has(cl, "n0")) throw UsageError("--n0 and --initial both given: give one of them");
-    n_initial = read_initial_distribution_file(get<std::string>(cl, "initial"), in.max_size, u.number_density);
+    r.n_initial = read_initial_distribution_file(get<std::string>(cl, "initial"), in.max_size, u.number_density);
   } else {
     // Sizes 0 and 1 only: the solver lengthens the state as larger sizes become occupied.
-    n_initial = {0.0, positive_or_default(cl, "n0", u.number_density, 40000.0 / std::pow(2.0 * std::numbers::pi, 3))};
+    r.n_initial = {0.0, positive_or_default(cl, "n0", u.number_density, 40000.0 / std::pow(2.0 * std::numbers::pi, 3))};
   }
-  in.primary_number_density = m::compute_moments(n_initial).m1;
+  in.primary_number_density = m::compute_moments(r.n_initial).m1;
 
-  const double t_end = positive_or_default(cl, "t-end", u.time, 40.0);
-  const double interval = positive_or_default(cl, "output-interval", u.time, std::min(1.0, t_end));
-  if (interval > t_end * (1 + 1e-12)) reject("output-interval", interval / u.time, "must not exceed --t-end");
+  r.t_end = positive_or_default(cl, "t-end", u.time, 40.0);
+  r.interval = positive_or_default(cl, "output-interval", u.time, std::min(1.0, r.t_end));
+  if (r.interval > r.t_end * (1 + 1e-12)) reject("output-interval", r.interval / u.time, "must not exceed --t-end");
   constexpr double max_outputs = 1e5;
-  if (t_end / interval > max_outputs)
-    reject("output-interval", interval / u.time, "gives more than 100000 output times before --t-end; choose a larger interval");
-  m::IntegratorOptions integrator;
-  integrator.rtol = require_in_range(cl, "rtol", 1e-13, 0.1);
-  if (has(cl, "atol")) integrator.atol = require_positive(cl, "atol") * u.number_density;
-  integrator.aggregation = require_one_of(cl, "aggregation", {"fft", "direct"}) == "fft" ? m::AggregationMethod::fft : m::AggregationMethod::direct;
-  integrator.scheme = require_one_of(cl, "scheme", {"imex", "rk8pd"}) == "imex" ? m::TimeScheme::imex_ark436 : m::TimeScheme::explicit_rk8pd;
-  const bool quiet = cl.values["quiet"].as<bool>();
+  if (r.t_end / r.interval > max_outputs)
+    reject("output-interval", r.interval / u.time, "gives more than 100000 output times before --t-end; choose a larger interval");
+  r.integrator.rtol = require_in_range(cl, "rtol", 1e-13, 0.1);
+  if (has(cl, "atol")) r.integrator.atol = require_positive(cl, "atol") * u.number_density;
+  r.integrator.aggregation = require_one_of(cl, "aggregation", {"fft", "direct"}) == "fft" ? m::AggregationMethod::fft : m::AggregationMethod::direct;
+  r.integrator.scheme = require_one_of(cl, "scheme", {"imex", "rk8pd"}) == "imex" ? m::TimeScheme::imex_ark436 : m::TimeScheme::explicit_rk8pd;
+  return r;
+}
 
-  // The physical inputs; a quantity derived from them that build_prediction refuses is reported with them.
-  const std::vector<std::string> physical_inputs{
+// The physical inputs; a quantity derived from them that build_prediction refuses is reported with them.
+const std::vector<std::string>& physical_inputs() {
+  static const std::vector<std::string> names{
       "viscosity", "dissipation", "u-rms", "radius", "density", "surface-energy", "stokes", "adhesion",
       "fractal-dimension", "fractal-prefactor", "kernel-scale", "kernel-ratio", "mean-impact-velocity",
       "sticking-probability", "breakage-fraction", "breakage-scale", "effective-shear-rate", "n0"};
-  m::PredictionSetup setup;
+  return names;
+}
+// Inputs whose rates overflow (a huge kernel or number density) would integrate to nan.
+const std::vector<std::string>& rate_inputs() {
+  static const std::vector<std::string> names{"kernel-scale", "kernel-ratio", "n0", "initial", "breakage-scale",
+                                              "effective-shear-rate", "mean-impact-velocity", "radius", "density",
+                                              "stokes", "viscosity", "dissipation", "u-rms"};
+  return names;
+}
+
+m::PredictionSetup build_setup(const CommandLine& cl, const m::PredictionInputs& in) {
   try {
-    setup = m::build_prediction(in);
+    return m::build_prediction(in);
   } catch (const std::exception& e) {
     const std::string what = e.what();
     if (what.rfind("--", 0) == 0) throw UsageError(what);  // names its option already
-    throw UsageError(given_values(cl, physical_inputs) + ": " + what);
+    throw UsageError(given_values(cl, physical_inputs()) + ": " + what);
   }
-  m::PopulationBalanceSolver solver(setup.problem, m::FftPlanning::estimate);
-  // Every output touches the occupied sizes only (the largest tracked size may be far above them):
-  // up to a bound of the occupied sizes, at least 2 (rates.csv reports f_br(2)).
-  const std::size_t initial_last = std::max<std::size_t>(2, m::occupied_size(n_initial));
-  m::PopulationRates initial_rates = solver.rates(n_initial, m::AggregationMethod::fft, initial_last);
-  // Inputs whose rates overflow (a huge kernel or number density) would integrate to nan.
-  const std::vector<std::string> rate_inputs{"kernel-scale", "kernel-ratio", "n0", "initial", "breakage-scale",
-                                             "effective-shear-rate", "mean-impact-velocity", "radius", "density",
-                                             "stokes", "viscosity", "dissipation", "u-rms"};
-  bool finite_rates = std::isfinite(initial_rates.collision_rate) && std::isfinite(initial_rates.lost_mass_rate);
-  for (double x : initial_rates.dndt) finite_rates = finite_rates && std::isfinite(x);
-  if (!finite_rates)
-    throw UsageError(given_values(cl, rate_inputs) + ": the initial collision and breakage rates are not finite "
-                     "(collision rate " + format_number(initial_rates.collision_rate) +
-                     "); the kernel or the number density is out of range");
-  const OutputFolder output(get<std::string>(cl, "out"),
-                            {.command = "predict",
-                             .entries = {"size_distribution.csv", "moments.csv", "rates.csv", "breakage_rates.csv",
-                                         "summary.json"},
-                             .overwrite = overwrite_given(cl)});
-  const auto& out_dir = output.path();
+}
 
-  // Output in the unit system of the inputs.
-  const double t_out = 1.0 / u.time, n_out = 1.0 / u.number_density, rate_out = 1.0 / u.rate;
+double total_breakage(const m::PopulationRates& r) {
+  double b = 0;
+  for (double x : r.breakage_loss) b += x;
+  return b;
+}
 
-  AtomicFile sizes(out_dir / "size_distribution.csv"), moments(out_dir / "moments.csv"), rates_file(out_dir / "rates.csv"),
-      size_rates(out_dir / "breakage_rates.csv");
-  sizes.stream() << "t,A,n\n";
-  moments.stream() << "t,M0,M1,M2,mean_size,mass_mean_size,lost_mass\n";
-  size_rates.stream() << "t,A,f_br,collision_frequency\n";
-  size_rates.stream().precision(10);
-  rates_file.stream() << "t,collision_rate,sticking_rate,breakage_rate,doublet_breakage_rate,singlet_density,lost_mass_rate\n";
-  sizes.stream().precision(10);
-  moments.stream().precision(15);
-  rates_file.stream().precision(10);
+// The CSV files of a prediction, built as the states come and committed at the end: a state that is
+// no longer finite ends the run as a failure with nothing written.
+class PredictOutput {
+ public:
+  PredictOutput(const std::filesystem::path& dir, const UnitSystem& u, const CommandLine& cl,
+                m::PopulationBalanceSolver& solver, double sticking_probability)
+      : cl_(cl), solver_(solver), sticking_(sticking_probability), t_out_(1.0 / u.time), n_out_(1.0 / u.number_density),
+        rate_out_(1.0 / u.rate), sizes_(dir / "size_distribution.csv"), moments_(dir / "moments.csv"),
+        rates_(dir / "rates.csv"), size_rates_(dir / "breakage_rates.csv") {
+    sizes_.stream() << "t,A,n\n";
+    moments_.stream() << "t,M0,M1,M2,mean_size,mass_mean_size,lost_mass\n";
+    size_rates_.stream() << "t,A,f_br,collision_frequency\n";
+    size_rates_.stream().precision(10);
+    rates_.stream() << "t,collision_rate,sticking_rate,breakage_rate,doublet_breakage_rate,singlet_density,lost_mass_rate\n";
+    sizes_.stream().precision(10);
+    moments_.stream().precision(15);
+    rates_.stream().precision(10);
+  }
 
-  auto total_breakage = [](const m::PopulationRates& r) {
-    double b = 0;
-    for (double x : r.breakage_loss) b += x;
-    return b;
-  };
-
-  // A state that is no longer finite ends the run as a failure: nothing is written, nothing claimed.
-  auto require_finite = [&](const m::PopulationState& st, const m::Moments& mo) {
+  void require_finite(const m::PopulationState& st, const m::Moments& mo) const {
     if (std::isfinite(mo.m0) && std::isfinite(mo.m1) && std::isfinite(mo.m2) && std::isfinite(st.lost_mass)) return;
     std::ostringstream m;
-    m << "the population balance is no longer finite at t = " << st.time * t_out << " (M0 = " << mo.m0
-      << ", M1 = " << mo.m1 << "); the inputs (" << given_values(cl, rate_inputs)
+    m << "the population balance is no longer finite at t = " << st.time * t_out_ << " (M0 = " << mo.m0
+      << ", M1 = " << mo.m1 << "); the inputs (" << given_values(cl_, rate_inputs())
       << ") drive it out of the double range; no results were written";
     throw std::runtime_error(m.str());
-  };
-  auto write_state = [&](const m::PopulationState& st, std::size_t last) {
-    const double t = st.time * t_out;
+  }
+
+  // The rows of a state over its sizes up to `last`.
+  void write_state(const m::PopulationState& st, std::size_t last) {
+    const double t = st.time * t_out_;
     const std::span<const double> n = std::span<const double>(st.n).first(std::min(last + 1, st.n.size()));
     const auto mo = m::compute_moments(n);
     require_finite(st, mo);
     for (std::size_t k = 1; k < n.size(); ++k)
-      if (n[k] > 0.0) sizes.stream() << t << ',' << k << ',' << n[k] * n_out << '\n';
-    moments.stream() << t << ',' << mo.m0 * n_out << ',' << mo.m1 * n_out << ',' << mo.m2 * n_out << ',' << mo.mean_size << ','
-                     << mo.mass_mean_size << ',' << st.lost_mass * n_out << '\n';
-    const auto r = solver.rates(st.n, m::AggregationMethod::fft, last);
+      if (n[k] > 0.0) sizes_.stream() << t << ',' << k << ',' << n[k] * n_out_ << '\n';
+    moments_.stream() << t << ',' << mo.m0 * n_out_ << ',' << mo.m1 * n_out_ << ',' << mo.m2 * n_out_ << ','
+                      << mo.mean_size << ',' << mo.mass_mean_size << ',' << st.lost_mass * n_out_ << '\n';
+    const auto r = solver_.rates(st.n, m::AggregationMethod::fft, last);
     for (std::size_t k = 2; k < n.size(); ++k)
-      if (n[k] > 0.0) size_rates.stream() << t << ',' << k << ',' << r.breakage_rate[k] * rate_out << ',' << r.collision_frequency[k] * rate_out << '\n';
-    rates_file.stream() << t << ',' << r.collision_rate * n_out * rate_out << ','
-                        << r.collision_rate * setup.sticking_probability * n_out * rate_out << ','
-                        << total_breakage(r) * n_out * rate_out << ',' << r.breakage_rate[2] * rate_out << ','
-                        << n[1] * n_out << ',' << r.lost_mass_rate * n_out * rate_out << '\n';
-  };
+      if (n[k] > 0.0)
+        size_rates_.stream() << t << ',' << k << ',' << r.breakage_rate[k] * rate_out_ << ','
+                             << r.collision_frequency[k] * rate_out_ << '\n';
+    rates_.stream() << t << ',' << r.collision_rate * n_out_ * rate_out_ << ','
+                    << r.collision_rate * sticking_ * n_out_ * rate_out_ << ','
+                    << total_breakage(r) * n_out_ * rate_out_ << ',' << r.breakage_rate[2] * rate_out_ << ','
+                    << n[1] * n_out_ << ',' << r.lost_mass_rate * n_out_ * rate_out_ << '\n';
+  }
 
-  std::vector<double> output_times;
-  for (std::size_t i = 1; static_cast<double>(i) * interval < t_end * (1 - 1e-12); ++i) output_times.push_back(static_cast<double>(i) * interval);
-  output_times.push_back(t_end);
+  void commit() {
+    sizes_.commit();
+    size_rates_.commit();
+    moments_.commit();
+    rates_.commit();
+  }
 
-  install_interrupt_handlers();
-  const bool interactive = ::isatty(STDERR_FILENO) != 0;
-  const auto wall_start = std::chrono::steady_clock::now();
-  auto last_progress = wall_start;
-  bool progress_shown = false;
-  auto on_progress = [&](const m::IntegrationProgress& p) {
+ private:
+  const CommandLine& cl_;
+  m::PopulationBalanceSolver& solver_;
+  double sticking_, t_out_, n_out_, rate_out_;
+  AtomicFile sizes_, moments_, rates_, size_rates_;
+};
+
+// The progress line on an interactive stderr (every 0.5 s after the first 2 s); false on a stop request.
+class PredictProgress {
+ public:
+  PredictProgress(bool quiet, double t_out)
+      : show_(!quiet && ::isatty(STDERR_FILENO) != 0), t_out_(t_out), start_(std::chrono::steady_clock::now()),
+        last_(start_) {}
+  bool operator()(const m::IntegrationProgress& p) {
     if (stop_requested()) return false;
     const auto now = std::chrono::steady_clock::now();
-    if (!quiet && interactive && p.accepted_steps >= 5 && now - wall_start > std::chrono::seconds(2) &&
-        now - last_progress > std::chrono::milliseconds(500)) {
-      const double elapsed = std::chrono::duration<double>(now - wall_start).count();
+    if (show_ && p.accepted_steps >= 5 && now - start_ > std::chrono::seconds(2) &&
+        now - last_ > std::chrono::milliseconds(500)) {
+      const double elapsed = std::chrono::duration<double>(now - start_).count();
       const double fraction = (p.time - p.start_time) / (p.end_time - p.start_time);
       const double eta = fraction > 0 ? elapsed * (1 - fraction) / fraction : 0.0;
-      std::fprintf(stderr, "\r[predict] t = %.4g / %.4g  (%3.0f %%)  steps %zu  ETA %.0f s   ", p.time * t_out, p.end_time * t_out,
-                   100 * fraction, p.accepted_steps, eta);
-      last_progress = now;
-      progress_shown = true;
+      std::fprintf(stderr, "\r[predict] t = %.4g / %.4g  (%3.0f %%)  steps %zu  ETA %.0f s   ", p.time * t_out_,
+                   p.end_time * t_out_, 100 * fraction, p.accepted_steps, eta);
+      last_ = now;
+      shown_ = true;
     }
     return true;
-  };
-
-  const double initial_singlets = n_initial[1];
-  m::PopulationState state{0.0, std::move(n_initial), 0.0};
-  write_state(state, initial_last);
-  auto write_output = [&](const m::PopulationState& st) { write_state(st, std::max<std::size_t>(2, solver.occupied_bound())); };
-  m::IntegrationStatistics stats;
-  try {
-    stats = solver.integrate(state, t_end, integrator, output_times, write_output, on_progress);
-  } catch (const std::runtime_error& e) {
-    const std::string what = e.what();
-    if (what.rfind("the population balance is no longer finite", 0) == 0) throw;
-    std::vector<std::string> inputs = physical_inputs;
-    inputs.insert(inputs.end(), {"initial", "rtol", "atol", "scheme"});
-    throw std::runtime_error(what + " (inputs: " + given_values(cl, inputs) + "; no results were written)");
   }
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-  if (progress_shown) std::fprintf(stderr, "\n");
+  double seconds() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count(); }
+  void finish() const {
+    if (shown_) std::fprintf(stderr, "\n");
+  }
 
-  const auto final_moments = m::compute_moments(state.n);  // state.n holds the sizes reached (the solver lengthens it)
-  require_finite(state, final_moments);
+ private:
+  bool show_;
+  double t_out_;
+  std::chrono::steady_clock::time_point start_, last_;
+  bool shown_ = false;
+};
+
+// What summary.json holds beside the run record.
+struct PredictResult {
+  const m::PredictionInputs& in;
+  const m::PredictionSetup& setup;
+  const PredictRun& run;
+  const m::PopulationRates& initial_rates;
+  const m::PopulationState& state;
+  const m::Moments& final_moments;
+  const m::IntegrationStatistics& stats;
+  double wall;
+};
+
+const std::string kScales = "L0 = 1 mm, U0 = 10 m/s, T0 = 1e-4 s, M0 = 1e-9 kg";
+
+nlohmann::json predict_summary(const CommandLine& cl, const UnitSystem& u, const PredictResult& r) {
+  const auto& in = r.in;
+  const auto& setup = r.setup;
   nlohmann::json summary = run_record("predict", cl, std::nullopt);
-  const std::string scales = "L0 = 1 mm, U0 = 10 m/s, T0 = 1e-4 s, M0 = 1e-9 kg";
   summary["units"] = {{"inputs_and_csv", u.si ? "si" : "dimensionless"},
-                      {"summary_json", "dimensionless (" + scales + ")"},
-                      {"scales", scales}};
+                      {"summary_json", "dimensionless (" + kScales + ")"},
+                      {"scales", kScales}};
   summary["resolved_inputs"] = {{"viscosity", in.flow.viscosity}, {"dissipation", in.flow.dissipation}, {"u_rms", in.flow.u_rms},
                                 {"radius", in.particles.radius}, {"density", in.particles.density},
                                 {"surface_energy", in.particles.surface_energy}, {"max_size", in.max_size},
-                                {"primary_number_density", in.primary_number_density}, {"t_end", t_end},
-                                {"output_interval", interval}, {"kernel", in.kernel}, {"kernel_scale", in.kernel_scale},
+                                {"primary_number_density", in.primary_number_density}, {"t_end", r.run.t_end},
+                                {"output_interval", r.run.interval}, {"kernel", in.kernel}, {"kernel_scale", in.kernel_scale},
                                 {"breakage", in.breakage}, {"breakage_scale", in.breakage_scale},
                                 {"shear_breakage", in.shear_breakage}, {"fragments", in.fragments},
                                 {"fluid_density", in.flow.fluid_density}, {"temperature", in.temperature},
                                 {"shear_rate", in.shear_rate.value_or(setup.shear_rate)}, {"gravity", in.gravity}};
-  const double lost_fraction = state.lost_mass / stats.initial_mass;
-  if (lost_fraction > 1e-3) {
-    std::ostringstream w;
-    w << "a fraction " << std::setprecision(3) << lost_fraction << " of the primary particles grew past --max-size = " << in.max_size
-      << " (counted in lost_mass): raise --max-size, or the kernel gels (sum kernels grow faster than linearly in size)";
-    setup.warnings.push_back(w.str());
-  }
-  summary["completed"] = stats.completed;
-  summary["interrupted"] = stats.stopped_by_callback;
+  summary["completed"] = r.stats.completed;
+  summary["interrupted"] = r.stats.stopped_by_callback;
   summary["derived"] = {
       {"stokes", setup.stokes},
       {"adhesion", setup.adhesion},
@@ -430,53 +447,141 @@ int run_predict(const std::vector<std::string>& args) {
   };
   summary["warnings"] = setup.warnings;
   summary["calibration"] = in.calibration.to_json();
-  summary["initial"] = {{"collision_rate", initial_rates.collision_rate},
-                        {"sticking_rate", initial_rates.collision_rate * setup.sticking_probability},
-                        {"breakage_rate", total_breakage(initial_rates)},
-                        {"doublet_breakage_rate", initial_rates.breakage_rate[2]}};
-  summary["final"] = {{"time", state.time}, {"m0", final_moments.m0}, {"m1", final_moments.m1}, {"m2", final_moments.m2},
-                      {"mean_size", final_moments.mean_size}, {"mass_mean_size", final_moments.mass_mean_size},
-                      {"lost_mass", state.lost_mass}};
+  summary["initial"] = {{"collision_rate", r.initial_rates.collision_rate},
+                        {"sticking_rate", r.initial_rates.collision_rate * setup.sticking_probability},
+                        {"breakage_rate", total_breakage(r.initial_rates)},
+                        {"doublet_breakage_rate", r.initial_rates.breakage_rate[2]}};
+  const auto& fm = r.final_moments;
+  summary["final"] = {{"time", r.state.time}, {"m0", fm.m0}, {"m1", fm.m1}, {"m2", fm.m2},
+                      {"mean_size", fm.mean_size}, {"mass_mean_size", fm.mass_mean_size},
+                      {"lost_mass", r.state.lost_mass}};
+  const auto& stats = r.stats;
   summary["solver"] = {{"accepted_steps", stats.accepted_steps}, {"rejected_steps", stats.rejected_steps},
                        {"rhs_evaluations", stats.rhs_evaluations}, {"mass_error", stats.mass_error},
-                       {"max_mass_error", stats.max_mass_error}, {"atol", stats.atol}, {"wall_seconds", wall},
+                       {"max_mass_error", stats.max_mass_error}, {"atol", stats.atol}, {"wall_seconds", r.wall},
                        {"aggregation", get<std::string>(cl, "aggregation")}, {"scheme", get<std::string>(cl, "scheme")}};
-  sizes.commit();
-  size_rates.commit();
-  moments.commit();
-  rates_file.commit();
-  write_json_atomically(out_dir / "summary.json", summary);
+  return summary;
+}
 
-  if (!quiet) {
-    const double f2_empirical = in.calibration.doublet_breakage.rate(setup.impact_adhesion, in.particles.radius, initial_singlets, setup.kolmogorov_time);
-    std::cout << std::left;
-    auto row = [](const std::string& name, const std::string& value) { std::cout << "  " << std::setw(48) << name << value << "\n"; };
-    std::cout << "agglo predict — " << (stats.completed ? "completed" : "INTERRUPTED") << " (CSV files "
-              << (u.si ? "in SI" : "dimensionless") << "; the paper's scales " << scales << ")\n";
-    row("Stokes number St", format_number(setup.stokes));
-    row("adhesion number Ad", format_number(setup.adhesion));
-    row("impact adhesion number Ad_n", format_number(setup.impact_adhesion) + "  (vbar_n = " + format_number(setup.mean_impact_velocity) + " U0)");
-    row("kernel", in.kernel + (m::kernel_includes(in.kernel, "turbulent") ? "  (Gamma(1,1)/Gamma_0 = " + format_number(setup.kernel_ratio) + ")" : ""));
-    row("Gamma(1,1) [L0^3/T0]", format_number(setup.singlet_kernel));
-    row("sticking probability p_S", format_number(setup.sticking_probability));
-    std::string psi_text = format_number(setup.breakage_fraction);
-    if (setup.vc1) psi_text += "  (v_C1 = " + format_number(*setup.vc1) + ", v_C2 = " + format_number(*setup.vc2) + " U0)";
-    row("breakage fraction Psi", psi_text + "  [" + in.breakage + "]");
-    row("initial collision rate [1/(L0^3 T0)]", format_number(initial_rates.collision_rate));
-    row("initial sticking rate [1/(L0^3 T0)]", format_number(initial_rates.collision_rate * setup.sticking_probability));
-    row("initial doublet breakage rate f_br(2) [1/T0]", format_number(initial_rates.breakage_rate[2]) +
-                                                          "  (eq_fbr_vs_adn: " + format_number(f2_empirical) + ")");
-    if (setup.mechanism_ratio_log10)
-      row("log10 shear/collision breakage (eq_fbr_ratio)",
-          format_number(*setup.mechanism_ratio_log10) +
-              (*setup.mechanism_ratio_log10 < 0 ? "  -> collision-induced dominates" : "  -> shear-induced dominates"));
-    row("final mean size M1/M0 at t = " + format_number(state.time * t_out), format_number(final_moments.mean_size));
-    row("M1 + lost conservation error", format_number(stats.mass_error, 3));
-    row("fraction of primaries grown past N", format_number(lost_fraction, 3));
-    row("steps (rejected), wall time", std::to_string(stats.accepted_steps) + " (" + std::to_string(stats.rejected_steps) + "), " + format_number(wall, 3) + " s");
-    for (const auto& w : setup.warnings) std::cout << "  warning: " << w << "\n";
-    std::cout << "  output: " << out_dir.string() << "/{size_distribution.csv, moments.csv, rates.csv, breakage_rates.csv, summary.json}\n";
+// The summary table on stdout.
+void print_summary(const UnitSystem& u, const PredictResult& r, double initial_singlets, double lost_fraction,
+                   const std::filesystem::path& out_dir) {
+  const auto& in = r.in;
+  const auto& setup = r.setup;
+  const auto& initial_rates = r.initial_rates;
+  const auto& stats = r.stats;
+  const double t_out = 1.0 / u.time;
+  const double f2_empirical = in.calibration.doublet_breakage.rate(setup.impact_adhesion, in.particles.radius, initial_singlets, setup.kolmogorov_time);
+  std::cout << std::left;
+  auto row = [](const std::string& name, const std::string& value) { std::cout << "  " << std::setw(48) << name << value << "\n"; };
+  std::cout << "agglo predict — " << (stats.completed ? "completed" : "INTERRUPTED") << " (CSV files "
+            << (u.si ? "in SI" : "dimensionless") << "; the paper's scales " << kScales << ")\n";
+  row("Stokes number St", format_number(setup.stokes));
+  row("adhesion number Ad", format_number(setup.adhesion));
+  row("impact adhesion number Ad_n", format_number(setup.impact_adhesion) + "  (vbar_n = " + format_number(setup.mean_impact_velocity) + " U0)");
+  row("kernel", in.kernel + (m::kernel_includes(in.kernel, "turbulent") ? "  (Gamma(1,1)/Gamma_0 = " + format_number(setup.kernel_ratio) + ")" : ""));
+  row("Gamma(1,1) [L0^3/T0]", format_number(setup.singlet_kernel));
+  row("sticking probability p_S", format_number(setup.sticking_probability));
+  std::string psi_text = format_number(setup.breakage_fraction);
+  if (setup.vc1) psi_text += "  (v_C1 = " + format_number(*setup.vc1) + ", v_C2 = " + format_number(*setup.vc2) + " U0)";
+  row("breakage fraction Psi", psi_text + "  [" + in.breakage + "]");
+  row("initial collision rate [1/(L0^3 T0)]", format_number(initial_rates.collision_rate));
+  row("initial sticking rate [1/(L0^3 T0)]", format_number(initial_rates.collision_rate * setup.sticking_probability));
+  row("initial doublet breakage rate f_br(2) [1/T0]", format_number(initial_rates.breakage_rate[2]) +
+                                                        "  (eq_fbr_vs_adn: " + format_number(f2_empirical) + ")");
+  if (setup.mechanism_ratio_log10)
+    row("log10 shear/collision breakage (eq_fbr_ratio)",
+        format_number(*setup.mechanism_ratio_log10) +
+            (*setup.mechanism_ratio_log10 < 0 ? "  -> collision-induced dominates" : "  -> shear-induced dominates"));
+  row("final mean size M1/M0 at t = " + format_number(r.state.time * t_out), format_number(r.final_moments.mean_size));
+  row("M1 + lost conservation error", format_number(stats.mass_error, 3));
+  row("fraction of primaries grown past N", format_number(lost_fraction, 3));
+  row("steps (rejected), wall time", std::to_string(stats.accepted_steps) + " (" + std::to_string(stats.rejected_steps) + "), " + format_number(r.wall, 3) + " s");
+  for (const auto& w : setup.warnings) std::cout << "  warning: " << w << "\n";
+  std::cout << "  output: " << out_dir.string() << "/{size_distribution.csv, moments.csv, rates.csv, breakage_rates.csv, summary.json}\n";
+}
+
+// The rates of the initial state; refused if they are not finite.
+m::PopulationRates initial_rates_of(const CommandLine& cl, m::PopulationBalanceSolver& solver,
+                                    const std::vector<double>& n_initial, std::size_t initial_last) {
+  m::PopulationRates initial_rates = solver.rates(n_initial, m::AggregationMethod::fft, initial_last);
+  bool finite_rates = std::isfinite(initial_rates.collision_rate) && std::isfinite(initial_rates.lost_mass_rate);
+  for (double x : initial_rates.dndt) finite_rates = finite_rates && std::isfinite(x);
+  if (!finite_rates)
+    throw UsageError(given_values(cl, rate_inputs()) + ": the initial collision and breakage rates are not finite "
+                     "(collision rate " + format_number(initial_rates.collision_rate) +
+                     "); the kernel or the number density is out of range");
+  return initial_rates;
+}
+
+int run_predict(const std::vector<std::string>& args) {
+  const auto options = predict_options();
+  const auto parsed = parse_command_line("predict", "[--config FILE] [options]", args, options);
+  if (!parsed) return 0;
+  const CommandLine& cl = *parsed;
+
+  const UnitSystem u = UnitSystem::make(require_one_of(cl, "units", {"dimensionless", "si"}));
+  m::PredictionInputs in;
+  read_material(cl, u, in);
+  read_model(cl, u, in);
+  PredictRun run = read_run(cl, u, in);
+  const bool quiet = cl.values["quiet"].as<bool>();
+
+  m::PredictionSetup setup = build_setup(cl, in);
+  m::PopulationBalanceSolver solver(setup.problem, m::FftPlanning::estimate);
+  // Every output touches the occupied sizes only (the largest tracked size may be far above them):
+  // up to a bound of the occupied sizes, at least 2 (rates.csv reports f_br(2)).
+  const std::size_t initial_last = std::max<std::size_t>(2, m::occupied_size(run.n_initial));
+  const m::PopulationRates initial_rates = initial_rates_of(cl, solver, run.n_initial, initial_last);
+  const OutputFolder output(get<std::string>(cl, "out"),
+                            {.command = "predict",
+                             .entries = {"size_distribution.csv", "moments.csv", "rates.csv", "breakage_rates.csv",
+                                         "summary.json"},
+                             .overwrite = overwrite_given(cl)});
+  const auto& out_dir = output.path();
+  PredictOutput files(out_dir, u, cl, solver, setup.sticking_probability);  // in the unit system of the inputs
+
+  std::vector<double> output_times;
+  for (std::size_t i = 1; static_cast<double>(i) * run.interval < run.t_end * (1 - 1e-12); ++i)
+    output_times.push_back(static_cast<double>(i) * run.interval);
+  output_times.push_back(run.t_end);
+
+  install_interrupt_handlers();
+  PredictProgress progress(quiet, 1.0 / u.time);
+  auto on_progress = [&](const m::IntegrationProgress& p) { return progress(p); };
+  const double initial_singlets = run.n_initial[1];
+  m::PopulationState state{0.0, run.n_initial, 0.0};
+  files.write_state(state, initial_last);
+  auto write_output = [&](const m::PopulationState& st) {
+    files.write_state(st, std::max<std::size_t>(2, solver.occupied_bound()));
+  };
+  m::IntegrationStatistics stats;
+  try {
+    stats = solver.integrate(state, run.t_end, run.integrator, output_times, write_output, on_progress);
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    if (what.rfind("the population balance is no longer finite", 0) == 0) throw;
+    std::vector<std::string> inputs = physical_inputs();
+    inputs.insert(inputs.end(), {"initial", "rtol", "atol", "scheme"});
+    throw std::runtime_error(what + " (inputs: " + given_values(cl, inputs) + "; no results were written)");
   }
+  const double wall = progress.seconds();
+  progress.finish();
+
+  const auto final_moments = m::compute_moments(state.n);  // state.n holds the sizes reached (the solver lengthens it)
+  files.require_finite(state, final_moments);
+  const double lost_fraction = state.lost_mass / stats.initial_mass;
+  if (lost_fraction > 1e-3) {
+    std::ostringstream w;
+    w << "a fraction " << std::setprecision(3) << lost_fraction << " of the primary particles grew past --max-size = " << in.max_size
+      << " (counted in lost_mass): raise --max-size, or the kernel gels (sum kernels grow faster than linearly in size)";
+    setup.warnings.push_back(w.str());
+  }
+  const PredictResult result{in, setup, run, initial_rates, state, final_moments, stats, wall};
+  const nlohmann::json summary = predict_summary(cl, u, result);
+  files.commit();
+  write_json_atomically(out_dir / "summary.json", summary);
+  if (!quiet) print_summary(u, result, initial_singlets, lost_fraction, out_dir);
   return stats.completed ? 0 : 130;
 }
 

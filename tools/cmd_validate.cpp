@@ -123,7 +123,7 @@ void guarded(CheckTable& table, const std::string& group, const std::string& wha
   }
 }
 
-int run_validate(const std::vector<std::string>& args) {
+po::options_description validate_options() {
   po::options_description options("agglo validate options");
   options.add_options()
       ("out", po::value<std::string>(), "report folder: report.html, summary.json, figures, runs/ (required)")
@@ -143,6 +143,25 @@ int run_validate(const std::vector<std::string>& args) {
       ("min-size-breakages", po::value<double>()->default_value(20.0), "as agglo calibrate --min-size-breakages")
       ("threads", po::value<int>()->default_value(2), "threads of the DNS-DEM runs");
   add_overwrite_option(options);
+  return options;
+}
+
+// The run folders of --runs, read before anything is written: a damaged one is refused (exit 2).
+std::vector<model::RunFolder> read_given_runs(const std::vector<std::string>& given_runs) {
+  std::vector<model::RunFolder> runs;
+  for (const auto& r : given_runs) {
+    if (!fs::is_directory(r)) throw UsageError("--runs: run folder '" + r + "' does not exist or is not a folder");
+    try {
+      runs.push_back(model::read_run_folder(r));
+    } catch (const std::exception& e) {
+      throw UsageError("--runs: run folder '" + r + "' cannot be read: " + e.what());
+    }
+  }
+  return runs;
+}
+
+int run_validate(const std::vector<std::string>& args) {
+  const auto options = validate_options();
   const auto cl = parse_command_line("validate", "--out DIR [--quick | --full] [--runs RUN_DIR...]", args, options);
   if (!cl) return 0;
   if (!has(*cl, "out")) throw UsageError("--out is required: the folder to write report.html and summary.json into");
@@ -153,16 +172,7 @@ int run_validate(const std::vector<std::string>& args) {
   std::cout << "[validate] validation data: " << source.string() << "\n";
   std::vector<std::string> given_runs;
   if (has(*cl, "runs")) given_runs = get<std::vector<std::string>>(*cl, "runs");
-  // The given run folders are read before anything is written: a damaged one is refused (exit 2).
-  std::vector<model::RunFolder> runs;
-  for (const auto& r : given_runs) {
-    if (!fs::is_directory(r)) throw UsageError("--runs: run folder '" + r + "' does not exist or is not a folder");
-    try {
-      runs.push_back(model::read_run_folder(r));
-    } catch (const std::exception& e) {
-      throw UsageError("--runs: run folder '" + r + "' cannot be read: " + e.what());
-    }
-  }
+  std::vector<model::RunFolder> runs = read_given_runs(given_runs);
   // A re-run into the same folder resumes (finished DNS-DEM cases are reused) and replaces the report.
   const OutputFolder output(get<std::string>(*cl, "out"),
                             {.command = "validate",
