@@ -115,8 +115,8 @@ flow::OptionTable<C> run_rows() {
                            "upper edge of the v_n bins (U0 = 10 m/s); 0: the largest v_n in the window",
                            &C::pdf_max_velocity, non_negative()),
       flow::int_option<C>("threads", kRun, "threads (FFTW and DEM force loops)", &C::threads, at_least(1))
-          .may_change_on_restart()
-};
+          .may_change_on_restart(),
+  };
 }
 
 flow::OptionTable<C> flow_rows() {
@@ -141,8 +141,8 @@ flow::OptionTable<C> flow_rows() {
                            non_negative()),
       flow::shared_real<C>(fo::initial_energy, kFlow, &C::initial_energy, positive()),
       flow::shared_real<C>(fo::initial_peak, kFlow, &C::peak_wavenumber, positive()).stored_as("peak_wavenumber"),
-      flow::shared_count<C>(fo::flow_seed, kFlow, &C::flow_seed)
-};
+      flow::shared_count<C>(fo::flow_seed, kFlow, &C::flow_seed),
+  };
 }
 
 flow::OptionTable<C> particle_rows() {
@@ -170,8 +170,8 @@ flow::OptionTable<C> particle_rows() {
                              {"fluid", "rest"}),
       flow::count_option<C>("particle-seed", kParticles, "seed of the particle positions", &C::seed)
           .stored_as("seed")
-          .formerly({"seed"})
-};
+          .formerly({"seed"}),
+  };
 }
 
 flow::OptionTable<C> contact_rows() {
@@ -187,8 +187,8 @@ flow::OptionTable<C> contact_rows() {
       flow::on_off_option<C>("lubrication", kContact, "on|off squeeze-film force eq:lubrication", &C::lubrication),
       flow::list_option<C>("fluid-forces", kContact, "comma list of fluid force laws (dem/fluid_force.hpp)", &C::fluid_forces),
       flow::real_option<C>("volume-fraction-sampling", kContact, "sampling radius / r_p of the local volume fraction (eq:di)",
-                           &C::volume_fraction_sampling, allowed_if<double>([](const double& v) { return v > 1.0; }, "must be > 1"))
-};
+                           &C::volume_fraction_sampling, allowed_if<double>([](const double& v) { return v > 1.0; }, "must be > 1")),
+  };
 }
 
 flow::OptionTable<C> time_step_rows() {
@@ -223,8 +223,8 @@ flow::OptionTable<C> time_step_rows() {
                            positive()),
       flow::real_option<C>("max-overlap", kSteps,
                            "a contact overlap above this fraction of r_p stops the run (blown-up contact)",
-                           &C::max_overlap, within(0.0, true, 1.0, false, "must lie in (0, 1] (a fraction of r_p)"))
-};
+                           &C::max_overlap, within(0.0, true, 1.0, false, "must lie in (0, 1] (a fraction of r_p)")),
+  };
 }
 
 flow::OptionTable<C> coupling_rows() {
@@ -247,8 +247,8 @@ flow::OptionTable<C> coupling_rows() {
                                  }
                                },
                                "must be every-step or linearised"))
-          .stored_before_it_existed("every-step"),  // checkpoints before the option sampled at every step
-};
+          .stored_before_it_existed("every-step"),  // checkpoints before the option sampled at every step,
+  };
 }
 
 }  // namespace
