@@ -8,16 +8,11 @@
 #include <stdexcept>
 
 #include "dem/jkr.hpp"
+#include "flow/reject.hpp"
 
 namespace agglo::dem {
 
-namespace {
-[[noreturn]] void reject(const std::string& name, double value, const std::string& allowed) {
-  std::ostringstream message;
-  message << name << " = " << value << " is not allowed: " << allowed;
-  throw std::invalid_argument(message.str());
-}
-}  // namespace
+using flow::reject_value;
 
 // ---------------------------------------------------------------------------------------------
 // ContactSystem
@@ -25,9 +20,9 @@ namespace {
 ContactSystem::ContactSystem(const PairInteraction& interaction, std::vector<SphereBody> bodies)
     : interaction_(&interaction), bodies_(std::move(bodies)) {
   for (const auto& b : bodies_) {
-    if (!(b.radius > 0.0)) reject("sphere radius", b.radius, "must be > 0");
-    if (!(b.mass > 0.0)) reject("sphere mass", b.mass, "must be > 0");
-    if (!(b.inertia > 0.0)) reject("sphere moment of inertia", b.inertia, "must be > 0");
+    if (!(b.radius > 0.0)) reject_value("sphere radius", b.radius, "must be > 0");
+    if (!(b.mass > 0.0)) reject_value("sphere mass", b.mass, "must be > 0");
+    if (!(b.inertia > 0.0)) reject_value("sphere moment of inertia", b.inertia, "must be > 0");
   }
   const std::size_t n = bodies_.size();
   histories_.assign(n * (n - 1) / 2, ContactHistory{});
@@ -88,7 +83,7 @@ void ContactSystem::compute_forces(double dt) {
 }
 
 void ContactSystem::step(double dt) {
-  if (!(dt > 0.0)) reject("time step", dt, "must be > 0");
+  if (!(dt > 0.0)) reject_value("time step", dt, "must be > 0");
   const std::size_t n = bodies_.size();
   for (std::size_t k = 0; k < n; ++k) {
     SphereBody& b = bodies_[k];
@@ -149,24 +144,24 @@ std::string to_string(DoubletAxis axis) { return axis == DoubletAxis::along ? "a
 
 void CollisionSetup::validate() const {
   contact.validate();
-  if (!(radius > 0.0) || !std::isfinite(radius)) reject("radius", radius, "must be a finite number > 0");
-  if (!(density > 0.0) || !std::isfinite(density)) reject("density", density, "must be a finite number > 0");
+  if (!(radius > 0.0) || !std::isfinite(radius)) reject_value("radius", radius, "must be a finite number > 0");
+  if (!(density > 0.0) || !std::isfinite(density)) reject_value("density", density, "must be a finite number > 0");
   if (!(normal_impact_speed > 0.0) || !std::isfinite(normal_impact_speed))
-    reject("normal impact speed", normal_impact_speed, "must be a finite number > 0");
+    reject_value("normal impact speed", normal_impact_speed, "must be a finite number > 0");
   if (!(impact_parameter >= 0.0 && impact_parameter < 1.0))
-    reject("impact parameter", impact_parameter, "must lie in [0, 1) (a fraction of r_1 + r_2)");
-  if (!(time_step > 0.0) || !std::isfinite(time_step)) reject("time step", time_step, "must be a finite number > 0");
+    reject_value("impact parameter", impact_parameter, "must lie in [0, 1) (a fraction of r_1 + r_2)");
+  if (!(time_step > 0.0) || !std::isfinite(time_step)) reject_value("time step", time_step, "must be a finite number > 0");
   if (!(sticking_time > 0.0) || !std::isfinite(sticking_time))
-    reject("sticking time", sticking_time, "must be a finite number > 0");
-  if (!(steps_per_contact >= 1.0)) reject("steps per contact", steps_per_contact, "must be >= 1");
-  if (!(max_overlap > 0.0 && max_overlap <= 1.0)) reject("maximum overlap", max_overlap, "must lie in (0, 1] (a fraction of r_p)");
-  if (!(max_steps >= 1.0)) reject("maximum number of steps", max_steps, "must be >= 1");
+    reject_value("sticking time", sticking_time, "must be a finite number > 0");
+  if (!(steps_per_contact >= 1.0)) reject_value("steps per contact", steps_per_contact, "must be >= 1");
+  if (!(max_overlap > 0.0 && max_overlap <= 1.0)) reject_value("maximum overlap", max_overlap, "must lie in (0, 1] (a fraction of r_p)");
+  if (!(max_steps >= 1.0)) reject_value("maximum number of steps", max_steps, "must be >= 1");
   const CollisionBudget budget = collision_budget(*this);
   if (!(budget.steps <= max_steps)) {
     std::ostringstream allowed;
     allowed << "the collision may take " << budget.steps << " steps of dt_C (approach over " << 1.5 * budget.interaction_range
             << " at speed " << normal_impact_speed << ", then up to 5 sticking times); at most " << max_steps << " are allowed";
-    reject("time step", time_step, allowed.str());
+    reject_value("time step", time_step, allowed.str());
   }
 }
 
@@ -222,7 +217,7 @@ CollisionResult run_collision(const CollisionSetup& setup) {
     const JkrScales jkr = jkr_scales(scales.reduced_radius, interaction.effective_young_modulus(),
                                      setup.contact.surface_energy);
     if (!jkr.adhesive())
-      reject("surface energy", setup.contact.surface_energy, "must be > 0 for a doublet target (nothing holds it together)");
+      reject_value("surface energy", setup.contact.surface_energy, "must be > 0 for a doublet target (nothing holds it together)");
     const double bond_distance = 2.0 * r + scales.min_gap - jkr_equilibrium_overlap(jkr);
     const Vec3 axis = setup.doublet_axis == DoubletAxis::along ? Vec3::UnitX() : Vec3::UnitZ();
     bodies.push_back(make_sphere(setup, bond_distance * axis));
@@ -340,7 +335,7 @@ CollisionResult run_collision(const CollisionSetup& setup) {
 
 double bisect_critical_sticking_velocity(const CollisionSetup& setup, double sticking_speed,
                                          double non_sticking_speed, double relative_tolerance) {
-  if (!(relative_tolerance > 0.0)) reject("relative tolerance", relative_tolerance, "must be > 0");
+  if (!(relative_tolerance > 0.0)) reject_value("relative tolerance", relative_tolerance, "must be > 0");
   CollisionSetup trial = setup;
   double lo = sticking_speed;
   double hi = non_sticking_speed;
@@ -367,9 +362,9 @@ std::string contact_resolution(const CollisionSetup& setup, const CollisionResul
 
 SweepResult sweep_impact_speeds(const CollisionSetup& setup, double min_speed, double max_speed, int count,
                                 double relative_tolerance) {
-  if (!(min_speed > 0.0)) reject("minimum sweep speed", min_speed, "must be > 0");
-  if (!(max_speed >= min_speed)) reject("maximum sweep speed", max_speed, "must be >= the minimum speed");
-  if (count < 1) reject("number of sweep speeds", count, "must be >= 1");
+  if (!(min_speed > 0.0)) reject_value("minimum sweep speed", min_speed, "must be > 0");
+  if (!(max_speed >= min_speed)) reject_value("maximum sweep speed", max_speed, "must be >= the minimum speed");
+  if (count < 1) reject_value("number of sweep speeds", count, "must be >= 1");
   SweepResult sweep;
   CollisionSetup trial = setup;
   for (int k = 0; k < count; ++k) {

@@ -18,6 +18,7 @@
 namespace agglo::dem {
 
 namespace {
+// A refused option of the configuration, named as the user types it (flow/reject.hpp).
 template <class T>
 [[noreturn]] void reject(const std::string& option, const T& value, const std::string& allowed) {
   flow::reject_value("--" + option, value, allowed);

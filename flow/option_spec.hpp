@@ -26,16 +26,9 @@
 #include <variant>
 #include <vector>
 
-namespace agglo::flow {
+#include "flow/reject.hpp"
 
-// "NAME = VALUE is not allowed: ALLOWED" as std::invalid_argument: the one format of a refused
-// setting in flow/ and dem/ (tools/cli.hpp reject() is the same text for the command line).
-template <class T>
-[[noreturn]] void reject_value(const std::string& name, const T& value, const std::string& allowed) {
-  std::ostringstream message;
-  message << name << " = " << value << " is not allowed: " << allowed;
-  throw std::invalid_argument(message.str());
-}
+namespace agglo::flow {
 
 // A value as the command line carries it: the Boost type of the option, and what run.json records.
 using OptionValue = std::variant<double, int, unsigned long long, long long, std::string>;
