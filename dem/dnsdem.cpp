@@ -10,6 +10,7 @@
 #include "flow/field_io.hpp"
 #include "flow/initial_conditions.hpp"
 #include "flow/statistics.hpp"
+#include "model/run_folder_format.hpp"
 #include "model/units.hpp"
 
 namespace agglo::dem {
@@ -665,20 +666,22 @@ DnsDemRun::Outcome DnsDemRun::run(const Hooks& hooks) {
 // ---------------------------------------------------------------------------------------------
 // outputs
 
+namespace format = model::run_folder_format;  // file names and columns of the run folder
+
 namespace {
 std::string outcome_text(ContactOutcome o) {
   switch (o) {
-    case ContactOutcome::sticking: return "stick";
-    case ContactOutcome::rebound: return "rebound";
-    case ContactOutcome::pending: return "pending";
+    case ContactOutcome::sticking: return std::string(format::EventsCsv::stick);
+    case ContactOutcome::rebound: return std::string(format::EventsCsv::rebound);
+    case ContactOutcome::pending: return std::string(format::EventsCsv::pending);
   }
-  return "pending";
+  return std::string(format::EventsCsv::pending);
 }
 }  // namespace
 
 void DnsDemRun::write_events_csv(std::ostream& out) const {
   out << std::setprecision(10);
-  out << "t,id_i,id_j,size_i,size_j,v_n,outcome,contact_duration,Q\n";
+  out << format::csv_header<format::EventsCsv>();
   const double now = dem_->time();
   for (const CollisionEvent& c : dem_->events().collisions()) {
     double duration = -1.0;
@@ -691,7 +694,7 @@ void DnsDemRun::write_events_csv(std::ostream& out) const {
 
 void DnsDemRun::write_breakages_csv(std::ostream& out) const {
   out << std::setprecision(10);
-  out << "t,id_i,id_j,size_target,size_before,size_fragment_1,size_fragment_2,mechanism,v_n_trigger,size_hitter,bond_age,Q\n";
+  out << format::csv_header<format::BreakagesCsv>();
   const auto& collisions = dem_->events().collisions();
   const auto& breakages = dem_->events().breakages();
   for (std::size_t k = 0; k < breakages.size(); ++k) {
@@ -709,7 +712,7 @@ void DnsDemRun::write_breakages_csv(std::ostream& out) const {
 
 void DnsDemRun::write_counts_csv(std::ostream& out) const {
   out << std::setprecision(10);
-  out << "t,N_C,N_S,N_R,N_B,N_B_collision,N_B_shear\n";
+  out << format::csv_header<format::CountsCsv>();
   for (const auto& r : stats_.counts) {
     out << r[0];
     for (int c = 1; c < 7; ++c) out << ',' << static_cast<std::uint64_t>(r[c]);
@@ -763,7 +766,7 @@ void write_histogram(std::ostream& out, const std::string& name, const std::vect
 
 void DnsDemRun::write_pdf_collision_csv(std::ostream& out) const {
   out << std::setprecision(10);
-  out << "class,v_lo,v_hi,count,pdf\n";
+  out << format::csv_header<format::PdfCollisionCsv>();
   const PdfBins bins = pdf_bins();
   if (bins.bins == 0) return;
   std::vector<double> all, ss, sd;
@@ -780,7 +783,7 @@ void DnsDemRun::write_pdf_collision_csv(std::ostream& out) const {
 
 void DnsDemRun::write_pdf_breakage_csv(std::ostream& out) const {
   out << std::setprecision(10);
-  out << "class,v_lo,v_hi,count,pdf\n";
+  out << format::csv_header<format::PdfBreakageCsv>();
   const PdfBins bins = pdf_bins();
   if (bins.bins == 0) return;
   std::vector<double> sd, all;
@@ -797,14 +800,14 @@ void DnsDemRun::write_pdf_breakage_csv(std::ostream& out) const {
 
 void DnsDemRun::write_agglomerates_csv(std::ostream& out) const {
   out << std::setprecision(10);
-  out << "t,A,N\n";
+  out << format::csv_header<format::AgglomeratesCsv>();
   for (const auto& r : stats_.agglomerates)
     out << r[0] << ',' << static_cast<std::uint64_t>(r[1]) << ',' << static_cast<std::uint64_t>(r[2]) << '\n';
 }
 
 void DnsDemRun::write_breakage_by_size_csv(std::ostream& out) const {
   out << std::setprecision(10);
-  out << "A,N_mean,N_breakages,N_breakages_collision,f_br\n";
+  out << format::csv_header<format::BreakageBySizeCsv>();
   const double covered = std::min(time(), config_.size_window.end) - config_.size_window.begin;
   if (!(covered > 0.0) || stats_.size_samples == 0) return;
   std::map<std::uint32_t, std::pair<std::uint64_t, std::uint64_t>> broken;
@@ -828,7 +831,7 @@ void DnsDemRun::write_breakage_by_size_csv(std::ostream& out) const {
 
 void DnsDemRun::write_flow_stats_csv(std::ostream& out) const {
   out << std::setprecision(10);
-  out << "t,E,epsilon,u_rms,Re_lambda,eta,tau_k,T_e,kmax_eta\n";
+  out << format::csv_header<format::FlowStatsCsv>();
   for (const auto& r : stats_.flow) {
     out << r[0];
     for (int c = 1; c < 9; ++c) out << ',' << r[c];

@@ -5,6 +5,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "model/run_folder_format.hpp"
+
 namespace agglo::dem {
 
 namespace {
@@ -37,7 +39,11 @@ std::string to_string(ContactOutcome o) {
   return "?";
 }
 
-std::string to_string(BreakageMechanism m) { return m == BreakageMechanism::collision ? "collision" : "shear"; }
+// The values of the mechanism column of breakages.csv (model/run_folder_format.hpp).
+std::string to_string(BreakageMechanism m) {
+  using model::run_folder_format::BreakagesCsv;
+  return std::string(m == BreakageMechanism::collision ? BreakagesCsv::collision : BreakagesCsv::shear);
+}
 
 bool CollisionEvent::operator==(const CollisionEvent& o) const {
   return time == o.time && particle_i == o.particle_i && particle_j == o.particle_j && size_i == o.size_i &&

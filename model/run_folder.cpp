@@ -1,6 +1,7 @@
 #include "model/run_folder.hpp"
 
 #include "model/compressed_text.hpp"
+#include "model/run_folder_format.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -12,12 +13,14 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <string_view>
 
 namespace agglo::model {
 
 namespace {
 
 namespace fs = std::filesystem;
+using namespace run_folder_format;
 
 [[noreturn]] void file_error(const std::string& file, const std::string& problem) {
   throw std::invalid_argument(file + ": " + problem);
@@ -42,22 +45,65 @@ std::vector<std::string> split(const std::string& line) {
   return cells;
 }
 
-// A CSV file with a header row; columns are looked up by name.
+// A CSV file with a header row holding the columns of a table of model/run_folder_format.hpp;
+// columns are found by name (extra columns are allowed) and addressed by the table's enumerators.
 class CsvTable {
  public:
-  CsvTable(const std::string& file, const std::vector<std::string>& required) : file_(file) {
+  template <class Table>
+  static CsvTable read(const std::string& file) {
+    return CsvTable(file, {Table::names.begin(), Table::names.end()}, Table::required);
+  }
+
+  std::size_t size() const { return rows_.size(); }
+  bool has(std::size_t column) const { return index_[column] != kAbsent; }
+  std::size_t line(std::size_t row) const { return lines_[row]; }
+  const std::string& text(std::size_t row, std::size_t column) const { return rows_[row][index_[column]]; }
+
+  double number(std::size_t row, std::size_t column) const {
+    const std::string& s = text(row, column);
+    double v = 0.0;
+    const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+    if (ec != std::errc() || end != s.data() + s.size() || s.empty())
+      line_error(file_, lines_[row], "column '" + name(column) + "' = '" + s + "' is not a number");
+    if (!std::isfinite(v)) line_error(file_, lines_[row], "column '" + name(column) + "' = '" + s + "' is not finite");
+    return v;
+  }
+  double non_negative(std::size_t row, std::size_t column) const {
+    const double v = number(row, column);
+    if (v < 0.0)
+      line_error(file_, lines_[row], "column '" + name(column) + "' = " + text(row, column) + " must be >= 0");
+    return v;
+  }
+  long integer(std::size_t row, std::size_t column) const {
+    const double v = number(row, column);
+    if (v != std::floor(v) || std::abs(v) > 9.0e15)
+      line_error(file_, lines_[row], "column '" + name(column) + "' = " + text(row, column) + " must be an integer");
+    return static_cast<long>(v);
+  }
+  const std::string& file() const { return file_; }
+
+ private:
+  static constexpr std::size_t kAbsent = static_cast<std::size_t>(-1);
+
+  CsvTable(const std::string& file, std::vector<std::string_view> names, std::size_t required)
+      : file_(file), names_(std::move(names)), index_(names_.size(), kAbsent) {
     std::istringstream in(read_text_file(file));  // plain or .gz
     std::string line;
     if (!std::getline(in, line)) file_error(file, "is empty (expected a header row)");
     if (!line.empty() && line.back() == '\r') line.pop_back();
     header_ = split(line);
-    for (std::size_t i = 0; i < header_.size(); ++i) column_[header_[i]] = i;
-    for (const auto& name : required)
-      if (!column_.count(name)) {
+    std::map<std::string, std::size_t, std::less<>> column;
+    for (std::size_t i = 0; i < header_.size(); ++i) column[header_[i]] = i;
+    for (std::size_t k = 0; k < names_.size(); ++k) {
+      const auto it = column.find(names_[k]);
+      if (it != column.end()) {
+        index_[k] = it->second;
+      } else if (k < required) {
         std::string have;
         for (const auto& h : header_) have += (have.empty() ? "" : ",") + h;
-        line_error(file, 1, "the header has no column '" + name + "' (header: " + have + ")");
+        line_error(file, 1, "the header has no column '" + name(k) + "' (header: " + have + ")");
       }
+    }
     std::size_t number = 1;
     while (std::getline(in, line)) {
       ++number;
@@ -71,46 +117,22 @@ class CsvTable {
       lines_.push_back(number);
     }
   }
+  std::string name(std::size_t column) const { return std::string(names_[column]); }
 
-  std::size_t size() const { return rows_.size(); }
-  bool has(const std::string& name) const { return column_.count(name) > 0; }
-  std::size_t line(std::size_t row) const { return lines_[row]; }
-  const std::string& text(std::size_t row, const std::string& name) const { return rows_[row][column_.at(name)]; }
-
-  double number(std::size_t row, const std::string& name) const {
-    const std::string& s = text(row, name);
-    double v = 0.0;
-    const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-    if (ec != std::errc() || end != s.data() + s.size() || s.empty())
-      line_error(file_, lines_[row], "column '" + name + "' = '" + s + "' is not a number");
-    if (!std::isfinite(v)) line_error(file_, lines_[row], "column '" + name + "' = '" + s + "' is not finite");
-    return v;
-  }
-  double non_negative(std::size_t row, const std::string& name) const {
-    const double v = number(row, name);
-    if (v < 0.0) line_error(file_, lines_[row], "column '" + name + "' = " + text(row, name) + " must be >= 0");
-    return v;
-  }
-  long integer(std::size_t row, const std::string& name) const {
-    const double v = number(row, name);
-    if (v != std::floor(v) || std::abs(v) > 9.0e15)
-      line_error(file_, lines_[row], "column '" + name + "' = " + text(row, name) + " must be an integer");
-    return static_cast<long>(v);
-  }
-  const std::string& file() const { return file_; }
-
- private:
   std::string file_;
+  std::vector<std::string_view> names_;  // the table's columns (run_folder_format.hpp)
+  std::vector<std::size_t> index_;       // their positions in the file (kAbsent: not there)
   std::vector<std::string> header_;
-  std::map<std::string, std::size_t> column_;
   std::vector<std::vector<std::string>> rows_;
   std::vector<std::size_t> lines_;
 };
 
-void require_non_decreasing_time(const CsvTable& table, std::size_t row, double t, double& previous) {
+// Rows in time order; `column` is the table's time column.
+void require_non_decreasing_time(const CsvTable& table, std::size_t row, std::size_t column, double t,
+                                 double& previous) {
   if (t < previous)
     line_error(table.file(), table.line(row),
-               "t = " + table.text(row, "t") + " is earlier than the previous row (rows must be in time order)");
+               "t = " + table.text(row, column) + " is earlier than the previous row (rows must be in time order)");
   previous = t;
 }
 
@@ -225,19 +247,20 @@ RunInfo read_run_json(const std::string& file) {
 }
 
 std::vector<CountSample> read_counts_csv(const std::string& file) {
-  CsvTable t(file, {"t", "N_C", "N_S", "N_R", "N_B", "N_B_collision", "N_B_shear"});
+  using C = CountsCsv;
+  const auto t = CsvTable::read<C>(file);
   std::vector<CountSample> out;
   double previous = -std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < t.size(); ++i) {
     CountSample s;
-    s.t = t.number(i, "t");
-    require_non_decreasing_time(t, i, s.t, previous);
-    s.collisions = t.non_negative(i, "N_C");
-    s.sticks = t.non_negative(i, "N_S");
-    s.rebounds = t.non_negative(i, "N_R");
-    s.breakages = t.non_negative(i, "N_B");
-    s.breakages_collision = t.non_negative(i, "N_B_collision");
-    s.breakages_shear = t.non_negative(i, "N_B_shear");
+    s.t = t.number(i, C::t);
+    require_non_decreasing_time(t, i, C::t, s.t, previous);
+    s.collisions = t.non_negative(i, C::n_c);
+    s.sticks = t.non_negative(i, C::n_s);
+    s.rebounds = t.non_negative(i, C::n_r);
+    s.breakages = t.non_negative(i, C::n_b);
+    s.breakages_collision = t.non_negative(i, C::n_b_collision);
+    s.breakages_shear = t.non_negative(i, C::n_b_shear);
     if (!out.empty()) {
       const auto& p = out.back();
       if (s.collisions < p.collisions || s.sticks < p.sticks || s.rebounds < p.rebounds || s.breakages < p.breakages)
@@ -249,11 +272,12 @@ std::vector<CountSample> read_counts_csv(const std::string& file) {
 }
 
 std::vector<VelocityHistogram> read_velocity_pdf_csv(const std::string& file) {
-  CsvTable t(file, {"class", "v_lo", "v_hi", "count", "pdf"});
+  using C = VelocityPdfCsv;
+  const auto t = CsvTable::read<C>(file);
   std::vector<VelocityHistogram> out;
   std::map<std::string, std::size_t> index;
   for (std::size_t i = 0; i < t.size(); ++i) {
-    const std::string klass = t.text(i, "class");
+    const std::string klass = t.text(i, C::collision_class);
     if (klass.empty()) line_error(file, t.line(i), "column 'class' is empty");
     auto it = index.find(klass);
     if (it == index.end()) {
@@ -262,131 +286,136 @@ std::vector<VelocityHistogram> read_velocity_pdf_csv(const std::string& file) {
       out.back().collision_class = klass;
     }
     auto& h = out[it->second];
-    const double lo = t.non_negative(i, "v_lo"), hi = t.number(i, "v_hi");
+    const double lo = t.non_negative(i, C::v_lo), hi = t.number(i, C::v_hi);
     if (!(hi > lo)) line_error(file, t.line(i), "v_hi must be > v_lo");
     if (!h.v_hi.empty() && std::abs(lo - h.v_hi.back()) > 1e-9 * std::max(1.0, std::abs(lo)))
       line_error(file, t.line(i), "bins of class '" + klass + "' must be contiguous and increasing (v_lo = " +
-                                      t.text(i, "v_lo") + " does not continue the previous bin)");
-    const double c = t.non_negative(i, "count");
-    if (c != std::floor(c)) line_error(file, t.line(i), "column 'count' = " + t.text(i, "count") + " must be an integer");
+                                      t.text(i, C::v_lo) + " does not continue the previous bin)");
+    const double c = t.non_negative(i, C::count);
+    if (c != std::floor(c))
+      line_error(file, t.line(i), "column 'count' = " + t.text(i, C::count) + " must be an integer");
     h.v_lo.push_back(lo);
     h.v_hi.push_back(hi);
     h.count.push_back(c);
-    h.pdf.push_back(t.non_negative(i, "pdf"));
+    h.pdf.push_back(t.non_negative(i, C::pdf));
   }
   return out;
 }
 
 std::vector<CollisionEvent> read_events_csv(const std::string& file) {
-  CsvTable t(file, {"t", "id_i", "id_j", "size_i", "size_j", "v_n", "outcome", "contact_duration", "Q"});
+  using C = EventsCsv;
+  const auto t = CsvTable::read<C>(file);
   std::vector<CollisionEvent> out;
   out.reserve(t.size());
   double previous = -std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < t.size(); ++i) {
     CollisionEvent e;
-    e.t = t.number(i, "t");
-    require_non_decreasing_time(t, i, e.t, previous);
-    e.id_i = t.integer(i, "id_i");
-    e.id_j = t.integer(i, "id_j");
-    e.size_i = t.integer(i, "size_i");
-    e.size_j = t.integer(i, "size_j");
+    e.t = t.number(i, C::t);
+    require_non_decreasing_time(t, i, C::t, e.t, previous);
+    e.id_i = t.integer(i, C::id_i);
+    e.id_j = t.integer(i, C::id_j);
+    e.size_i = t.integer(i, C::size_i);
+    e.size_j = t.integer(i, C::size_j);
     if (e.size_i < 1 || e.size_j < 1) line_error(file, t.line(i), "sizes must be >= 1");
-    e.v_n = t.non_negative(i, "v_n");
-    const std::string& o = t.text(i, "outcome");
-    if (o == "stick") e.outcome = CollisionOutcome::stick;
-    else if (o == "rebound") e.outcome = CollisionOutcome::rebound;
-    else if (o == "pending") e.outcome = CollisionOutcome::pending;
+    e.v_n = t.non_negative(i, C::v_n);
+    const std::string& o = t.text(i, C::outcome);
+    if (o == C::stick) e.outcome = CollisionOutcome::stick;
+    else if (o == C::rebound) e.outcome = CollisionOutcome::rebound;
+    else if (o == C::pending) e.outcome = CollisionOutcome::pending;
     else line_error(file, t.line(i), "outcome '" + o + "' is unknown (stick, rebound or pending)");
-    e.contact_duration = t.number(i, "contact_duration");
-    e.q = t.number(i, "Q");
+    e.contact_duration = t.number(i, C::contact_duration);
+    e.q = t.number(i, C::q);
     out.push_back(e);
   }
   return out;
 }
 
 std::vector<BreakageEvent> read_breakages_csv(const std::string& file) {
-  CsvTable t(file, {"t", "id_i", "id_j", "size_target", "size_before", "size_fragment_1", "size_fragment_2", "mechanism", "v_n_trigger",
-                    "size_hitter", "bond_age", "Q"});
+  using C = BreakagesCsv;
+  const auto t = CsvTable::read<C>(file);
   std::vector<BreakageEvent> out;
   double previous = -std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < t.size(); ++i) {
     BreakageEvent b;
-    b.t = t.number(i, "t");
-    require_non_decreasing_time(t, i, b.t, previous);
-    b.id_i = t.integer(i, "id_i");
-    b.id_j = t.integer(i, "id_j");
-    b.size_target = t.integer(i, "size_target");
-    b.size_before = t.integer(i, "size_before");
-    b.fragment_1 = t.integer(i, "size_fragment_1");
-    b.fragment_2 = t.integer(i, "size_fragment_2");
+    b.t = t.number(i, C::t);
+    require_non_decreasing_time(t, i, C::t, b.t, previous);
+    b.id_i = t.integer(i, C::id_i);
+    b.id_j = t.integer(i, C::id_j);
+    b.size_target = t.integer(i, C::size_target);
+    b.size_before = t.integer(i, C::size_before);
+    b.fragment_1 = t.integer(i, C::size_fragment_1);
+    b.fragment_2 = t.integer(i, C::size_fragment_2);
     // Fragments are the pieces holding i and j right after the break; other members may leave in
     // the same dt_C sub-step through contacts that break with it (e.g. the hitter's fresh contact
     // rebounding), so the two can sum to less than size_before.
     if (b.size_before < 2 || b.fragment_1 < 1 || b.fragment_2 < 1 || b.fragment_1 + b.fragment_2 > b.size_before)
       line_error(file, t.line(i), "sizes must satisfy 1 <= size_fragment_1, size_fragment_2 and size_fragment_1 + size_fragment_2 <= size_before");
     if (b.size_target < 2) line_error(file, t.line(i), "size_target must be >= 2 (an agglomerate breaks)");
-    const std::string& m = t.text(i, "mechanism");
-    if (m == "collision") b.mechanism = BreakageMechanism::collision;
-    else if (m == "shear") b.mechanism = BreakageMechanism::shear;
+    const std::string& m = t.text(i, C::mechanism);
+    if (m == C::collision) b.mechanism = BreakageMechanism::collision;
+    else if (m == C::shear) b.mechanism = BreakageMechanism::shear;
     else line_error(file, t.line(i), "mechanism '" + m + "' is unknown (collision or shear)");
-    b.v_n_trigger = t.number(i, "v_n_trigger");
-    b.size_hitter = t.integer(i, "size_hitter");
-    b.bond_age = t.number(i, "bond_age");
-    b.q = t.number(i, "Q");
+    b.v_n_trigger = t.number(i, C::v_n_trigger);
+    b.size_hitter = t.integer(i, C::size_hitter);
+    b.bond_age = t.number(i, C::bond_age);
+    b.q = t.number(i, C::q);
     out.push_back(b);
   }
   return out;
 }
 
 std::vector<SizeSample> read_agglomerates_csv(const std::string& file) {
-  CsvTable t(file, {"t", "A", "N"});
+  using C = AgglomeratesCsv;
+  const auto t = CsvTable::read<C>(file);
   std::vector<SizeSample> out;
   double previous = -std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < t.size(); ++i) {
     SizeSample s;
-    s.t = t.number(i, "t");
-    require_non_decreasing_time(t, i, s.t, previous);
-    s.size = t.integer(i, "A");
+    s.t = t.number(i, C::t);
+    require_non_decreasing_time(t, i, C::t, s.t, previous);
+    s.size = t.integer(i, C::a);
     if (s.size < 1) line_error(file, t.line(i), "A must be >= 1");
-    s.number = t.non_negative(i, "N");
+    s.number = t.non_negative(i, C::n);
     out.push_back(s);
   }
   return out;
 }
 
 std::vector<SizeBreakageRow> read_breakage_by_size_csv(const std::string& file) {
-  CsvTable t(file, {"A", "N_mean", "N_breakages", "N_breakages_collision", "f_br"});
+  using C = BreakageBySizeCsv;
+  const auto t = CsvTable::read<C>(file);
   std::vector<SizeBreakageRow> out;
   for (std::size_t i = 0; i < t.size(); ++i) {
     SizeBreakageRow r;
-    r.size = t.integer(i, "A");
+    r.size = t.integer(i, C::a);
     if (r.size < 1) line_error(file, t.line(i), "A must be >= 1");
     if (!out.empty() && r.size <= out.back().size) line_error(file, t.line(i), "sizes A must increase");
-    r.mean_number = t.non_negative(i, "N_mean");
-    r.breakages = t.non_negative(i, "N_breakages");
-    r.breakages_collision = t.non_negative(i, "N_breakages_collision");
+    r.mean_number = t.non_negative(i, C::n_mean);
+    r.breakages = t.non_negative(i, C::n_breakages);
+    r.breakages_collision = t.non_negative(i, C::n_breakages_collision);
     if (r.breakages_collision > r.breakages)
       line_error(file, t.line(i), "N_breakages_collision must not exceed N_breakages");
-    r.rate = t.non_negative(i, "f_br");
+    r.rate = t.non_negative(i, C::f_br);
     out.push_back(r);
   }
   return out;
 }
 
 std::vector<FlowStatisticsRow> read_flow_stats_csv(const std::string& file) {
-  CsvTable t(file, {"t", "E", "epsilon", "u_rms", "Re_lambda", "eta", "tau_k", "T_e", "kmax_eta"});
+  using C = FlowStatsCsv;
+  const auto t = CsvTable::read<C>(file);
   std::vector<FlowStatisticsRow> out;
   for (std::size_t i = 0; i < t.size(); ++i) {
     FlowStatisticsRow r;
-    r.t = t.number(i, "t");
-    r.energy = t.number(i, "E");
-    r.dissipation = t.number(i, "epsilon");
-    r.u_rms = t.number(i, "u_rms");
-    r.re_lambda = t.number(i, "Re_lambda");
-    r.eta = t.number(i, "eta");
-    r.tau_k = t.number(i, "tau_k");
-    r.t_e = t.number(i, "T_e");
-    r.kmax_eta = t.number(i, "kmax_eta");
+    r.t = t.number(i, C::t);
+    r.energy = t.number(i, C::e);
+    r.dissipation = t.number(i, C::epsilon);
+    r.u_rms = t.number(i, C::u_rms);
+    r.re_lambda = t.number(i, C::re_lambda);
+    r.eta = t.number(i, C::eta);
+    r.tau_k = t.number(i, C::tau_k);
+    r.t_e = t.number(i, C::t_e);
+    r.kmax_eta = t.number(i, C::kmax_eta);
     out.push_back(r);
   }
   return out;
@@ -397,29 +426,32 @@ RunFolder read_run_folder(const std::string& path, const RunFolderReadOptions& o
   if (!fs::is_directory(dir)) throw std::invalid_argument("run folder '" + path + "' does not exist or is not a folder");
   RunFolder run;
   run.path = path;
-  auto file = [&](const char* name) { return (dir / name).string(); };
-  auto required = [&](const char* name) {
+  auto file = [&](std::string_view name) { return (dir / name).string(); };
+  auto required = [&](std::string_view name) {
     const std::string found = plain_or_gzip(file(name));  // kept validation data: NAME.gz
     if (found.empty())
-      throw std::invalid_argument("run folder '" + path + "' has no " + name + " (is it a complete `agglo dnsdem` run?)");
+      throw std::invalid_argument("run folder '" + path + "' has no " + std::string(name) +
+                                  " (is it a complete `agglo dnsdem` run?)");
     return found;
   };
-  run.info = read_run_json(required("run.json"));
+  run.info = read_run_json(required(run_json));
   if (options.require_all_files)
-    for (const char* name : {"counts.csv", "pdf_collision.csv", "pdf_breakage.csv", "events.csv", "breakages.csv",
-                             "agglomerates.csv", "breakage_by_size.csv", "flow_stats.csv"})
+    for (const std::string_view name : {CountsCsv::file, PdfCollisionCsv::file, PdfBreakageCsv::file, EventsCsv::file,
+                                        BreakagesCsv::file, AgglomeratesCsv::file, BreakageBySizeCsv::file,
+                                        FlowStatsCsv::file})
       required(name);
-  run.counts = read_counts_csv(required("counts.csv"));
-  run.collision_pdf = read_velocity_pdf_csv(required("pdf_collision.csv"));
-  run.breakage_pdf = read_velocity_pdf_csv(required("pdf_breakage.csv"));
-  auto present = [&](const char* name) { return fs::is_regular_file(dir / name); };
+  run.counts = read_counts_csv(required(CountsCsv::file));
+  run.collision_pdf = read_velocity_pdf_csv(required(PdfCollisionCsv::file));
+  run.breakage_pdf = read_velocity_pdf_csv(required(PdfBreakageCsv::file));
+  auto present = [&](std::string_view name) { return fs::is_regular_file(dir / name); };
   // The event logs may be kept gzip-compressed (validation data: events.csv.gz, breakages.csv.gz).
-  const std::string events = plain_or_gzip(file("events.csv")), breakages = plain_or_gzip(file("breakages.csv"));
+  const std::string events = plain_or_gzip(file(EventsCsv::file)), breakages = plain_or_gzip(file(BreakagesCsv::file));
   if (options.events && !events.empty()) run.events = read_events_csv(events);
   if (!breakages.empty()) run.breakages = read_breakages_csv(breakages);
-  if (present("agglomerates.csv")) run.agglomerates = read_agglomerates_csv(file("agglomerates.csv"));
-  if (present("breakage_by_size.csv")) run.breakage_by_size = read_breakage_by_size_csv(file("breakage_by_size.csv"));
-  if (present("flow_stats.csv")) run.flow_statistics = read_flow_stats_csv(file("flow_stats.csv"));
+  if (present(AgglomeratesCsv::file)) run.agglomerates = read_agglomerates_csv(file(AgglomeratesCsv::file));
+  if (present(BreakageBySizeCsv::file))
+    run.breakage_by_size = read_breakage_by_size_csv(file(BreakageBySizeCsv::file));
+  if (present(FlowStatsCsv::file)) run.flow_statistics = read_flow_stats_csv(file(FlowStatsCsv::file));
   return run;
 }
 

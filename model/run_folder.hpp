@@ -1,7 +1,7 @@
 #pragma once
-// A DNS-DEM run folder written by `agglo dnsdem` (DESIGN.md §6; exact formats pinned in the
-// project's run-folder format note), read into plain structures for `agglo calibrate` and
-// `agglo validate`. All values dimensionless (L0 = 1 mm, U0 = 10 m/s, T0 = 1e-4 s, M0 = 1e-9 kg).
+// A DNS-DEM run folder written by `agglo dnsdem` (docs/design.md §6; file names and columns in
+// model/run_folder_format.hpp, described in docs/run-folder.md), read into plain structures for
+// `agglo calibrate` and `agglo validate`. All values dimensionless (L0 = 1 mm, U0 = 10 m/s, T0 = 1e-4 s, M0 = 1e-9 kg).
 //
 // Files: run.json, counts.csv, pdf_collision.csv and pdf_breakage.csv are required; events.csv,
 // breakages.csv, agglomerates.csv, breakage_by_size.csv and flow_stats.csv are read when present

@@ -20,6 +20,7 @@
 #include "flow/field_io.hpp"
 #include "dem/particles.hpp"
 #include "model/csv.hpp"
+#include "model/run_folder_format.hpp"
 #include "tools/cli.hpp"
 #include "tools/command_registry.hpp"
 #include "tools/interrupt.hpp"
@@ -338,24 +339,28 @@ std::string clock_text(double seconds) {
 // The run folder (DESIGN.md §6): its files and the log.
 class RunFolder {
  public:
-  RunFolder(std::filesystem::path dir, bool quiet) : dir_(std::move(dir)), log_(dir_ / "log.txt", quiet ? nullptr : &std::cout) {}
+  RunFolder(std::filesystem::path dir, bool quiet)
+      : dir_(std::move(dir)), log_(dir_ / model::run_folder_format::log_txt, quiet ? nullptr : &std::cout) {}
   void log(const std::string& line, bool echo = true) { log_.line(line, echo); }
   // The files of the folder, each with the table it holds.
   using Writer = void (DnsDemRun::*)(std::ostream&) const;
   static const std::vector<std::pair<std::string, Writer>>& tables() {
+    namespace format = model::run_folder_format;
     static const std::vector<std::pair<std::string, Writer>> t{
-        {"events.csv", &DnsDemRun::write_events_csv},
-        {"breakages.csv", &DnsDemRun::write_breakages_csv},
-        {"counts.csv", &DnsDemRun::write_counts_csv},
-        {"pdf_collision.csv", &DnsDemRun::write_pdf_collision_csv},
-        {"pdf_breakage.csv", &DnsDemRun::write_pdf_breakage_csv},
-        {"agglomerates.csv", &DnsDemRun::write_agglomerates_csv},
-        {"breakage_by_size.csv", &DnsDemRun::write_breakage_by_size_csv},
-        {"flow_stats.csv", &DnsDemRun::write_flow_stats_csv}};
+        {std::string(format::EventsCsv::file), &DnsDemRun::write_events_csv},
+        {std::string(format::BreakagesCsv::file), &DnsDemRun::write_breakages_csv},
+        {std::string(format::CountsCsv::file), &DnsDemRun::write_counts_csv},
+        {std::string(format::PdfCollisionCsv::file), &DnsDemRun::write_pdf_collision_csv},
+        {std::string(format::PdfBreakageCsv::file), &DnsDemRun::write_pdf_breakage_csv},
+        {std::string(format::AgglomeratesCsv::file), &DnsDemRun::write_agglomerates_csv},
+        {std::string(format::BreakageBySizeCsv::file), &DnsDemRun::write_breakage_by_size_csv},
+        {std::string(format::FlowStatsCsv::file), &DnsDemRun::write_flow_stats_csv}};
     return t;
   }
   static std::vector<std::string> entries() {
-    std::vector<std::string> e{"run.json", "log.txt", "checkpoint"};
+    namespace format = model::run_folder_format;
+    std::vector<std::string> e{std::string(format::run_json), std::string(format::log_txt),
+                               std::string(format::checkpoint)};
     for (const auto& [name, writer] : tables()) e.push_back(name);
     return e;
   }
@@ -369,7 +374,7 @@ class RunFolder {
     const nlohmann::json summary = run.summary();
     for (const auto& [k, v] : summary.items()) j[k] = v;
     for (const auto& [k, v] : extra.items()) j[k] = v;
-    write_json_atomically(dir_ / "run.json", j);
+    write_json_atomically(dir_ / model::run_folder_format::run_json, j);
   }
   const std::filesystem::path& dir() const { return dir_; }
 
