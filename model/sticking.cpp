@@ -4,6 +4,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "model/paper_constants.hpp"
+
 namespace agglo::model {
 
 StickingProbability::StickingProbability(std::vector<std::pair<double, double>> anchors) : anchors_(std::move(anchors)) {
@@ -22,7 +24,11 @@ StickingProbability::StickingProbability(std::vector<std::pair<double, double>> 
   }
 }
 
-StickingProbability StickingProbability::paper_default() { return StickingProbability({{1.5, 0.05}, {7.3, 0.4}, {35.0, 0.95}}); }
+StickingProbability StickingProbability::paper_default() {
+  return StickingProbability({{paper::rebound_regime_adhesion, paper::rebound_regime_sticking},
+                              {paper::transient_adhesion, paper::transient_sticking_fraction},
+                              {paper::sticking_regime_adhesion, paper::sticking_regime_sticking}});
+}
 
 double StickingProbability::operator()(double adn) const {
   if (!(adn >= 0.0)) {

@@ -11,6 +11,8 @@
 //   v_C1 = a Ad^p,                          a = 7.4e-4, p = 2
 // Velocities are in units of U0 = 10 m/s. The slope law is only meaningful for Ad < Ad_0 = 13
 // (the slope reaches zero there): outside it the laws throw std::domain_error saying so.
+#include "model/paper_constants.hpp"
+
 namespace agglo::model {
 
 // Pure formula: psi for given breakpoints v_C1 and slope 1/(v_C2 - v_C1) (> 0).
@@ -18,15 +20,15 @@ double transfer_function(double impact_velocity, double vc1, double slope);
 
 // (v_C2 - v_C1)^-1 = -coefficient * ln(Ad / reference_adhesion)   (eq_slopad_fitting)
 struct SlopeLaw {
-  double coefficient = 2.1;
-  double reference_adhesion = 13.0;
+  double coefficient = paper::slope_coefficient;
+  double reference_adhesion = paper::slope_reference_adhesion;
   double operator()(double adhesion) const;  // throws std::domain_error for Ad >= reference
 };
 
 // v_C1 = prefactor * Ad^exponent
 struct OnsetVelocityLaw {
-  double prefactor = 7.4e-4;
-  double exponent = 2.0;
+  double prefactor = paper::onset_prefactor;
+  double exponent = paper::onset_exponent;
   double operator()(double adhesion) const;
 };
 

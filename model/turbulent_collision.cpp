@@ -5,6 +5,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "model/paper_constants.hpp"
+
 namespace agglo::model {
 
 double zero_inertia_kernel(double radius, const FlowConditions& flow) {
@@ -49,7 +51,10 @@ double StokesTable::operator()(double st) const {
   return values_[i] + w * (values_[i + 1] - values_[i]);
 }
 
-StokesTable paper_kernel_ratio_table() { return StokesTable({1.4, 2.9, 5.8, 12.0}, {7.0, 10.2, 11.1, 11.0}, 1.0); }
+StokesTable paper_kernel_ratio_table() {
+  return StokesTable({paper::kernel_ratio_stokes.begin(), paper::kernel_ratio_stokes.end()},
+                     {paper::kernel_ratio.begin(), paper::kernel_ratio.end()}, 1.0);
+}
 
 StokesTable paper_mean_impact_velocity_table() {
   const auto kernel = paper_kernel_ratio_table();

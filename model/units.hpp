@@ -11,6 +11,8 @@
 // viscosity mu = rho_f nu equals nu; FlowConditions::fluid_density changes it.
 #include <string>
 
+#include "model/paper_constants.hpp"
+
 namespace agglo::model {
 
 namespace scales {
@@ -32,9 +34,9 @@ inline constexpr double standard_gravity = 9.80665;         // g_n, m/s^2
 
 // Carrier-flow conditions, dimensionless. Defaults: the paper's stationary flow (Table 1).
 struct FlowConditions {
-  double viscosity = 0.001;     // nu (rho_f = 1, so also mu)
-  double dissipation = 0.0105;  // epsilon
-  double u_rms = 0.28;          // u', rms of one velocity component
+  double viscosity = paper::viscosity;      // nu (rho_f = 1, so also mu)
+  double dissipation = paper::dissipation;  // epsilon
+  double u_rms = paper::u_rms;              // u', rms of one velocity component
   double fluid_density = 1.0;   // rho_f (kg/m^3 in both unit systems)
   void validate() const;        // std::invalid_argument naming the field
 };
