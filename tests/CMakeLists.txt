@@ -10,13 +10,21 @@ set(AGGLO_ASAN_SLOW_TESTS
     DnsDemCli.RunFolderAndRestartThatContinuesExactly
     TaylorGreen.Re1600On64CubedFollowsTheSpectralReference)
 list(JOIN AGGLO_ASAN_SLOW_TESTS ":" asan_slow_filter)
+# agglo_module_tests(<module> <libraries>... [LABEL <label>]): LABEL replaces the module name as
+# the label (the unit tests of validation/checks are labelled "checks": the label "validation" is
+# the long validate_quick run of validation/CMakeLists.txt, which `-LE validation` leaves out).
 function(agglo_module_tests module)
+  cmake_parse_arguments(ARG "" "LABEL" "" ${ARGN})
+  set(label ${module})
+  if(ARG_LABEL)
+    set(label ${ARG_LABEL})
+  endif()
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
   if(NOT sources)
     return()
   endif()
   add_executable(${module}_tests ${sources})
-  target_link_libraries(${module}_tests PRIVATE ${ARGN} GTest::gtest GTest::gtest_main agglo_warnings)
+  target_link_libraries(${module}_tests PRIVATE ${ARG_UNPARSED_ARGUMENTS} GTest::gtest GTest::gtest_main agglo_warnings)
   # GCC 12 reports a false -Wrestrict inside libstdc++ for `"literal" + std::string` at -O2
   # (GCC bug 105329); it is not in our code.
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
@@ -31,12 +39,12 @@ function(agglo_module_tests module)
   gtest_discover_tests(${module}_tests
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
     TEST_FILTER "-${asan_slow_filter}"
-    PROPERTIES LABELS ${module}
+    PROPERTIES LABELS ${label}
     DISCOVERY_TIMEOUT 60)
   gtest_discover_tests(${module}_tests
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
     TEST_FILTER "${asan_slow_filter}"
-    PROPERTIES LABELS ${module}-asan-slow
+    PROPERTIES LABELS ${label}-asan-slow
     DISCOVERY_TIMEOUT 60)
 endfunction()
 
@@ -44,6 +52,7 @@ agglo_module_tests(model agglo_model)
 agglo_module_tests(flow agglo_flow)
 agglo_module_tests(dem agglo_dem)
 agglo_module_tests(tools agglo_cli)
+agglo_module_tests(validation agglo_validation LABEL checks)
 
 # Install + find_package: the installed package builds and runs a project outside the tree.
 add_test(NAME install_find_package

@@ -4,7 +4,7 @@ file(GLOB AGGLO_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp
 list(REMOVE_ITEM AGGLO_TOOL_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
 add_library(agglo_cli STATIC ${AGGLO_TOOL_SOURCES})
 target_include_directories(agglo_cli PUBLIC ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
-target_link_libraries(agglo_cli PUBLIC agglo_model agglo_flow agglo_dem Boost::program_options
+target_link_libraries(agglo_cli PUBLIC agglo_model agglo_flow agglo_dem agglo_validation Boost::program_options
                       nlohmann_json::nlohmann_json PRIVATE agglo_warnings)
 
 add_executable(agglo main.cpp)

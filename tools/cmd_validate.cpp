@@ -1,6 +1,8 @@
 // `agglo validate --out DIR [--quick | --full] [--runs RUN_DIR...]`: solver verification, the
 // calibration pipeline on synthetic runs, and the model against DNS-DEM run folders; writes
-// report.html, summary.json and the figures (DESIGN.md §7, issue 6 item 2).
+// report.html, summary.json and the figures (docs/design.md §7). The checks live in
+// validation/checks/ (the agglo_validation library, one file per check family); this file finds
+// the data, runs the DNS-DEM cases and calls the check families.
 //
 // --quick (default): small sizes, and the CI DNS-DEM case validation/cases/dnsdem-small.ini run by
 // `agglo dnsdem` (minutes). --full: the DNS-DEM campaign validation/campaign/campaign.txt through
@@ -26,15 +28,20 @@
 #include "tools/cli.hpp"
 #include "tools/command_registry.hpp"
 #include "tools/output.hpp"
-#include "tools/validation_checks.hpp"
-#include "tools/validation_runs.hpp"
-#include "tools/validation_solver.hpp"
+#include "validation/checks/check_table.hpp"
+#include "validation/checks/contact_checks.hpp"
+#include "validation/checks/pipeline_checks.hpp"
+#include "validation/checks/report.hpp"
+#include "validation/checks/run_checks.hpp"
+#include "validation/checks/solver_checks.hpp"
+#include "validation/checks/taylor_green_checks.hpp"
 
 namespace agglo::tools {
 
 namespace {
 
 namespace fs = std::filesystem;
+using namespace agglo::validation;  // the checks (validation/checks/) and the report
 
 std::string quote(const std::string& s) {
   std::string q = "'";
@@ -112,15 +119,6 @@ fs::path run_case(const CampaignRun& run, const fs::path& runs_dir, const Launch
   std::cout << "[validate] " << run.name << " finished in " << std::fixed << std::setprecision(0) << seconds << " s\n"
             << std::defaultfloat;
   return dir;
-}
-
-template <class F>
-void guarded(CheckTable& table, const std::string& group, const std::string& what, F&& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    table.add(group, what + " raised an error: " + e.what(), NAN, 0.0, 0.0, "an exception is a failed check");
-  }
 }
 
 int run_validate(const std::vector<std::string>& args) {

@@ -1,5 +1,5 @@
 // `agglo calibrate` end to end on synthetic run folders drawn from KNOWN laws
-// (tools/validation_synthetic.hpp: Rayleigh P_C, the paper's psi(v_n; Ad), p_S(Ad_n), f_br(2) and
+// (validation/checks/synthetic_run.hpp: Rayleigh P_C, the paper's psi(v_n; Ad), p_S(Ad_n), f_br(2) and
 // zeta laws): the fit must give the paper's constants back within its reported uncertainty; the
 // file must be readable by `agglo predict --calibration`; bad input exits 2 naming the problem.
 #include <gtest/gtest.h>
@@ -10,7 +10,7 @@
 
 #include "model/calibration.hpp"
 #include "run_program.hpp"
-#include "tools/validation_synthetic.hpp"
+#include "validation/checks/synthetic_run.hpp"
 
 using agglo::test::fresh_directory;
 using agglo::test::run_agglo;
@@ -36,13 +36,13 @@ const Campaign& campaign() {
     const double ad[] = {0.64, 1.3, 2.6, 6.4, 9.6};
     const double st[] = {2.9, 5.8, 12.0, 5.8, 2.9};
     for (int i = 0; i < 5; ++i) {
-      agglo::tools::SyntheticRunSpec spec;
+      agglo::validation::SyntheticRunSpec spec;
       spec.adhesion = ad[i];
       spec.stokes = st[i];
       spec.singlet_doublet_collisions = 30000;
       spec.seed = 100 + static_cast<unsigned>(i);
       const auto dir = k.root / ("run_" + std::to_string(i));
-      agglo::tools::write_synthetic_run(dir, spec);
+      agglo::validation::write_synthetic_run(dir, spec);
       k.runs.push_back(dir.string());
     }
     return k;
@@ -166,11 +166,11 @@ TEST(CalibrateCli, BadInputExitsTwoNamingIt) {
     EXPECT_NE(r.output.find("at least one run folder"), std::string::npos) << r.output;
   }
   {  // too few events: a run with 100 singlet-doublet collisions at Ad = 9.6 has about 10 breakages
-    agglo::tools::SyntheticRunSpec spec;
+    agglo::validation::SyntheticRunSpec spec;
     spec.adhesion = 9.6;
     spec.singlet_doublet_collisions = 100;
     spec.seed = 7;
-    agglo::tools::write_synthetic_run(dir / "sparse", spec);
+    agglo::validation::write_synthetic_run(dir / "sparse", spec);
     const auto r = run_agglo("calibrate", c.runs[0], (dir / "sparse").string(), "--out", (dir / "x.json").string());
     EXPECT_EQ(r.status, 2) << r.output;
     EXPECT_NE(r.output.find("sparse"), std::string::npos) << r.output;

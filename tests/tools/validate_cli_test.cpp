@@ -16,7 +16,7 @@
 #include <sstream>
 
 #include "run_program.hpp"
-#include "tools/validation_synthetic.hpp"
+#include "validation/checks/synthetic_run.hpp"
 
 using agglo::test::fresh_directory;
 using agglo::test::run_agglo;
@@ -83,13 +83,13 @@ TEST(ValidateCli, RunFoldersGiveFiguresAndModelChecks) {
   std::vector<std::string> runs;
   const double ad[] = {1.3, 6.4};
   for (int i = 0; i < 2; ++i) {
-    agglo::tools::SyntheticRunSpec spec;
+    agglo::validation::SyntheticRunSpec spec;
     spec.adhesion = ad[i];
     spec.stokes = i == 0 ? 2.9 : 5.8;
     spec.singlet_doublet_collisions = 8000;
     spec.seed = 50 + static_cast<unsigned>(i);
     runs.push_back((dir / ("run_" + std::to_string(i))).string());
-    agglo::tools::write_synthetic_run(runs.back(), spec);
+    agglo::validation::write_synthetic_run(runs.back(), spec);
   }
   const auto out = dir / "report";
   const auto r = run_agglo("validate", "--quick", "--runs", runs[0], runs[1], "--out", out.string(), "--source-dir",

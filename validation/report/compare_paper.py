@@ -17,8 +17,19 @@ import math
 import os
 import sys
 
-PAPER_GAMMA = {1.4: 7.0, 2.9: 10.2, 5.8: 11.1, 12.0: 11.0}
-PAPER = {"a": 2.1, "Ad0": 13.0, "b": 7.4e-4, "C": 86.0, "k": 0.12, "zeta_a": 0.012, "zeta_b": -0.81}
+# The paper's constants come from figure_data.json ("laws": {"paper": ...}), which agglo validate
+# writes from its one definition of them (model/paper_constants.hpp).
+PAPER = {}
+PAPER_GAMMA = {}
+
+
+def set_paper_constants(fig):
+    laws = fig.get("laws", {}).get("paper")
+    if not laws or "kernel_ratio" not in laws:
+        sys.exit("figure_data.json has no laws.paper with the kernel ratio table: make the report with this "
+                 "version of agglo validate")
+    PAPER.update(laws)
+    PAPER_GAMMA.update(zip(laws["kernel_ratio"]["stokes"], laws["kernel_ratio"]["gamma11_over_gamma0"]))
 
 
 def load(folder, name):
@@ -55,6 +66,7 @@ def main():
     folder, out = sys.argv[1], sys.argv[2]
     cal = load(folder, "calibration.json")
     fig = load(folder, "figure_data.json")
+    set_paper_constants(fig)
     summary = load(folder, "summary.json")
     runs = cal.get("measurements", {}).get("runs", [])
     fig_runs = {r["name"]: r for r in fig.get("runs", [])}
@@ -79,13 +91,17 @@ def main():
                           fmt(r["N_R"] / nc), fmt(r["N_B"] / nc),
                           f"{fmt(g.get('value'))} ± {fmt(g.get('sigma'), 2)}" if g else "—", fmt(pg),
                           verdict(g.get("value"), g.get("sigma"), pg), f"{fmt(v.get('value'))} ± {fmt(v.get('sigma'), 2)}" if v else "—"]))
-    lines += ["", "Regimes (fig_nevent2): rebound N_R/N_C > 0.95 below Ad_n = 1.5, sticking N_S/N_C > 0.95 above 35; "
-              "fig_nevent1 (b): N_S/N_C ≈ 0.4 at Ad_n = 7.3.", ""]
+    lines += ["", f"Regimes (fig_nevent2): rebound N_R/N_C > 0.95 below Ad_n = {PAPER['rebound_regime_adhesion']:g}, "
+              f"sticking N_S/N_C > 0.95 above {PAPER['sticking_regime_adhesion']:g}; "
+              f"fig_nevent1 (b): N_S/N_C ≈ {PAPER['transient_sticking_fraction']:g} at Ad_n = {PAPER['transient_adhesion']:g}.",
+              ""]
 
     lines += ["## Per run: breakage", "",
-              row(["run", "Ψ agglo", "Ψ from the paper's laws", "", "ψ slope (v_C2−v_C1)⁻¹", "paper −2.1 ln(Ad/13)", "",
-                   "v_C1", "paper 7.4e-4 Ad²", "", "f_br(2)τ_k/(r_p³n(1))", "paper 86 e^(−0.12 Ad_n)", "", "ζ",
-                   "paper 0.012 Ad_n^−0.81", ""]),
+              row(["run", "Ψ agglo", "Ψ from the paper's laws", "", "ψ slope (v_C2−v_C1)⁻¹",
+                   f"paper −{PAPER['slope_coefficient']:g} ln(Ad/{PAPER['slope_reference']:g})", "",
+                   "v_C1", f"paper {PAPER['onset_prefactor']:g} Ad²", "", "f_br(2)τ_k/(r_p³n(1))",
+                   f"paper {PAPER['doublet_prefactor']:g} e^(−{PAPER['doublet_exponent']:g} Ad_n)", "", "ζ",
+                   f"paper {PAPER['zeta_prefactor']:g} Ad_n^{PAPER['zeta_exponent']:g}", ""]),
               row(["---"] * 16)]
     for r in runs:
         name = os.path.basename(r["run"].rstrip("/"))
@@ -97,8 +113,8 @@ def main():
                       verdict(pg["Psi"], pg["Psi_sigma"], pg.get("Psi_paper"))]
         else:
             cells += ["—", "—", "—"]
-        paper_slope = -PAPER["a"] * math.log(ad / PAPER["Ad0"]) if ad < PAPER["Ad0"] else None
-        paper_vc1 = PAPER["b"] * ad * ad
+        paper_slope = -PAPER["slope_coefficient"] * math.log(ad / PAPER["slope_reference"]) if ad < PAPER["slope_reference"] else None
+        paper_vc1 = PAPER["onset_prefactor"] * ad * ad
         if pg and "slope" in pg:
             cells += [f"{fmt(pg['slope'])} ± {fmt(pg.get('slope_sigma'), 2)}", fmt(paper_slope),
                       verdict(pg["slope"], pg.get("slope_sigma"), paper_slope),
@@ -107,11 +123,11 @@ def main():
         else:
             cells += ["—"] * 6
         d = r.get("doublet_rate_normalised")
-        paper_d = PAPER["C"] * math.exp(-PAPER["k"] * adn)
+        paper_d = PAPER["doublet_prefactor"] * math.exp(-PAPER["doublet_exponent"] * adn)
         cells += [f"{fmt(d['value'])} ± {fmt(d['sigma'], 2)}" if d else "—", fmt(paper_d),
                   verdict(d["value"], d["sigma"], paper_d) if d else "—"]
         z = r.get("zeta")
-        paper_z = PAPER["zeta_a"] * adn ** PAPER["zeta_b"]
+        paper_z = PAPER["zeta_prefactor"] * adn ** PAPER["zeta_exponent"]
         cells += [f"{fmt(z['value'])} ± {fmt(z['sigma'], 2)}" if z else "—", fmt(paper_z),
                   verdict(z["value"], z["sigma"], paper_z) if z else "—"]
         lines.append(row(cells))

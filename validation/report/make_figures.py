@@ -4,7 +4,8 @@ fig_nevent1 ... fig_vortex) plus the population-balance comparison.
 
 Usage: /usr/bin/python3 make_figures.py figure_data.json OUT_DIR
 
-figure_data.json is written by `agglo validate` (tools/validation_runs.cpp). Every figure is made
+figure_data.json is written by `agglo validate` (validation/checks/run_checks.cpp); the paper's
+constants come from its "laws" / "paper" (model/paper_constants.hpp). Every figure is made
 only when the runs provide its data; the list of figures made, with captions, goes to
 OUT_DIR/figures.json ([{"file": ..., "caption": ...}]), which `agglo validate` embeds in
 report.html. Needs matplotlib (Debian: python3-matplotlib); uses the non-interactive Agg backend.
@@ -104,7 +105,8 @@ def main():
             ax.plot(r["impact_adhesion"], r["N_S"] / r["N_C"], m, color="tab:blue", mfc="none")
             ax.plot(r["impact_adhesion"], r["N_R"] / r["N_C"], m, color="tab:red", mfc="none")
             ax.plot(r["impact_adhesion"], r["N_B"] / r["N_C"], m, color="tab:purple", mfc="none")
-        for b in (1.5, 35.0):
+        bounds = (paper["rebound_regime_adhesion"], paper["sticking_regime_adhesion"])
+        for b in bounds:
             ax.axvline(b, ls="--", color="grey", lw=0.8)
         log_axis(ax, "x")
         ax.set_xlabel("Ad_n = Ad u'^2 / vbar_n^2")
@@ -113,10 +115,12 @@ def main():
         handles = [matplotlib.lines.Line2D([], [], color=c, lw=2, label=l) for c, l in
                    (("tab:blue", "N_S/N_C sticking"), ("tab:red", "N_R/N_C rebound"), ("tab:purple", "N_B/N_C breakage"))]
         handles += st_legend(ax, [r["stokes"] for r in frac])
-        handles.append(matplotlib.lines.Line2D([], [], ls="--", color="grey", label="paper: regime bounds 1.5, 35"))
+        handles.append(matplotlib.lines.Line2D([], [], ls="--", color="grey",
+                                               label=f"paper: regime bounds {bounds[0]:g}, {bounds[1]:g}"))
         ax.legend(handles=handles, fontsize=7, loc="center left")
         save(fig, out, "fig_nevent2.png",
-             "Event fractions versus Ad_n; dashed: the paper's regime boundaries 1.5 and 35 (paper fig_nevent2).", made)
+             f"Event fractions versus Ad_n; dashed: the paper's regime boundaries {bounds[0]:g} and {bounds[1]:g} "
+             "(paper fig_nevent2).", made)
 
     # fig_pdf_vn: P_C and P_B of singlet-doublet collisions
     pdf_runs = [r for r in runs if r["pdf_collision"]["v"]]
@@ -165,9 +169,9 @@ def main():
                 axes[2].errorbar(g["adhesion"], g["vc1"], yerr=g.get("vc1_sigma", 0.0), fmt=marker(g["stokes"]),
                                  mfc="none", color="k")
             grid_slope = [a for a in grid if a < paper["slope_reference"]]
-            axes[1].plot(grid_slope, law_slope(paper, grid_slope), "--", color="grey", label="paper: -2.1 ln(Ad/13)")
+            axes[1].plot(grid_slope, law_slope(paper, grid_slope), "--", color="grey", label=f"paper: -{paper['slope_coefficient']:g} ln(Ad/{paper['slope_reference']:g})")
             axes[2].plot(grid, [paper["onset_prefactor"] * a * a for a in grid], "--", color="grey",
-                         label="paper: 7.4e-4 Ad^2")
+                         label=f"paper: {paper['onset_prefactor']:g} Ad^2")
             if "slope_coefficient" in fitted:
                 grid_f = [a for a in grid if a < fitted["slope_reference"]]
                 axes[1].plot(grid_f, law_slope(fitted, grid_f), "-", color="tab:blue",
@@ -224,7 +228,7 @@ def main():
         x = [r["impact_adhesion"] for r in fb]
         grid = [0.5 * min(x) + (1.2 * max(x) - 0.5 * min(x)) * i / 50 for i in range(51)]
         ax.plot(grid, [paper["doublet_prefactor"] * math.exp(-paper["doublet_exponent"] * a) for a in grid], "--",
-                color="grey", label="paper: 86 exp(-0.12 Ad_n)")
+                color="grey", label=f"paper: {paper['doublet_prefactor']:g} exp(-{paper['doublet_exponent']:g} Ad_n)")
         if "doublet_prefactor" in fitted:
             ax.plot(grid, [fitted["doublet_prefactor"] * math.exp(-fitted["doublet_exponent"] * a) for a in grid], "-",
                     color="tab:blue",
@@ -293,7 +297,7 @@ def main():
         if zs:
             grid = [min(zs) * (max(zs) / min(zs) * 1.5) ** (i / 50) * 0.8 for i in range(51)]
             axes[3].plot(grid, [paper["zeta_prefactor"] * a ** paper["zeta_exponent"] for a in grid], "--", color="grey",
-                         label="paper: 0.012 Ad_n^-0.81")
+                         label=f"paper: {paper['zeta_prefactor']:g} Ad_n^{paper['zeta_exponent']:g}")
             if "zeta_prefactor" in fitted:
                 axes[3].plot(grid, [fitted["zeta_prefactor"] * a ** fitted["zeta_exponent"] for a in grid], "-",
                              color="tab:blue",

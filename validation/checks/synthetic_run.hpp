@@ -1,6 +1,6 @@
 #pragma once
-// Synthetic DNS-DEM run folders drawn from KNOWN laws, in the exact run-folder format of
-// `agglo dnsdem` (DESIGN.md §6). They test the calibration pipeline end to end: `agglo calibrate`
+// Synthetic DNS-DEM run folders drawn from KNOWN laws, in the run-folder format of `agglo dnsdem`
+// (model/run_folder_format.hpp, docs/run-folder.md). They test the calibration pipeline end to end: `agglo calibrate`
 // on these folders must give back the laws they were drawn from, within its reported uncertainty.
 //
 // What is drawn (GSL's MT19937 generator, so a seed gives the same folder on every platform):
@@ -20,18 +20,19 @@
 #include <string>
 
 #include "model/calibration.hpp"
+#include "model/paper_constants.hpp"
 
-namespace agglo::tools {
+namespace agglo::validation {
 
 struct SyntheticRunSpec {
   double stokes = 5.8;
-  double adhesion = 1.3;     // Ad = gamma/(rho_p u'^2 r_p); must be < truth slope reference (13)
+  double adhesion = 1.3;     // Ad = gamma/(rho_p u'^2 r_p); must be < the truth's slope reference Ad_0
   double radius = 0.01;
-  double viscosity = 0.001, dissipation = 0.0105, u_rms = 0.28;  // the paper's flow
+  double viscosity = model::paper::viscosity, dissipation = model::paper::dissipation, u_rms = model::paper::u_rms;
   double singlet_density = 80.6;  // n(1) (the paper's 20 000 particles in (2 pi)^3)
   std::size_t singlet_doublet_collisions = 20000;  // in the pdf window
-  std::array<double, 2> pdf_window{15.0, 25.0}, size_window{30.0, 40.0};
-  double t_end = 40.0;
+  std::array<double, 2> pdf_window = model::paper::pdf_window, size_window = model::paper::size_window;
+  double t_end = model::paper::size_window[1];
   double bin_width = 0.01, v_max = 1.0;  // v_n histogram bins [0, v_max)
   long max_size = 12;
   double size_ratio = 0.8;               // Nbar(A+1)/Nbar(A)
@@ -44,4 +45,4 @@ struct SyntheticRunSpec {
 // agglomerates.csv, breakage_by_size.csv and flow_stats.csv into dir (created). Every file atomically.
 void write_synthetic_run(const std::filesystem::path& dir, const SyntheticRunSpec& spec);
 
-}  // namespace agglo::tools
+}  // namespace agglo::validation

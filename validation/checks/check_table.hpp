@@ -1,5 +1,7 @@
 #pragma once
-// The check table of `agglo validate` (DESIGN.md §7) and the report it writes.
+// The check table of `agglo validate` (docs/design.md §7): every check family
+// (validation/checks/*_checks.hpp) adds its checks to one table, which the report writes
+// (validation/checks/report.hpp).
 //
 // A check compares a measured number with a reference: it passes when |measured - reference| <=
 // tolerance (an absolute number; relative tolerances are converted when the check is made, and
@@ -8,13 +10,16 @@
 //
 // summary.json: {"checks": [{name, measured, reference, tolerance, source, pass}], "not_run":
 // [{name, reason, source}], "passed": n, "failed": n, "not_run_count": n, ...}.
+//
+// guarded() runs one family: an exception it throws is a failed check naming what raised it.
 #include <nlohmann/json.hpp>
 
-#include <filesystem>
+#include <cmath>
+#include <exception>
 #include <string>
 #include <vector>
 
-namespace agglo::tools {
+namespace agglo::validation {
 
 struct ValidationCheck {
   std::string group;  // "solver", "pipeline", "dns", "contact", "model vs DNS-DEM", "constants"
@@ -28,12 +33,6 @@ struct ValidationCheck {
 
 struct NotRunCheck {
   std::string group, name, reason, source;
-};
-
-// A figure for the report: a PNG file beside report.html, and what it mirrors.
-struct ValidationFigure {
-  std::string file;     // e.g. "fig_psi_collapse.png"
-  std::string caption;  // what it shows and which paper figure it mirrors
 };
 
 class CheckTable {
@@ -57,19 +56,14 @@ class CheckTable {
   std::vector<NotRunCheck> not_run_;
 };
 
-struct ReportContext {
-  std::string title = "agglo validation report";
-  std::string mode;                 // quick | full | runs
-  std::vector<std::string> runs;    // run folders used
-  nlohmann::json extra;             // calibration and other details shown at the end
-  std::vector<ValidationFigure> figures;
-};
+// Runs `checks`; an exception is recorded as a failed check "<what> raised an error: <message>".
+template <class F>
+void guarded(CheckTable& table, const std::string& group, const std::string& what, F&& checks) {
+  try {
+    checks();
+  } catch (const std::exception& e) {
+    table.add(group, what + " raised an error: " + e.what(), NAN, 0.0, 0.0, "an exception is a failed check");
+  }
+}
 
-// report.html (self-contained: figures embedded as base64 PNG) and summary.json in dir.
-void write_validation_report(const std::filesystem::path& dir, const CheckTable& table, const ReportContext& context,
-                             const nlohmann::json& run_record);
-
-// Base64 of a file's bytes (RFC 4648).
-std::string base64_file(const std::filesystem::path& file);
-
-}  // namespace agglo::tools
+}  // namespace agglo::validation

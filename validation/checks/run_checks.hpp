@@ -1,6 +1,8 @@
 #pragma once
-// Model-against-DNS-DEM checks of `agglo validate` (issue 6 item 2) on run folders of
-// `agglo dnsdem`, and the data of the report's figures (paper figures fig_nevent1 ... fig_vortex).
+// Model-against-DNS-DEM checks of `agglo validate` on run folders of `agglo dnsdem`, and the data
+// of the report's figures (paper figures fig_nevent1 ... fig_vortex): group "model vs DNS-DEM"
+// here (run_checks.cpp, prediction_checks.cpp), the fitted constants against the paper's in
+// validation/checks/constant_checks.hpp.
 //
 // Checks (tolerances are absolute numbers built from the measurement's 1-sigma and a stated
 // model tolerance: tol = max(3 sigma, r |reference|)):
@@ -14,18 +16,17 @@
 //    last sample of the run (r = 0.3);
 //  * f_br(2) ∝ r_p^2 and ∝ n(1) (fig_rpnpscaling) from runs at the same St and Ad that vary them:
 //    fitted log-log exponent against 2 and 1 (tol = max(3 sigma, 0.3));
-//  * the fitted constants against the paper's (2.1, 13, 7.4e-4, 86, 0.12, 0.012, -0.81; r = 0.3),
-//    the regime boundaries 1.5 and 35 when the runs bracket them (r = 0.3), and
-//    Gamma(1,1)/Gamma_0 = 7.0, 10.2, 11.1, 11.0 at St = 1.4, 2.9, 5.8, 12 (r = 0.15).
+//  * the fitted constants against the paper's (validation/checks/constant_checks.hpp).
 #include <nlohmann/json.hpp>
 
+#include <string>
 #include <vector>
 
 #include "model/fitting_calibration.hpp"
 #include "model/run_folder.hpp"
-#include "tools/validation_checks.hpp"
+#include "validation/checks/check_table.hpp"
 
-namespace agglo::tools {
+namespace agglo::validation {
 
 struct RunChecksOutput {
   nlohmann::json figure_data;  // input of validation/report/make_figures.py
@@ -35,4 +36,4 @@ struct RunChecksOutput {
 
 RunChecksOutput check_runs(CheckTable& table, const std::vector<model::RunFolder>& runs, const model::CalibrationOptions& options);
 
-}  // namespace agglo::tools
+}  // namespace agglo::validation

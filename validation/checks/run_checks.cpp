@@ -1,0 +1,297 @@
+#include "validation/checks/run_checks.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <set>
+
+#include "model/breakage_fraction.hpp"
+#include "model/calibration.hpp"
+#include "model/impact_velocity.hpp"
+#include "model/paper_constants.hpp"
+#include "model/prediction.hpp"
+#include "model/turbulent_collision.hpp"
+#include "validation/checks/constant_checks.hpp"
+#include "validation/checks/run_check_support.hpp"
+
+namespace agglo::validation {
+
+namespace m = agglo::model;
+
+namespace {
+
+const char* kModel = "model vs DNS-DEM";
+
+std::optional<m::TabulatedImpactVelocity> singlet_doublet_pdf(const std::vector<double>& v_lo, const std::vector<double>& v_hi,
+                                                              const std::vector<double>& counts) {
+  if (std::accumulate(counts.begin(), counts.end(), 0.0) <= 0.0) return std::nullopt;
+  std::vector<double> edges{v_lo.front()}, density;
+  for (std::size_t i = 0; i < v_lo.size(); ++i) {
+    edges.push_back(v_hi[i]);
+    density.push_back(counts[i] / (v_hi[i] - v_lo[i]));
+  }
+  return m::TabulatedImpactVelocity(edges, density);
+}
+
+// Psi of a run's own singlet-doublet histograms.
+std::optional<m::Estimate> run_breakage_fraction(const m::RunFolder& run) {
+  const auto* pc = run.collision_histogram("singlet-doublet");
+  if (!pc) return std::nullopt;
+  const double nc = pc->normalisation_count();
+  const auto* pb = run.breakage_histogram("singlet-doublet");
+  const double nb = pb ? pb->normalisation_count() : 0.0;
+  if (!(nc > 0.0) || nb > nc) return std::nullopt;
+  return m::binomial_fraction(nb, nc);
+}
+
+// ---- per-run figure data -------------------------------------------------------------------
+
+nlohmann::json histogram_json(const m::VelocityHistogram* h) {
+  nlohmann::json a = {{"v", nlohmann::json::array()}, {"pdf", nlohmann::json::array()}, {"count", nlohmann::json::array()}};
+  if (!h) return a;
+  for (std::size_t k = 0; k < h->v_lo.size(); ++k) {
+    a["v"].push_back(0.5 * (h->v_lo[k] + h->v_hi[k]));
+    a["pdf"].push_back(h->pdf[k]);
+    a["count"].push_back(h->count[k]);
+  }
+  return a;
+}
+
+// Mean and its standard error of Q; null below two samples (fig_vortex b, c).
+nlohmann::json mean_q(const std::vector<double>& q) {
+  if (q.size() < 2) return nullptr;
+  const double mean = std::accumulate(q.begin(), q.end(), 0.0) / static_cast<double>(q.size());
+  double var = 0.0;
+  for (double x : q) var += (x - mean) * (x - mean);
+  var /= static_cast<double>(q.size() - 1);
+  return {{"mean", mean}, {"sigma", std::sqrt(var / static_cast<double>(q.size()))}, {"count", q.size()}};
+}
+
+nlohmann::json size_json(const m::RunFolder& run, const m::RunMeasurement& r, const m::CalibrationOptions& options) {
+  nlohmann::json s = {{"A", {}}, {"N_mean", {}}, {"N_breakages", {}}, {"f_over_G", {}}};
+  for (const auto& row : *run.breakage_by_size) {
+    s["A"].push_back(row.size);
+    s["N_mean"].push_back(row.mean_number);
+    s["N_breakages"].push_back(row.breakages);
+    s["f_over_G"].push_back(row.rate / r.shear_rate);
+  }
+  s["min_breakages"] = options.min_size_breakages;
+  if (r.size_fit)
+    s["fit"] = {{"zeta", r.size_fit->slope}, {"chi", r.size_fit->intercept}, {"zeta_sigma", std::sqrt(r.size_fit->var_slope)}};
+  return s;
+}
+
+nlohmann::json run_figure_data(const m::RunFolder& run, const m::RunMeasurement& r, const m::CalibrationOptions& options) {
+  nlohmann::json j = {{"name", r.name}, {"stokes", r.stokes}, {"adhesion", r.adhesion}, {"impact_adhesion", r.impact_adhesion},
+                      {"radius", r.radius}, {"N_C", r.collisions}, {"N_S", r.sticks}, {"N_R", r.rebounds}, {"N_B", r.breakages}};
+  nlohmann::json counts = {{"t", {}}, {"N_C", {}}, {"N_S", {}}, {"N_R", {}}, {"N_B", {}}};
+  for (const auto& c : run.counts) {
+    counts["t"].push_back(c.t);
+    counts["N_C"].push_back(c.collisions);
+    counts["N_S"].push_back(c.sticks);
+    counts["N_R"].push_back(c.rebounds);
+    counts["N_B"].push_back(c.breakages);
+  }
+  j["counts"] = counts;
+  j["pdf_collision"] = histogram_json(run.collision_histogram("singlet-doublet"));
+  j["pdf_breakage"] = histogram_json(run.breakage_histogram("singlet-doublet"));
+  if (r.doublet_rate_normalised)
+    j["doublet"] = {{"normalised", r.doublet_rate_normalised->value}, {"sigma", r.doublet_rate_normalised->sigma},
+                    {"rate", r.doublet_rate->value}, {"singlet_density", *r.singlet_density}};
+  if (run.breakage_by_size) j["size"] = size_json(run, r, options);
+  // Q at singlet-doublet collisions and at the breakages of doublets hit by singlets (fig_vortex b, c).
+  if (run.events) {
+    std::vector<double> q;
+    for (const auto& e : *run.events)
+      if (std::min(e.size_i, e.size_j) == 1 && std::max(e.size_i, e.size_j) == 2) q.push_back(e.q);
+    j["Q_collision"] = mean_q(q);
+  }
+  if (run.breakages) {
+    std::vector<double> q;
+    for (const auto& b : *run.breakages)
+      if (b.mechanism == m::BreakageMechanism::collision && b.size_target == 2 && b.size_hitter == 1) q.push_back(b.q);
+    j["Q_breakage"] = mean_q(q);
+  }
+  return j;
+}
+
+// ---- psi per run: Psi from P_C and psi --------------------------------------------------------
+
+nlohmann::json psi_bins_json(const m::TransferFunctionMeasurement& g) {
+  nlohmann::json j = {{"stokes", g.stokes}, {"adhesion", g.adhesion}, {"runs", g.runs}, {"Psi", g.breakage_fraction.value},
+                      {"Psi_sigma", g.breakage_fraction.sigma}};
+  nlohmann::json v = nlohmann::json::array(), p = nlohmann::json::array(), s = nlohmann::json::array(), used = nlohmann::json::array();
+  for (std::size_t k = 0; k < g.bins.size(); ++k) {
+    const auto& b = g.bins[k];
+    if (b.collisions <= 0.0) continue;
+    v.push_back(b.v);
+    p.push_back(b.psi);
+    s.push_back(b.sigma);
+    used.push_back(g.fit && std::find(g.fit->linear_bins.begin(), g.fit->linear_bins.end(), k) != g.fit->linear_bins.end());
+  }
+  j["v"] = v;
+  j["psi"] = p;
+  j["sigma"] = s;
+  j["linear"] = used;
+  return j;
+}
+
+// Psi = int P_C psi of one (St, Ad) group with the run's own psi fit, the calibrated Ad laws and
+// the paper's, against the measured N_B/N_C; returns the group's figure data.
+nlohmann::json check_breakage_fraction(CheckTable& table, const m::TransferFunctionMeasurement& g,
+                                       const m::CalibrationReport& rep, const m::Calibration& cal) {
+  nlohmann::json j = psi_bins_json(g);
+  const std::string who = (g.runs.size() == 1 ? g.runs.front() : g.runs.front() + " +" + std::to_string(g.runs.size() - 1)) +
+                          " (St " + fmt(g.stokes) + ", Ad " + fmt(g.adhesion) + ")";
+  if (!g.fit) {
+    table.not_run(kModel, "Psi from P_C and the fitted psi, " + who, g.not_fitted, "eq_Psi");
+    return j;
+  }
+  j["vc1"] = g.fit->vc1.value;
+  j["slope"] = g.fit->slope.value;
+  j["vc1_sigma"] = g.fit->vc1.sigma;
+  j["slope_sigma"] = g.fit->slope.sigma;
+  j["Psi_fit"] = g.fitted_breakage_fraction;
+  const double psi_meas = g.breakage_fraction.value, sig = g.breakage_fraction.sigma;
+  table.add(kModel, "Psi = int P_C psi (run's own psi fit) vs measured N_B/N_C, " + who, g.fitted_breakage_fraction, psi_meas,
+            tol(sig, 0.15, psi_meas), "eq_Psi, eq_psi_fitting; " + tol_text(0.15));
+  std::vector<double> lo, hi;
+  for (const auto& b : g.bins) {
+    lo.push_back(b.v_lo);
+    hi.push_back(b.v_hi);
+  }
+  const auto pc = singlet_doublet_pdf(lo, hi, g.collision_counts);
+  auto psi_from = [&](const m::Calibration& c) -> std::optional<double> {
+    if (!pc || !(g.adhesion < c.slope.reference_adhesion)) return std::nullopt;
+    return m::breakage_fraction(*pc, m::TransferFunction::from_laws(g.adhesion, c.slope, c.onset));
+  };
+  if (rep.slope_law) {
+    if (auto v2 = psi_from(cal)) {
+      j["Psi_calibrated"] = *v2;
+      table.add(kModel, "Psi = int P_C psi (calibrated Ad laws) vs measured, " + who, *v2, psi_meas, tol(sig, 0.25, psi_meas),
+                "eq_Psi with eq_slopad_fitting and v_C1 = b Ad^2 fitted across the runs; " + tol_text(0.25) + " (fig_psi b)");
+    } else {
+      table.not_run(kModel, "Psi from the calibrated Ad laws, " + who, "Ad >= fitted Ad_0 (the slope law ends there)", "eq_slopad_fitting");
+    }
+  }
+  if (auto v3 = psi_from(m::Calibration::paper())) {
+    j["Psi_paper"] = *v3;
+    table.add(kModel, "Psi = int P_C psi (the paper's Ad laws) vs measured, " + who, *v3, psi_meas, tol(sig, 0.25, psi_meas),
+              "eq_Psi with psi of eq_psi_fitting, eq_slopad_fitting (2.1, 13) and v_C1 = 7.4e-4 Ad^2; " + tol_text(0.25));
+  }
+  return j;
+}
+
+// ---- eq_col_bdl2 per run ------------------------------------------------------------------
+
+void check_doublet_breakage_rates(CheckTable& table, const std::vector<m::RunFolder>& runs, const m::CalibrationReport& rep) {
+  namespace paper = m::paper;
+  const double s12 = std::pow((m::gyration_radius(1, 1.0, paper::fractal_dimension, paper::fractal_prefactor) +
+                               m::gyration_radius(2, 1.0, paper::fractal_dimension, paper::fractal_prefactor)) /
+                                  2.0,
+                              2.0);
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const auto& r = rep.runs[i];
+    const auto& info = runs[i].info;
+    const auto psi = run_breakage_fraction(runs[i]);
+    const std::string name = "f_br(2) = n(1) S_12 Psi Gamma(1,1) (eq_col_bdl2) vs measured, " + run_label(r);
+    if (!r.doublet_rate) {
+      table.not_run(kModel, name, r.doublet_not_measured, "eq_col_bdl2");
+      continue;
+    }
+    if (!psi || !(info.gamma11_measured > 0.0)) {
+      table.not_run(kModel, name, "run.json has no measured Gamma(1,1) or no singlet-doublet histograms", "eq_col_bdl2");
+      continue;
+    }
+    const double model = *r.singlet_density * s12 * psi->value * info.gamma11_measured;
+    const double sigma = std::hypot(r.doublet_rate->sigma, model * psi->sigma / std::max(psi->value, 1e-300));
+    table.add(kModel, name, model, r.doublet_rate->value, tol(sigma, 0.25, r.doublet_rate->value),
+              "eq_col_bdl2 with S_12 = " + fmt(s12) + " (R_g(2) = r_p (2/" + fmt(paper::fractal_prefactor) + ")^(1/" +
+                  fmt(paper::fractal_dimension) + ")); " + tol_text(0.25) + " (fig_fbrcompare a)");
+  }
+}
+
+// ---- scalings with r_p and n(1) -------------------------------------------------------------
+
+void scaling_check(CheckTable& table, const std::vector<const m::RunMeasurement*>& group, bool radius,
+                   const std::string& name, double expected) {
+  std::vector<double> x, y, w;
+  for (const auto* r : group) {
+    x.push_back(std::log(radius ? r->radius : *r->singlet_density));
+    y.push_back(std::log(r->doublet_rate->value));
+    w.push_back(*r->doublet_breakages);
+  }
+  const auto fit = m::fit_line(x, y, w, m::ErrorScaling::inflate, name.c_str());
+  const auto s = fit.slope_estimate();
+  table.add(kModel, name + " at St " + fmt(group.front()->stokes) + ", Ad " + fmt(group.front()->adhesion) + " (" +
+                        std::to_string(group.size()) + " runs)",
+            s.value, expected, std::max(3.0 * s.sigma, 0.3),
+            "paper fig_rpnpscaling; weighted log-log fit by doublet breakages; tolerance max(3 sigma, 0.3)");
+}
+
+// f_br(2) ∝ r_p^2 and ∝ n(1) from runs at the same St and Ad that vary one of them.
+void check_scalings(CheckTable& table, const m::CalibrationReport& rep) {
+  std::map<std::pair<long, long>, std::vector<const m::RunMeasurement*>> groups;
+  for (const auto& r : rep.runs)
+    if (r.doublet_rate) groups[{std::lround(std::log(r.stokes) * 50.0), std::lround(std::log(r.adhesion) * 50.0)}].push_back(&r);
+  bool radius_done = false, density_done = false;
+  for (const auto& [key, g] : groups) {
+    std::map<long, std::vector<const m::RunMeasurement*>> by_density, by_radius;
+    for (const auto* r : g) {
+      by_radius[std::lround(std::log(*r->singlet_density) * 50.0)].push_back(r);
+      by_density[std::lround(std::log(r->radius) * 50.0)].push_back(r);
+    }
+    for (const auto& [k, same_n] : by_radius) {
+      std::set<long> radii;
+      for (const auto* r : same_n) radii.insert(std::lround(std::log(r->radius) * 50.0));
+      if (radii.size() >= 2) {
+        scaling_check(table, same_n, true, "exponent of f_br(2) vs r_p", 2.0);
+        radius_done = true;
+      }
+    }
+    for (const auto& [k, same_r] : by_density) {
+      std::set<long> densities;
+      for (const auto* r : same_r) densities.insert(std::lround(std::log(*r->singlet_density) * 50.0));
+      if (densities.size() >= 2) {
+        scaling_check(table, same_r, false, "exponent of f_br(2) vs n(1)", 1.0);
+        density_done = true;
+      }
+    }
+  }
+  if (!radius_done)
+    table.not_run(kModel, "f_br(2) ∝ r_p^2", "no two runs at the same St, Ad and n(1) with different r_p", "fig_rpnpscaling a");
+  if (!density_done)
+    table.not_run(kModel, "f_br(2) ∝ n(1)", "no two runs at the same St, Ad and r_p with different n(1)", "fig_rpnpscaling b");
+}
+
+}  // namespace
+
+RunChecksOutput check_runs(CheckTable& table, const std::vector<m::RunFolder>& runs, const m::CalibrationOptions& options) {
+  RunChecksOutput out;
+  auto& fig = out.figure_data;
+  fig = nlohmann::json::object();
+  m::CalibrationOptions o = options;
+  o.skip_sparse = true;  // validation reports sparse runs as notes, it does not stop
+  const auto rep = m::calibrate_runs(runs, o, "validate");
+  out.calibration = rep.calibration;
+  out.notes = rep.notes;
+  const auto cal = m::Calibration::from_json(rep.calibration, "fitted from the runs");
+
+  fig["runs"] = nlohmann::json::array();
+  for (std::size_t i = 0; i < runs.size(); ++i) fig["runs"].push_back(run_figure_data(runs[i], rep.runs[i], options));
+  fig["psi"] = nlohmann::json::array();
+  for (const auto& g : rep.transfer_functions) fig["psi"].push_back(check_breakage_fraction(table, g, rep, cal));
+  check_doublet_breakage_rates(table, runs, rep);
+  fig["prediction"] = nlohmann::json::array();
+  for (std::size_t i = 0; i < runs.size(); ++i)
+    if (auto series = check_prediction(table, runs[i], rep.runs[i], rep, cal)) fig["prediction"].push_back(*series);
+  check_scalings(table, rep);
+  check_fitted_constants(table, rep);
+  check_regime_boundaries(table, rep);
+  check_kernel_ratios(table, runs, rep);
+  fig["laws"] = {{"paper", paper_laws_json()}, {"fitted", fitted_laws_json(rep)}};
+  return out;
+}
+
+}  // namespace agglo::validation
