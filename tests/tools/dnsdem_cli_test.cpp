@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "model/run_folder_format.hpp"
 #include "run_program.hpp"
 
 using agglo::test::fresh_directory;
@@ -88,18 +89,20 @@ TEST(DnsDemCli, RunFolderAndRestartThatContinuesExactly) {
   const auto c = run_agglo("dnsdem", "--restart", split.string(), "--t-end", "0.2", "--quiet");
   ASSERT_EQ(c.status, 0) << c.output;
 
+  // Every table with the header of the run-folder format (model/run_folder_format.hpp; the header
+  // lines themselves are pinned by docs/run-folder.md, tests/model/run_folder_format_test.cpp).
+  namespace format = agglo::model::run_folder_format;
   const std::map<std::string, std::string> headers = {
-      {"events.csv", "t,id_i,id_j,size_i,size_j,v_n,outcome,contact_duration,Q"},
-      {"breakages.csv",
-       "t,id_i,id_j,size_target,size_before,size_fragment_1,size_fragment_2,mechanism,v_n_trigger,size_hitter,bond_age,Q"},
-      {"counts.csv", "t,N_C,N_S,N_R,N_B,N_B_collision,N_B_shear"},
-      {"pdf_collision.csv", "class,v_lo,v_hi,count,pdf"},
-      {"pdf_breakage.csv", "class,v_lo,v_hi,count,pdf"},
-      {"agglomerates.csv", "t,A,N"},
-      {"breakage_by_size.csv", "A,N_mean,N_breakages,N_breakages_collision,f_br"},
-      {"flow_stats.csv", "t,E,epsilon,u_rms,Re_lambda,eta,tau_k,T_e,kmax_eta"}};
+      {"events.csv", format::csv_header<format::EventsCsv>()},
+      {"breakages.csv", format::csv_header<format::BreakagesCsv>()},
+      {"counts.csv", format::csv_header<format::CountsCsv>()},
+      {"pdf_collision.csv", format::csv_header<format::PdfCollisionCsv>()},
+      {"pdf_breakage.csv", format::csv_header<format::PdfBreakageCsv>()},
+      {"agglomerates.csv", format::csv_header<format::AgglomeratesCsv>()},
+      {"breakage_by_size.csv", format::csv_header<format::BreakageBySizeCsv>()},
+      {"flow_stats.csv", format::csv_header<format::FlowStatsCsv>()}};
   for (const auto& [file, header] : headers) {
-    EXPECT_EQ(first_line(straight / file), header) << file;
+    EXPECT_EQ(first_line(straight / file) + "\n", header) << file;
     // The restarted run writes exactly what the straight run wrote.
     EXPECT_EQ(read_text(split / file), read_text(straight / file)) << file;
   }
