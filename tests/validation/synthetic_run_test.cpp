@@ -75,6 +75,26 @@ TEST(SyntheticRun, WritesTheRunFolderFormat) {
   fs::remove_all(dir);
 }
 
+TEST(SyntheticRun, CensusInFullPrecision) {
+  // Outside the size window the census holds the singlets and the doublets that make up the
+  // particle count of run.json (to the rounding of the count); with the default 20 000
+  // collisions there are over a million singlets, more digits than a default stream prints (for
+  // the first folder of the pipeline check, St 2.9, Ad 0.64, 6 digits would be off by 1.8).
+  const auto dir = scratch("census");
+  SyntheticRunSpec spec;
+  spec.stokes = 2.9;
+  spec.adhesion = 0.64;
+  spec.seed = 1000;
+  write_synthetic_run(dir, spec);
+  const auto run = model::read_run_folder(dir.string());
+  ASSERT_TRUE(run.agglomerates);
+  const double n1 = model::mean_number_in_window(*run.agglomerates, 1, 0.0, 0.0);
+  const double n2 = model::mean_number_in_window(*run.agglomerates, 2, 0.0, 0.0);
+  EXPECT_GT(n1, 1e6);
+  EXPECT_NEAR(run.info.particle_count, n1 + 2.0 * n2, 1.0);
+  fs::remove_all(dir);
+}
+
 TEST(SyntheticRun, TheSeedFixesTheFolder) {
   const auto a = scratch("a"), b = scratch("b"), c = scratch("c");
   write_synthetic_run(a, small_spec(11));

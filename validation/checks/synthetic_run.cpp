@@ -7,7 +7,6 @@
 #include <cmath>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <vector>
 
 #include "agglo_version.hpp"
@@ -160,11 +159,14 @@ void draw_size_window(const SyntheticRunSpec& spec, const Truth& truth, gsl_rng*
 }
 
 // ---- the files ------------------------------------------------------------------------------
+// Each written through flow::AtomicFile (complete or absent; its stream prints 17 significant
+// digits unless a table sets its own precision).
 
 void write_pdf(const fs::path& file, const SyntheticRunSpec& spec,
                const std::vector<std::pair<std::string, const std::vector<double>*>>& classes) {
   const std::size_t bins = static_cast<std::size_t>(std::llround(spec.v_max / spec.bin_width));
-  std::ostringstream out;
+  flow::AtomicFile atomic(file);
+  std::ostream& out = atomic.stream();
   out.precision(12);
   out << format::csv_header<format::VelocityPdfCsv>();
   for (const auto& [name, values] : classes) {
@@ -174,7 +176,7 @@ void write_pdf(const fs::path& file, const SyntheticRunSpec& spec,
       out << name << "," << i * spec.bin_width << "," << (i + 1) * spec.bin_width << "," << h[i] << ","
           << (total > 0 ? h[i] / (total * spec.bin_width) : 0.0) << "\n";
   }
-  flow::write_text_atomically(file, out.str());
+  atomic.commit();
 }
 
 // Every class of the pdf files is over the pdf window.
@@ -189,7 +191,8 @@ void write_pdf_files(const fs::path& dir, const SyntheticRunSpec& spec, const Dr
 
 void write_events(const fs::path& dir, const Drawn& d) {
   using C = format::EventsCsv;
-  std::ostringstream out;
+  flow::AtomicFile atomic(dir / C::file);
+  std::ostream& out = atomic.stream();
   out.precision(10);
   out << format::csv_header<C>();
   long id = 0;
@@ -198,12 +201,13 @@ void write_events(const fs::path& dir, const Drawn& d) {
         << (e.stick ? C::stick : C::rebound) << "," << (e.stick ? 0.05 : 0.001) << "," << -0.1 << "\n";
     id += 2;
   }
-  flow::write_text_atomically(dir / C::file, out.str());
+  atomic.commit();
 }
 
 void write_breakages(const fs::path& dir, const Drawn& d) {
   using C = format::BreakagesCsv;
-  std::ostringstream out;
+  flow::AtomicFile atomic(dir / C::file);
+  std::ostream& out = atomic.stream();
   out.precision(10);
   out << format::csv_header<C>();
   long id = 0;
@@ -212,13 +216,14 @@ void write_breakages(const fs::path& dir, const Drawn& d) {
         << "," << b.v << "," << b.hitter << ",0.5,-0.2\n";
     id += 2;
   }
-  flow::write_text_atomically(dir / C::file, out.str());
+  atomic.commit();
 }
 
 // Cumulative counts at t = 0, 1, ..., t_end. Returns the totals {N_C, N_S, N_R, N_B}.
 std::array<double, 4> write_counts(const fs::path& dir, const SyntheticRunSpec& spec, const Drawn& d) {
   double nc = 0, ns = 0, nr = 0, nb = 0;
-  std::ostringstream out;
+  flow::AtomicFile atomic(dir / format::CountsCsv::file);
+  std::ostream& out = atomic.stream();
   out << format::csv_header<format::CountsCsv>();
   std::size_t ie = 0, ib = 0;
   for (int t = 0; t <= static_cast<int>(spec.t_end); ++t) {
@@ -233,12 +238,13 @@ std::array<double, 4> write_counts(const fs::path& dir, const SyntheticRunSpec& 
     }
     out << t << "," << nc << "," << ns << "," << nr << "," << nb << "," << nb << ",0\n";
   }
-  flow::write_text_atomically(dir / format::CountsCsv::file, out.str());
+  atomic.commit();
   return {nc, ns, nr, nb};
 }
 
 void write_agglomerates(const fs::path& dir, const SyntheticRunSpec& spec, const Drawn& d) {
-  std::ostringstream out;
+  flow::AtomicFile atomic(dir / format::AgglomeratesCsv::file);
+  std::ostream& out = atomic.stream();
   out << format::csv_header<format::AgglomeratesCsv>();
   for (int t = 0; t <= static_cast<int>(spec.t_end); ++t) {
     out << t << ",1," << std::round(d.singlets) << "\n";
@@ -249,30 +255,32 @@ void write_agglomerates(const fs::path& dir, const SyntheticRunSpec& spec, const
       out << t << ",2," << d.doublets << "\n";
     }
   }
-  flow::write_text_atomically(dir / format::AgglomeratesCsv::file, out.str());
+  atomic.commit();
 }
 
 void write_breakage_by_size(const fs::path& dir, const SyntheticRunSpec& spec, const Drawn& d) {
   const double dt_size = spec.size_window[1] - spec.size_window[0];
-  std::ostringstream out;
+  flow::AtomicFile atomic(dir / format::BreakageBySizeCsv::file);
+  std::ostream& out = atomic.stream();
   out.precision(12);
   out << format::csv_header<format::BreakageBySizeCsv>();
   for (std::size_t k = 0; k < d.size_mean.size(); ++k)
     if (d.size_mean[k] > 0)
       out << k + 2 << "," << d.size_mean[k] << "," << d.size_breaks[k] << "," << d.size_breaks[k] << ","
           << d.size_breaks[k] / (d.size_mean[k] * dt_size) << "\n";
-  flow::write_text_atomically(dir / format::BreakageBySizeCsv::file, out.str());
+  atomic.commit();
 }
 
 void write_flow_stats(const fs::path& dir, const SyntheticRunSpec& spec, const Truth& truth) {
   const double eta = model::kolmogorov_length(truth.flow), re_lambda = model::taylor_reynolds_number(truth.flow);
-  std::ostringstream out;
+  flow::AtomicFile atomic(dir / format::FlowStatsCsv::file);
+  std::ostream& out = atomic.stream();
   out.precision(10);
   out << format::csv_header<format::FlowStatsCsv>();
   for (int t = 0; t <= static_cast<int>(spec.t_end); t += 5)
     out << t << "," << 1.5 * spec.u_rms * spec.u_rms << "," << spec.dissipation << "," << spec.u_rms << "," << re_lambda << ","
         << eta << "," << truth.tau_k << "," << model::paper::eddy_turnover_time << ",1.5\n";
-  flow::write_text_atomically(dir / format::FlowStatsCsv::file, out.str());
+  atomic.commit();
 }
 
 void write_run_json(const fs::path& dir, const SyntheticRunSpec& spec, const Truth& truth, const Drawn& d,
