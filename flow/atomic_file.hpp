@@ -1,5 +1,5 @@
 #pragma once
-// Files that are complete or absent (DESIGN.md §6); the one owner of writing files in agglo
+// Files that are complete or absent (docs/design.md §6); the one owner of writing files in agglo
 // (flow/, dem/ and tools/ through tools/output.hpp). A file is built under a temporary name beside
 // its final name (NAME.tmp.<pid>); every write and the final close are checked, and only a
 // complete file is renamed over NAME. A failure removes the temporary file and throws

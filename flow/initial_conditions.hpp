@@ -1,5 +1,5 @@
 #pragma once
-// Initial velocity fields for the DNS (dimensionless units, DESIGN.md §2).
+// Initial velocity fields for the DNS (dimensionless units, docs/design.md §2).
 #include <cstdint>
 #include <string>
 

@@ -16,7 +16,7 @@
 // decays as exp(−νk²t) to round-off.
 // The k = 0 mode is held at zero: the box has no mean flow (a uniform body force is balanced by a
 // mean pressure gradient).
-// Units: dimensionless (DESIGN.md §2); u in U0, t in T0, ν in L0·U0, f in U0/T0.
+// Units: dimensionless (docs/design.md §2); u in U0, t in T0, ν in L0·U0, f in U0/T0.
 #include <Eigen/Core>
 
 #include <array>

@@ -1,6 +1,6 @@
 #pragma once
 // Statistics of a velocity field on the spectral grid (isotropic-turbulence definitions, Pope 2000
-// "Turbulent Flows" ch. 6; Wang & Maxey 1993, JFM 256, for T_e). Units dimensionless (DESIGN.md §2).
+// "Turbulent Flows" ch. 6; Wang & Maxey 1993, JFM 256, for T_e). Units dimensionless (docs/design.md §2).
 //   E(k)     shell spectrum: ½|û|² summed over modes with k − ½ ≤ |k| < k + ½ (k = 0, 1, 2, …)
 //   E        ½⟨|u|²⟩ = Σ_k E(k)
 //   ε        2ν Σ_k k² E(k)  (summed mode by mode, exact for the truncated field)

@@ -1,5 +1,5 @@
 #pragma once
-// Aggregation gain of the discrete population balance (DESIGN.md §4) for a SeparableKernel:
+// Aggregation gain of the discrete population balance (docs/design.md §4) for a SeparableKernel:
 //
 //   G_k = 1/2 sum_{i+j=k} p_S Gamma(i,j) n_i n_j
 //       = 1/2 sum_{a,b} p_S C_ab (u_a * u_b)_k + sum_{a,b} p_S D_ab sum_{i+j=k, i>j} u_a(i) u_b(j),

@@ -61,7 +61,7 @@ double log10_shear_to_collision_breakage_ratio(double volume_fraction, double al
                                                double impact_adhesion,
                                                double collision_exponent = paper::doublet_breakage_exponent);
 
-// Verification law (DESIGN.md §5, --breakage linear): f_br(k) = s (k - 1).
+// Verification law (docs/design.md §5, --breakage linear): f_br(k) = s (k - 1).
 double linear_breakage_rate(std::size_t size, double scale);
 
 }  // namespace agglo::model

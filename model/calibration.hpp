@@ -1,6 +1,6 @@
 #pragma once
 // The reduced-order model's constants: built in from the paper, or read from a calibration.json
-// written by `agglo calibrate` (DESIGN.md §1, §4).
+// written by `agglo calibrate` (docs/design.md §1, §4).
 //
 // calibration.json (format "agglo-calibration", format_version 1):
 // {

@@ -1,6 +1,6 @@
 #pragma once
 // Weighted least-squares fits with 1-sigma uncertainties, used by `agglo calibrate` to turn DNS-DEM
-// statistics into the reduced-order model's constants (paper Sec. 3; DESIGN.md §1).
+// statistics into the reduced-order model's constants (paper Sec. 3; docs/design.md §1).
 //
 // All fits minimise chi^2 = sum_i w_i (y_i - model_i)^2 with w_i = 1/sigma_i^2 (GSL: gsl_fit_wlinear,
 // gsl_fit_wmul, gsl_multifit_wlinear). GSL's covariance is the "absolute" one, (X^T W X)^-1, i.e. it

@@ -1,6 +1,6 @@
 #pragma once
 // Calibration of the reduced-order model from DNS-DEM run folders (`agglo calibrate`; paper Sec. 3,
-// DESIGN.md §1). Produces the calibration.json that model/calibration.hpp reads.
+// docs/design.md §1). Produces the calibration.json that model/calibration.hpp reads.
 //
 // Per run (or per group of runs with the same St, Ad and r_p and identical v_n bins, whose counts
 // are pooled the way the paper pooled three seeds at Ad = 0.64):

@@ -1,5 +1,5 @@
 #pragma once
-// Fragment distributions b(k|i) of the discrete population balance (DESIGN.md §4): the expected
+// Fragment distributions b(k|i) of the discrete population balance (docs/design.md §4): the expected
 // number of fragments of size k produced when one agglomerate of i primary particles breaks
 // (k < i, i >= 2). Every distribution conserves primary particles exactly, sum_k k b(k|i) = i.
 //
@@ -72,7 +72,7 @@ class MonomerFragments final : public FragmentDistribution {
   double sweep_gain(std::size_t k, std::span<const double> r, double& running) const override;
 };
 
-// Registry (DESIGN.md §5 `--fragments uniform|halves|erosion|monomers`).
+// Registry (docs/design.md §5 `--fragments uniform|halves|erosion|monomers`).
 std::shared_ptr<const FragmentDistribution> make_fragment_distribution(std::string_view keyword);
 std::vector<std::string> fragment_keywords();
 

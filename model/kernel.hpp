@@ -1,5 +1,5 @@
 #pragma once
-// Collision kernels for the discrete population balance (DESIGN.md §4), in separable form
+// Collision kernels for the discrete population balance (docs/design.md §4), in separable form
 //
 //   Gamma(i,j) = sum_{m,p} C_mp phi_m(i) phi_p(j)                                (symmetric part)
 //              + [i != j] sum_{m,p} D_mp phi_m(max(i,j)) phi_p(min(i,j))         (ordered part)
@@ -176,7 +176,7 @@ struct KernelPhysics {
   double fluid_density = 0.0;        // rho_f                       (sedimentation)
 };
 
-// Registry: keyword -> factory (DESIGN.md §5 `--kernel`): turbulent, brownian, shear,
+// Registry: keyword -> factory (docs/design.md §5 `--kernel`): turbulent, brownian, shear,
 // saffman-turner, sedimentation, constant, additive, product.
 struct KernelParameters {
   std::size_t max_size = 0;

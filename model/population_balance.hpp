@@ -1,5 +1,5 @@
 #pragma once
-// Discrete Smoluchowski population balance with aggregation and breakage (DESIGN.md §4; paper
+// Discrete Smoluchowski population balance with aggregation and breakage (docs/design.md §4; paper
 // eq_colrate, eq_gamma, eq_col), sizes k = 1..N (number of primary particles):
 //
 //   dn_k/dt = 1/2 sum_{i+j=k} p_S Gamma(i,j) n_i n_j - n_k sum_{j=1}^{N} p_S Gamma(k,j) n_j

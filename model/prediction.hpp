@@ -2,7 +2,7 @@
 // Assembly of a population-balance prediction from flow, particle and model inputs: derives the
 // dimensionless groups, the collision kernel, the sticking probability, the breakage fraction and
 // the breakage-rate laws, and returns the PopulationBalanceProblem that the solver integrates.
-// Used by `agglo predict` and by `agglo validate`. All quantities dimensionless (DESIGN.md §2).
+// Used by `agglo predict` and by `agglo validate`. All quantities dimensionless (docs/design.md §2).
 #include <optional>
 #include <string>
 #include <vector>

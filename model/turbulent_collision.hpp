@@ -9,7 +9,7 @@
 //   above St = 12; for St < 1.4 linear in St down to Gamma/Gamma_0 = 1 at St = 0 (the paper:
 //   "increase from 1 to ~10 as St increases from 0 to ~1"; outside the calibrated range, flagged).
 //   With <|w_r|> g taken independent of size (as the paper does), 2 pi <|w_r|> g = Gamma(1,1)/(2 r_p)^2.
-// * Gyration radius R_g(1) = r_p, R_g(i) = r_p (i/k_f)^(1/D_f) for i >= 2 (DESIGN.md §4). Default
+// * Gyration radius R_g(1) = r_p, R_g(i) = r_p (i/k_f)^(1/D_f) for i >= 2 (docs/design.md §4). Default
 //   D_f = 1.8, k_f = 1.3: R_g(2) = 1.27 r_p, the exact gyration radius of two touching spheres
 //   being sqrt(8/5) r_p = 1.265 r_p.
 // * vbar_n(St) = sqrt(<v_n^2>) at collision, in units of u'. The paper reports it at St = 5.8 only,

@@ -1,5 +1,5 @@
 #pragma once
-// Scales and dimensionless groups of the paper (Sec. 2.1, Table 1; DESIGN.md §2).
+// Scales and dimensionless groups of the paper (Sec. 2.1, Table 1; docs/design.md §2).
 //
 // Every quantity inside agglo is dimensionless with
 //   L0 = 1e-3 m, U0 = 10 m/s, T0 = L0/U0 = 1e-4 s, M0 = rho_f L0^3 = 1e-9 kg (rho_f = 1 kg/m^3).

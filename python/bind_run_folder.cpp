@@ -152,7 +152,7 @@ py::object flow_statistics_of(const std::optional<std::vector<model::FlowStatist
 }  // namespace
 
 void bind_run_folder(py::module_& m) {
-  py::class_<model::RunFolder>(m, "RunFolder", "a DNS-DEM run folder (DESIGN.md §6), dimensionless")
+  py::class_<model::RunFolder>(m, "RunFolder", "a DNS-DEM run folder (docs/design.md §6), dimensionless")
       .def_readonly("path", &model::RunFolder::path)
       .def_property_readonly("name", &model::RunFolder::name)
       .def_property_readonly("info", [](const model::RunFolder& r) { return info_of(r.info); })

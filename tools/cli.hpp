@@ -1,5 +1,5 @@
 #pragma once
-// Shared command-line handling for every `agglo` command (DESIGN.md §5):
+// Shared command-line handling for every `agglo` command (docs/design.md §5):
 //  * options come from an INI file given with --config (Boost.Program_options format: key = value,
 //    '#' comments, [section] prefixes; a UTF-8 byte-order mark is skipped) and from the command
 //    line, which wins;

@@ -1,4 +1,4 @@
-// `agglo collide`: two-/three-body collision experiment with the DEM contact model (DESIGN.md §5;
+// `agglo collide`: two-/three-body collision experiment with the DEM contact model (docs/design.md §5;
 // dem/collision_experiment.hpp): a sphere hits a sphere or a bonded doublet, head-on or with an
 // impact parameter, with or without lubrication; prints outcome, restitution coefficient, contact
 // duration and maximum overlap, or sweeps impact speeds (sweep.csv) and prints the critical

@@ -1,4 +1,4 @@
-// `agglo dnsdem` — the coupled DNS-DEM calibration run (DESIGN.md §5-6, issue 5).
+// `agglo dnsdem` — the coupled DNS-DEM calibration run (docs/design.md §5-6).
 //   agglo dnsdem --config FILE --out DIR [--t-end T]     a new run
 //   agglo dnsdem --restart DIR [--t-end T] [--threads N] [--dt-bonded DT] [--bond-settle-time T]
 //                [--rigid-load-fraction F]     continue DIR from its latest checkpoint
@@ -164,7 +164,7 @@ std::string clock_text(double seconds) {
   return o.str();
 }
 
-// The run folder (DESIGN.md §6): its files and the log.
+// The run folder (docs/design.md §6): its files and the log.
 class RunFolder {
  public:
   RunFolder(std::filesystem::path dir, bool quiet)

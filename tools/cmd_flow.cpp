@@ -1,4 +1,4 @@
-// `agglo flow`: the DNS alone (DESIGN.md §5) — spin-up of forced isotropic turbulence to a
+// `agglo flow`: the DNS alone (docs/design.md §5) — spin-up of forced isotropic turbulence to a
 // stationary state, Taylor-Green vortex runs, statistics to CSV, field files for `agglo dnsdem`.
 #include <algorithm>
 #include <chrono>

@@ -1,5 +1,5 @@
 // `agglo predict`: Smoluchowski population-balance prediction of the agglomerate size
-// distribution n(A,t) with collision-induced breakage (DESIGN.md §4, §5).
+// distribution n(A,t) with collision-induced breakage (docs/design.md §4, §5).
 #include <unistd.h>
 
 #include <chrono>

@@ -238,7 +238,7 @@ int run_validate(const std::vector<std::string>& args) {
     for (const char* name : {"Psi from P_C and psi (eq_Psi) vs measured", "eq_col_bdl2 doublet breakage rate vs measured",
                              "population balance N(A,t), N_B(t) vs DNS-DEM", "f_br(2) ∝ r_p^2 and ∝ n(1) (fig_rpnpscaling)",
                              "fitted constants vs the paper's"})
-      table.not_run("model vs DNS-DEM", name, no_runs_reason, "issue 6 item 2");
+      table.not_run("model vs DNS-DEM", name, no_runs_reason, "docs/validate.md");
   } else {
     for (std::size_t k = runs.size(); k < run_paths.size(); ++k) runs.push_back(model::read_run_folder(run_paths[k]));
     model::CalibrationOptions co;

@@ -1,5 +1,5 @@
 #pragma once
-// Output of the commands (DESIGN.md §6).
+// Output of the commands (docs/design.md §6).
 //  * Files are complete or absent: written under a temporary name and renamed when complete, every
 //    write and the close checked (flow/atomic_file.hpp owns this for every module); a failure names
 //    the file and the cause.

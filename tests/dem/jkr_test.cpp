@@ -1,4 +1,4 @@
-// JKR law (dem/jkr.hpp): the known points of DESIGN.md §3, the closed-form inverse of eq:delta_a
+// JKR law (dem/jkr.hpp): the known points of docs/design.md §3, the closed-form inverse of eq:delta_a
 // against Newton iteration, the Hertz limit γ → 0 and the damping polynomial α(e0).
 #include "dem/jkr.hpp"
 

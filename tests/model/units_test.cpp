@@ -34,7 +34,7 @@ TEST(Units, StokesAndAdhesionNumbersRoundTrip) {
     p.radius = 0.01;
     p.density = density_for_stokes(st, p.radius, flow);
     EXPECT_NEAR(stokes_number(p, flow), st, 1e-12 * st);
-    // St = 1.4 ... 12 at r_p = 0.01 needs rho_p of about 20 ... 170 (DESIGN.md §2).
+    // St = 1.4 ... 12 at r_p = 0.01 needs rho_p of about 20 ... 170 (docs/design.md §2).
     EXPECT_GT(p.density, 19.0);
     EXPECT_LT(p.density, 170.0);
     for (double ad : {0.64, 1.3, 6.4, 12.0}) {

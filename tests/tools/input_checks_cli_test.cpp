@@ -1,4 +1,4 @@
-// What every command does with input it cannot use (tools/cli.hpp, DESIGN.md §5): exit status 2
+// What every command does with input it cannot use (tools/cli.hpp, docs/design.md §5): exit status 2
 // before any work, with a message naming the option the user typed — never a derived quantity,
 // never a wrapped-around number, never a silently ignored argument. Covers the shared parser
 // (positional arguments, non-finite and negative-unsigned values, non-UTF-8 text, INI files with a

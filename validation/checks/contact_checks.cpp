@@ -21,7 +21,7 @@ void check_contact_model(CheckTable& table, bool full) {
     setup.normal_impact_speed = 0.1;
     const auto r = dem::run_collision(setup);
     table.add(group, "restitution of a non-adhesive head-on impact, e0 = " + std::to_string(e0).substr(0, 3), r.restitution,
-              e0, 0.01 * e0, src + "; DESIGN.md §3 (alpha(e0) damping; 1 % tolerance)");
+              e0, 0.01 * e0, src + "; docs/design.md §3 (alpha(e0) damping; 1 % tolerance)");
   }
   // Elastic adhesive limit: v_c = sqrt(2 W / m*) with W the JKR pull-off work (from delta = 0).
   dem::CollisionSetup setup;

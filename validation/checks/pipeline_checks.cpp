@@ -29,7 +29,7 @@ void check_calibration_pipeline(CheckTable& table, const std::filesystem::path& 
     runs.push_back(m::read_run_folder(dir.string()));
   }
   const auto rep = m::calibrate_runs(runs, {}, "validate");
-  const std::string src = "synthetic run folders drawn from the paper's laws (tools/validation_synthetic.hpp); "
+  const std::string src = "synthetic run folders drawn from the paper's laws (validation/checks/synthetic_run.hpp); "
                           "tolerance = 3 sigma of the fit";
   auto check = [&](const std::string& name, const m::Estimate& e, double truth) {
     table.add(group, "calibration recovers " + name, e.value, truth, 3.0 * e.sigma, src);

@@ -173,7 +173,7 @@ void check_fft_against_direct_sum(CheckTable& table, const Pass& pass) {
   for (std::size_t k = 1; k <= n_fft; ++k) scale = std::max(scale, std::abs(b[k]));
   for (std::size_t k = 1; k <= n_fft; ++k) e = std::max(e, std::abs(a[k] - b[k]) / scale);
   table.add_upper_bound(kSolver, "FFT vs direct aggregation gain, turbulent kernel, N = " + std::to_string(n_fft), e, 1e-12,
-                        "DESIGN.md §4: the direct O(N^2) sum is the reference implementation");
+                        "docs/design.md §4: the direct O(N^2) sum is the reference implementation");
 }
 
 // Primary particles with truncation: M1 + lost_mass conserved.
