@@ -193,8 +193,10 @@ class RunFolder {
     return e;
   }
   void write_files(const DnsDemRun& run, const nlohmann::json& record, const nlohmann::json& extra = {}) {
-    for (const auto& [name, writer] : tables())
-      write_file_atomically(dir_ / name, [&](std::ostream& o) { (run.*writer)(o); });
+    for (const auto& table : tables()) {
+      const auto writer = table.second;  // a structured binding cannot be captured by Clang 14
+      write_file_atomically(dir_ / table.first, [&](std::ostream& o) { (run.*writer)(o); });
+    }
     write_run_json(run, record, extra);
   }
   void write_run_json(const DnsDemRun& run, const nlohmann::json& record, const nlohmann::json& extra) {
