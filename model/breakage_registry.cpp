@@ -14,11 +14,7 @@
 namespace agglo::model {
 namespace {
 
-std::string number(double x) {
-  std::ostringstream s;
-  s << x;
-  return s.str();
-}
+const auto number = number_text;
 
 void no_breakage(const PredictionInputs&, const ImpactVelocityDistribution&, PredictionSetup& s) {
   s.breakage_fraction_source = "breakage off";

@@ -14,12 +14,14 @@
 
 namespace agglo::model {
 
-namespace {
-std::string number(double x) {
+std::string number_text(double x) {
   std::ostringstream s;
   s << x;
   return s.str();
 }
+
+namespace {
+const auto number = number_text;
 
 void require_probability(const char* what, double p) {
   if (!(p >= 0.0 && p <= 1.0)) throw std::invalid_argument(std::string(what) + " = " + number(p) + " is not allowed: must lie in [0, 1]");

@@ -89,4 +89,7 @@ bool kernel_includes(const std::string& expression, const std::string& keyword);
 double empirical_doublet_breakage_fraction(const DoubletBreakageLaw& law, double impact_adhesion, double radius,
                                            double kolmogorov_time, double singlet_doublet_kernel);
 
+// A number as the messages of the prediction set-up print it (operator<< precision).
+std::string number_text(double x);
+
 }  // namespace agglo::model
