@@ -219,11 +219,9 @@ CollisionResult run_collision(const CollisionSetup& setup) {
   bodies.push_back(make_sphere(setup, Vec3::Zero()));
   const bool doublet = setup.target == CollisionTarget::doublet;
   if (doublet) {
-    const JkrScales jkr = jkr_scales(scales.reduced_radius, interaction.effective_young_modulus(),
-                                     setup.contact.surface_energy);
-    if (!jkr.adhesive())
+    if (!(scales.pull_off_force > 0.0))
       reject("surface energy", setup.contact.surface_energy, "must be > 0 for a doublet target (nothing holds it together)");
-    const double bond_distance = 2.0 * r + scales.min_gap - jkr_equilibrium_overlap(jkr);
+    const double bond_distance = 2.0 * r + scales.min_gap - interaction.equilibrium_overlap(r, r);
     const Vec3 axis = setup.doublet_axis == DoubletAxis::along ? Vec3::UnitX() : Vec3::UnitZ();
     bodies.push_back(make_sphere(setup, bond_distance * axis));
   }

@@ -1,6 +1,13 @@
 #pragma once
 // Pair interaction of two adhesive elastic spheres: the Marshall (2009) soft-sphere contact model of
 // the paper (Sec. 2.2, eq:dem_a … eqcrit) plus the squeeze-film lubrication force eq:lubrication.
+// It is composed per kind, as LAMMPS' granular pair style and MercuryDPM compose theirs:
+//   normal law     elastic force, its damping and rolling stiffness   dem/normal_law.hpp (JKR: dem/jkr.hpp)
+//   damping        Tsuji's α(e0), η = α √(2m* k)                       dem/damping.hpp
+//   tangential     sliding, twisting and rolling spring–dashpot–sliders dem/contact_tangential.hpp
+//   lubrication    squeeze film between h_min and h_max                dem/lubrication.hpp
+// The queries that bonds and settled clusters need (equilibrium overlap, bond limits, static
+// overlap and springs, time-step limits) go through the normal law as well.
 // All quantities are dimensionless (DESIGN.md §2: L0 = 1 mm, U0 = 10 m/s, T0 = 1e-4 s, M0 = 1e-9 kg;
 // stress unit M0/(L0 T0²) = 100 Pa, surface-energy unit M0/T0² = 0.1 J/m²).
 //
@@ -18,6 +25,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "dem/normal_law.hpp"
 #include "dem/types.hpp"
 
 namespace agglo::dem {
@@ -44,6 +52,7 @@ struct ContactParameters {
   double fluid_viscosity = 0.001;               // μ = ρ_f ν with ρ_f = 1
   double lubrication_max_gap_factor = 0.01;     // h_max / r_p: lubrication acts for h_min ≤ h ≤ h_max
   double lubrication_min_gap_factor = 2e-4;     // h_min / r_p; contact mechanics start at h < h_min
+  std::string normal_law = "jkr";               // keyword of dem/normal_law.hpp (kNormalLaws)
 
   // Throws std::invalid_argument naming the bad field, its value and what is allowed.
   void validate() const;
@@ -103,9 +112,10 @@ struct PairScales {
 };
 
 // The loads a bond of contact radius ratio â can carry before it ruptures or yields (forces and
-// moments, dimensionless): tensile pull-off F_C (the JKR rupture load under force control), the
+// moments, dimensionless): tensile pull-off F_C (the rupture load under force control), the
 // sliding limit F_S,crit = μ_S |F_NE + 2F_C| (eqcrit_a), the twisting limit 3π a F_S,crit / 16
-// (eqcrit_b) and the rolling limit 4 F_C â^{3/2} θ_crit R (eqcrit_c), with F_NE = 4F_C (â³ − â^{3/2}).
+// (eqcrit_b) and the rolling limit k_R θ_crit R (eqcrit_c), with F_NE, a and k_R of the normal law's
+// bond at â (JKR: F_NE = 4F_C (â³ − â^{3/2}), k_R = 4 F_C â^{3/2}).
 struct BondLimits {
   double tensile = 0.0;
   double sliding = 0.0;
@@ -118,6 +128,7 @@ class PairInteraction {
   explicit PairInteraction(const ContactParameters& parameters);  // validates the parameters
 
   const ContactParameters& parameters() const { return parameters_; }
+  const NormalLaw& normal_law() const { return normal_law_; }
   double effective_young_modulus() const { return effective_young_; }  // E_ij, eq:delta_eij
   double effective_shear_modulus() const { return effective_shear_; }  // G_ij, eq:delta_eij
   double damping_coefficient_alpha() const { return alpha_; }          // α(e0), DESIGN §3
@@ -133,7 +144,7 @@ class PairInteraction {
                      ContactHistory& history, double time, double dt, PairForces& out) const;
 
   // Limits of a bond between spheres of radii ri, rj at contact radius ratio â (ContactHistory::
-  // radius_ratio; 0, "not known", is read as â = 1, the bond at rest). Zero for γ = 0.
+  // radius_ratio; 0, "not known", is read as â = 1, the bond at rest). Zero without adhesion.
   BondLimits bond_limits(double ri, double rj, double radius_ratio) const;
 
   // Sets the tangential springs of a bond at rest under a static load: the bond exerts on body i
@@ -141,15 +152,18 @@ class PairInteraction {
   // the contact point (its part along n the twisting, across n the rolling resistance); n is the
   // unit vector from i to j. With the rates zero, eq:dem_b – eq:dem_d give
   //   ζ_S = −F_⊥ / k_T,   φ_T = −(M·n) / (k_T a²/2),   ζ_R = (M_⊥ × n) / k_R,
-  // k_T = 8 G_ij a, k_R = 4 F_C â^{3/2}, at the history's â. The normal state (overlap) is left alone.
-  // The overlap δ (measured from h_min) at which a bond carries the static normal force F
-  // (positive = repulsive, F >= −F_C) on the stable JKR branch: F/F_C = 4(â³ − â^{3/2}) (eq:dem_a)
-  // inverted in closed form, â^{3/2} = [1 + (1 + F/F_C)^{1/2}]/2, then δ = δ_C Δ(â) (eq:delta_a).
-  // radius_ratio receives â.
-  double static_overlap(double ri, double rj, double normal_force, double& radius_ratio) const;
-
+  // k_T = 8 G_ij a, k_R of the normal law's bond, at the history's â. The normal state (overlap) is
+  // left alone.
   void set_static_springs(double ri, double rj, const Vec3& n, const Vec3& force_on_i, const Vec3& couple_on_i,
                           ContactHistory& history) const;
+
+  // The overlap δ (from h_min) of a bond at rest: zero elastic normal force.
+  double equilibrium_overlap(double ri, double rj) const;
+
+  // The overlap δ (measured from h_min) at which a bond carries the static normal force F
+  // (positive = repulsive, F >= −F_C) on the stable branch of the normal law (JKR:
+  // jkr_static_overlap). radius_ratio receives â.
+  double static_overlap(double ri, double rj, double normal_force, double& radius_ratio) const;
 
   // Surface gap h below which the pair can interact (lubrication h_max, or h_min + δ_C for a
   // contact that is still stretched): neighbour lists must contain every pair with h below this.
@@ -171,6 +185,12 @@ class PairInteraction {
   double recommended_bonded_time_step(double ri, double rj, double mi, double mj, double inertia_i, double inertia_j,
                                       double steps_per_period = 30.0) const;
 
+  // Start-up check of a bonded time step dt_B: throws std::invalid_argument (naming "bonded time
+  // step") if dt exceeds recommended_bonded_time_step (with a relative tolerance of 1e-12, so that a
+  // limit computed the same way passes).
+  void check_bonded_time_step(double dt, double ri, double rj, double mi, double mj, double inertia_i,
+                              double inertia_j, double steps_per_period = 30.0) const;
+
   // Start-up check: throws std::invalid_argument (naming "collision time step") if dt cannot
   // resolve the contact of these bodies at max_impact_speed.
   void check_collision_time_step(double dt, double ri, double rj, double mi, double mj, double max_impact_speed,
@@ -181,6 +201,7 @@ class PairInteraction {
   double effective_young_ = 0.0;
   double effective_shear_ = 0.0;
   double alpha_ = 0.0;
+  NormalLaw normal_law_;
 };
 
 }  // namespace agglo::dem

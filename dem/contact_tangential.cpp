@@ -49,21 +49,8 @@ double twisting_limit(double contact_radius, double sliding_limit_force) {
   return 3.0 * std::numbers::pi * contact_radius * sliding_limit_force / 16.0;
 }
 
-double rolling_limit(double pull_off_force, double radius_ratio, double critical_angle, double reduced_radius) {
-  return rolling_stiffness(pull_off_force, radius_ratio) * critical_angle * reduced_radius;
-}
-
-double rolling_stiffness(double pull_off_force, double radius_ratio) {
-  return 4.0 * pull_off_force * radius_ratio * std::sqrt(radius_ratio);
-}
-
 double tangential_stiffness(double effective_shear, double contact_radius) {
   return 8.0 * effective_shear * contact_radius;
-}
-
-double rolling_damping_coefficient(double alpha, double effective_mass, double rolling_stiffness_value,
-                                   double reduced_radius) {
-  return alpha * std::sqrt(2.0 * effective_mass * rolling_stiffness_value * reduced_radius);
 }
 
 }  // namespace agglo::dem

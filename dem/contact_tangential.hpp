@@ -5,7 +5,7 @@
 //   Sliding  (eq:dem_b):  F_S = −[k_T ζ_S + η_T v_S],            |F_S| ≤ F_S,crit = μ_S |F_NE + 2F_C|
 //   Twisting (eq:dem_c):  M_T = −[(k_T a²/2) φ_T + (η_T a²/2) Ω_T], |M_T| ≤ M_T,crit = 3π a F_S,crit / 16
 //   Rolling  (eq:dem_d):  M_R = −[k_R ζ_R + η_R v_L],             |M_R| ≤ M_R,crit = k_R θ_crit R
-//   with k_T = 8 G_ij a, η_T = η_N, k_R = 4 F_C â^{3/2}, and (our reading of Marshall 2009, who
+//   with k_T = 8 G_ij a, η_T = η_N, k_R = 4 F_C â^{3/2} (the normal law's, dem/jkr.hpp), and (our reading of Marshall 2009, who
 //   takes η_R from e0, the elastic normal force and m*) η_R = α(e0) √(m k_R R), m = 2m*: the
 //   rolling mode then has the same damping ratio as the normal mode (rotational stiffness k_R R,
 //   inertia m R²). F_S,crit = μ_S|F_NE + 2F_C| is eqcrit_a written with F_NE; it reduces to
@@ -36,14 +36,7 @@ double scalar_spring_dashpot_slider(double& spring, double rate, double dt, doub
 double sliding_limit(double friction_coefficient, double elastic_normal_force, double pull_off_force);
 // eqcrit_b: 3π a F_S,crit / 16.
 double twisting_limit(double contact_radius, double sliding_limit_force);
-// eqcrit_c: 4 F_C â^{3/2} θ_crit R.
-double rolling_limit(double pull_off_force, double radius_ratio, double critical_angle, double reduced_radius);
-// k_R = 4 F_C â^{3/2} (rolling stiffness of eq:dem_d, units of force).
-double rolling_stiffness(double pull_off_force, double radius_ratio);
 // k_T = 8 G_ij a.
 double tangential_stiffness(double effective_shear, double contact_radius);
-// η_R = α √(2 m* k_R R).
-double rolling_damping_coefficient(double alpha, double effective_mass, double rolling_stiffness_value,
-                                   double reduced_radius);
 
 }  // namespace agglo::dem

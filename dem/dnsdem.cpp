@@ -308,11 +308,12 @@ void check_startup(const DnsDemConfig& c, const PairInteraction& pair) {
   }
   if (c.dt_bonded != 0.0) {
     const double inertia = sphere_moment_of_inertia(c.radius, c.density);
-    const double largest = pair.recommended_bonded_time_step(c.radius, c.radius, mass, mass, inertia, inertia);
-    if (c.dt_bonded > largest * (1.0 + 1e-12)) {
+    try {
+      pair.check_bonded_time_step(c.dt_bonded, c.radius, c.radius, mass, mass, inertia, inertia);
+    } catch (const std::invalid_argument& e) {
       std::ostringstream a;
-      a << "does not resolve the vibration of a bonded pair (30 steps per period of its fastest mode need dt <= "
-        << largest << "); use a multiple of --dt-collision below that, or 0";
+      a << "does not resolve the vibration of a bonded pair (" << e.what()
+        << "); use a multiple of --dt-collision below that, or 0";
       reject("dt-bonded", c.dt_bonded, a.str());
     }
   }

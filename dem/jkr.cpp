@@ -154,13 +154,13 @@ double jkr_equilibrium_stiffness(const JkrScales& s) {
   return 6.0 * s.pull_off_force / (s.critical_overlap * kCubeRootSix * (10.0 / 3.0));
 }
 
-double restitution_damping_alpha(double e) {
-  if (!(e > 0.0 && e <= 1.0)) reject("restitution coefficient e0", e, "must lie in (0, 1]");
-  return 1.2728 + e * (-4.2783 + e * (11.087 + e * (-22.348 + e * (27.467 + e * (-18.022 + e * 4.8218)))));
-}
-
-double normal_damping_coefficient(double alpha, double effective_mass, double normal_stiffness) {
-  return alpha * std::sqrt(2.0 * effective_mass * normal_stiffness);
+double jkr_static_overlap(const JkrScales& s, double normal_force, double& radius_ratio) {
+  if (!s.adhesive()) reject("static_overlap: surface energy", s.surface_energy, "must be > 0 (a bond)");
+  const double f = normal_force / s.pull_off_force;
+  if (!(f >= -1.0)) reject("static normal force / F_C", f, "must be >= -1 (beyond the pull-off force no bond holds)");
+  const double y = 0.5 * (1.0 + std::sqrt(1.0 + f));  // â^{3/2}
+  radius_ratio = std::cbrt(y * y);
+  return s.critical_overlap * jkr_overlap_ratio(radius_ratio);
 }
 
 double hertz_contact_duration(double effective_mass, double reduced_radius, double effective_young,

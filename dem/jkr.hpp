@@ -11,15 +11,13 @@
 //                 Δ = 0 → â = (2/3)^{2/3}, F = −8/9 F_C;  â = 1 → F = 0 (equilibrium).
 //   Hertz limit γ → 0: a = √(R δ), F_NE = (4/3) E a³ / R (F_C, a0, δ_C → 0).
 //
-//   Damping (paper Sec. 2.2, Marshall 2009, α from Tsuji et al. 1992):
-//   F_ND = η_N · (approach rate −dh/dt),  η_N = α(e0) √(m k_N),  k_N = (4/3) E a,
-//   α(e0) = 1.2728 − 4.2783 e0 + 11.087 e0² − 22.348 e0³ + 27.467 e0⁴ − 18.022 e0⁵ + 4.8218 e0⁶.
-//   MASS CONVENTION: m = 2 m* (m* = m_i m_j /(m_i + m_j); m = particle mass for equal spheres).
-//   The Hertz collision with this damping is self-similar: its restitution depends only on
-//   α √(m/m*). The polynomial reproduces e0 to < 0.6 % for e0 = 0.1…0.95 only with m = 2m*; with the
-//   naive m = m* it gives e = 0.235 for e0 = 0.1, 0.616 for 0.5, 0.965 for 0.95 (Tsuji's α was fitted
-//   for a sphere on a wall, where the mass in η is the particle mass, i.e. 2m* of a like pair).
-//   tests/dem/jkr_test.cpp checks it.
+//   Rolling stiffness (eq:dem_d, Marshall 2009): k_R = 4 F_C â^{3/2}.
+//   Damping: dem/damping.hpp (Tsuji), with k_N = (4/3) E a.
+//   JkrNormalLaw (below) is this law behind the normal-law interface of dem/normal_contact.hpp.
+#include <cmath>
+
+#include "dem/damping.hpp"
+#include "dem/normal_contact.hpp"
 #include "dem/types.hpp"
 
 namespace agglo::dem {
@@ -77,13 +75,74 @@ double jkr_equilibrium_overlap(const JkrScales& scales);
 // dF_NE/dδ at the zero-force overlap: 1.8 F_C / (6^{1/3} δ_C).
 double jkr_equilibrium_stiffness(const JkrScales& scales);
 
-// α(e0), the polynomial of DESIGN §3; e0 in (0, 1].
-double restitution_damping_alpha(double restitution);
-// η_N = α √(m k_N) with m = 2m* (see the mass convention above).
-double normal_damping_coefficient(double alpha, double effective_mass, double normal_stiffness);
-
 // Duration of an undamped Hertz impact (Johnson 1985, eq. 11.24): t = 2.868 (m*²/(R E² v))^{1/5}.
 double hertz_contact_duration(double effective_mass, double reduced_radius, double effective_young,
                               double impact_speed);
+
+// k_R = 4 F_C â^{3/2} (rolling stiffness of eq:dem_d, units of force).
+inline double jkr_rolling_stiffness(double pull_off_force, double radius_ratio) {
+  return 4.0 * pull_off_force * radius_ratio * std::sqrt(radius_ratio);
+}
+
+// F_NE of a bond at rest at â, for the overlap of a bond under a static load (inverse of
+// jkr_force_ratio on the stable branch â >= 2^{−2/3}): â^{3/2} = [1 + (1 + F/F_C)^{1/2}]/2, then
+// δ = δ_C Δ(â). Throws std::invalid_argument for γ = 0 or F < −F_C. radius_ratio receives â.
+double jkr_static_overlap(const JkrScales& scales, double normal_force, double& radius_ratio);
+
+// The JKR law (Hertz for γ = 0) behind the normal-law interface (dem/normal_contact.hpp).
+class JkrNormalLaw {
+ public:
+  JkrNormalLaw(double effective_young, double surface_energy)
+      : effective_young_(effective_young), surface_energy_(surface_energy) {}
+  bool operator==(const JkrNormalLaw&) const = default;
+
+  using Scales = JkrScales;
+  // η_N = α √(2m* (4/3) E a0) â^{1/2},  η_R = α √(2m* 4F_C R) â^{3/4} (dem/damping.hpp, damping_scale).
+  struct DampingScales {
+    double alpha = 0.0, effective_mass = 0.0;
+    double normal_per_root = 0.0, rolling_per_root = 0.0;
+  };
+
+  Scales scales(double reduced_radius) const { return jkr_scales(reduced_radius, effective_young_, surface_energy_); }
+  DampingScales damping_scales(const Scales& s, double alpha, double effective_mass) const {
+    return {alpha, effective_mass,
+            damping_scale(alpha, effective_mass, 4.0 / 3.0, s.effective_young, s.equilibrium_radius),
+            damping_scale(alpha, effective_mass, 4.0, s.pull_off_force, s.reduced_radius)};
+  }
+  double pull_off_force(const Scales& s) const { return s.pull_off_force; }
+  double rupture_overlap(const Scales& s) const { return -s.critical_overlap; }
+
+  NormalContact contact(const Scales& s, const DampingScales& d, double overlap, double start_ratio) const {
+    const NormalElasticState elastic = jkr_elastic_state(s, overlap, start_ratio);
+    const double root = elastic.radius_ratio_root;
+    NormalContact c;
+    c.force = elastic.force;
+    c.damping = s.adhesive() ? d.normal_per_root * root
+                             : normal_damping_coefficient(d.alpha, d.effective_mass, elastic.stiffness);
+    c.contact_radius = elastic.contact_radius;
+    c.radius_ratio = elastic.radius_ratio;
+    c.rolling_stiffness = 4.0 * s.pull_off_force * root * root * root;  // â^{3/2} = root³
+    c.rolling_damping = d.rolling_per_root * root * std::sqrt(root);
+    return c;
+  }
+  NormalContact bond(const Scales& s, double radius_ratio) const {
+    const double ratio = radius_ratio > 0.0 ? radius_ratio : 1.0;
+    NormalContact c;
+    c.force = s.pull_off_force * jkr_force_ratio(ratio);
+    c.contact_radius = ratio * s.equilibrium_radius;
+    c.radius_ratio = ratio;
+    c.rolling_stiffness = jkr_rolling_stiffness(s.pull_off_force, ratio);
+    return c;
+  }
+  double static_overlap(const Scales& s, double normal_force, double& radius_ratio) const {
+    return jkr_static_overlap(s, normal_force, radius_ratio);
+  }
+  double equilibrium_overlap(const Scales& s) const { return jkr_equilibrium_overlap(s); }
+  double equilibrium_stiffness(const Scales& s) const { return jkr_equilibrium_stiffness(s); }
+
+ private:
+  double effective_young_;
+  double surface_energy_;
+};
 
 }  // namespace agglo::dem

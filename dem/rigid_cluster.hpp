@@ -39,6 +39,7 @@
 
 #include <Eigen/Core>
 
+#include "dem/cluster_integrator.hpp"
 #include "dem/fluid_force.hpp"
 #include "dem/types.hpp"
 
@@ -97,5 +98,13 @@ struct BondLoadScratch {
 void tree_bond_loads(std::span<const RigidMember> members,
                      std::span<const std::pair<std::uint32_t, std::uint32_t>> bonds,
                      std::span<const Vec3> contact_points, std::vector<BondLoad>& loads, BondLoadScratch& scratch);
+
+// Moves a settled cluster (dem/cluster_integrator.hpp) as one rigid body over dt_P: the rigid
+// step above, then each tree bond set to the overlap and springs that carry its quasi-static load
+// (PairInteraction::static_overlap, set_static_springs). Returns false, leaving `out` to be
+// rewritten, if a bond is slipping or a load exceeds view.rigid_load_fraction of its limit
+// (PairInteraction::bond_limits).
+bool integrate_rigid_cluster(const StepView& view, const std::vector<std::uint32_t>& members,
+                             const std::vector<std::size_t>& pairs, ClusterResult& out);
 
 }  // namespace agglo::dem

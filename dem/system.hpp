@@ -19,12 +19,16 @@
 #include <vector>
 
 #include "dem/agglomerate.hpp"
+#include "dem/candidates.hpp"
+#include "dem/cluster_integrator.hpp"
+#include "dem/clusters.hpp"
 #include "dem/contact.hpp"
 #include "dem/events.hpp"
 #include "dem/fluid_field.hpp"
 #include "dem/fluid_force.hpp"
 #include "dem/integrator.hpp"
 #include "dem/neighbor.hpp"
+#include "dem/pair_history.hpp"
 #include "dem/particles.hpp"
 #include "dem/particles_parallel.hpp"
 
@@ -68,12 +72,6 @@ struct SystemParameters {
 
 // Whether the field handed to set_fluid_field differs from the one the current forces were computed with.
 enum class FluidUpdate { changed, unchanged };
-
-struct PairHistoryRecord {
-  std::uint32_t i = 0, j = 0;  // i < j
-  ContactHistory history;
-};
-bool same_history(const ContactHistory& a, const ContactHistory& b);  // field-by-field, exact
 
 // The complete dynamic state (everything advance() reads), as plain data for checkpoints.
 struct SystemState {
@@ -127,12 +125,8 @@ class System {
   // The field must be safe to sample concurrently (const calls).
   void set_fluid_field(std::shared_ptr<const FluidField> field, FluidUpdate update = FluidUpdate::changed);
 
-  // Start-up check: throws std::invalid_argument (naming "collision time step") if dt_C cannot
-  // resolve a contact of the particles present (smallest radius and mass) at max_impact_speed
-  // (PairInteraction::check_collision_time_step, >= 50 steps per contact).
-  void check_collision_time_step(double max_impact_speed) const;
-  // Start-up check of TimeSteps::bonded (if set): throws std::invalid_argument naming "bonded time
-  // step" if it exceeds PairInteraction::recommended_bonded_time_step of the lightest particle.
+  // Start-up check of TimeSteps::bonded (if set) for the lightest particle:
+  // PairInteraction::check_bonded_time_step (throws std::invalid_argument naming "bonded time step").
   void check_bonded_time_step() const;
 
   // ---- time stepping ----
@@ -192,38 +186,30 @@ class System {
   void restore(const SystemState& state);  // throws std::invalid_argument if sizes do not match
 
  private:
-  struct Candidate {
-    std::uint32_t i, j;
-    double interaction_gap;  // PairInteraction::interaction_gap(r_i, r_j)
-  };
-  struct ClusterResult;
-  struct ClusterScratch;
-  static std::uint64_t key(std::size_t i, std::size_t j) { return (static_cast<std::uint64_t>(i) << 32) | j; }
-
+  // The stages of advance(), in order.
   void refresh_fluid_forces();
   void initialise_contact_forces();
+  std::vector<Vec3> free_displacements() const;  // dt_P v_h of every particle's free step
   void ensure_candidates(const std::vector<Vec3>& displacement);
   void rebuild_candidates(double skin);
-  // Advances one cluster over dt_P in `substeps` steps. With fewer than dt_P/dt_C (a settled
-  // cluster) it returns false as soon as a pair event happens or a non-contact pair comes within
-  // range (the caller then redoes it with dt_C); otherwise true.
-  bool integrate_cluster(const std::vector<std::uint32_t>& members, const std::vector<std::size_t>& pairs,
-                         ClusterResult& out, ThreadPool* pool, int substeps) const;
-  void prefetch_cluster(const std::vector<std::uint32_t>& members, const std::vector<std::size_t>& pairs) const;
-  // Moves a settled cluster as one rigid body over dt_P (dem/rigid_cluster.hpp). Returns false,
-  // leaving `out` to be rewritten, if a bond is slipping or its load exceeds rigid_load_fraction of
-  // a limit.
-  bool integrate_rigid_cluster(const std::vector<std::uint32_t>& members, const std::vector<std::size_t>& pairs,
-                               ClusterResult& out) const;
-  // The fluid force laws of cluster member i, evaluated once per particle step at its predicted
-  // mid-step position x + dt_P/2 · (v + dt_P/(2m) force) with the start velocities (midpoint rule).
-  FluidForceTerms mid_step_fluid_terms(std::size_t i, const Vec3& x, const Vec3& v, const Vec3& omega,
-                                       const Vec3& force) const;
-  void advance_free(const std::vector<std::uint32_t>& free, const std::vector<Vec3>& displacement);
-  FluidForceInput fluid_input(std::size_t i, const Vec3& x, const Vec3& v, const Vec3& omega) const;
-  FluidSample sample_fluid(const Vec3& x) const;
-  // The flow seen by particle i at x: from its linearisation when anchors are in use, else sampled.
-  FluidSample fluid_seen_by(std::size_t i, const Vec3& x) const;
+  // Near pairs, clusters and their integration, repeated with merged clusters until no cluster
+  // member comes within range of a particle outside its cluster.
+  void integrate_clusters(const std::vector<Vec3>& displacement);
+  void forget_stale_histories(std::vector<char>& near);
+  // Integrates every cluster (large ones with the pool inside, small ones concurrently); returns
+  // per cluster whether it moved rigidly and whether a settled attempt was redone with dt_C.
+  void integrate_each_cluster(const StepView& view, const std::vector<char>& settled, std::vector<char>& rigid,
+                              std::vector<char>& redone, ClusterMotion& motion);
+  void count_settled(const std::vector<char>& settled, const std::vector<char>& rigid, const std::vector<char>& redone);
+  void advance_free(const std::vector<Vec3>& displacement);
+  void commit_clusters();
+  // Creates and erases the histories that appeared or went (serially, in cluster order); returns
+  // the clusters' raw events.
+  std::vector<RawContactEvent> commit_histories();
+  void record_events(std::vector<RawContactEvent>& raw);
+
+  StepView view() const;  // the read-only state a cluster integration reads
+  FluidView fluid_view() const;
   bool uses_linearisation() const;
   void ensure_anchors();
   void fill_q(CollisionEvent& e) const;
@@ -245,7 +231,7 @@ class System {
   double impulse_duration_ = 0.0;
   std::vector<double> volume_fraction_;
   std::vector<double> last_hit_time_;
-  std::unordered_map<std::uint64_t, ContactHistory> histories_;
+  PairHistories histories_;
   bool fluid_forces_stale_ = true;
   // Per-particle linearisation of the current fluid field (FluidSampling::linearised). Recomputed
   // at every fluid update, at the positions of that moment, so not checkpointed.
@@ -254,15 +240,10 @@ class System {
   bool contact_forces_valid_ = false;
   bool uses_volume_fraction_ = false;
 
-  // Candidate pairs (Verlet list); a cache that never changes results, so it is not checkpointed.
-  std::vector<Candidate> candidates_;
-  std::vector<Vec3> reference_position_;
-  // Each candidate's entry in histories_ (nullptr: none), found once per step by the near-pair
-  // pass and used by the cluster integration and the commit. Elements of an unordered_map keep
-  // their address through insertions of others; erased entries are reset here.
-  std::vector<ContactHistory*> candidate_history_;
-  double skin_ = 0.0;
-  bool candidates_valid_ = false;
+  CandidateList candidates_;  // a cache that never changes results, so it is not checkpointed
+  // Kept between steps so that their capacities survive (thousands of small clusters per step).
+  Clusters clusters_;
+  std::vector<ClusterResult> cluster_results_;
 
   mutable Agglomerates agglomerates_;
   mutable bool agglomerates_valid_ = false;
@@ -270,8 +251,8 @@ class System {
   AdvanceTiming advance_timing_;
 };
 
-// Centre distance of two bonded spheres at rest: zero JKR force (a-hat = 1, delta = (2/3) 6^(1/3)
-// delta_C, DESIGN.md §3) measured from the minimum gap h_min (dem/contact.hpp conventions).
+// Centre distance of two bonded spheres at rest: zero elastic normal force
+// (PairInteraction::equilibrium_overlap) measured from the minimum gap h_min (dem/contact.hpp conventions).
 double equilibrium_centre_distance(const PairInteraction& pair, double ri, double rj);
 
 }  // namespace agglo::dem

@@ -1,6 +1,7 @@
 // PairInteraction (dem/contact.hpp): parameter checks, non-adhesive restitution e0, the sliding,
 // twisting and rolling limits eqcrit, conservation of momentum and angular momentum in oblique
-// contacts with all resistances active, objectivity of the springs, and the time-step check.
+// contacts with all resistances active, objectivity of the springs, the time-step checks and the
+// normal-law keyword.
 #include "dem/contact.hpp"
 
 #include <gtest/gtest.h>
@@ -364,6 +365,36 @@ TEST(CollisionTimeStep, DefaultModulusResolvesThePapersRange) {
     stiff.check_collision_time_step(dt_c, 0.005, 0.005, m_small, m_small, 0.5);
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("collision time step"), std::string::npos);
+  }
+}
+
+TEST(NormalLaw, AnUnknownKeywordIsRejectedNamingTheOptionAndTheLaws) {
+  ContactParameters p;
+  p.normal_law = "hertz-mindlin";
+  const std::string message = message_of(p);
+  EXPECT_NE(message.find("normal_law = hertz-mindlin"), std::string::npos) << message;
+  EXPECT_NE(message.find("jkr"), std::string::npos) << message;
+  EXPECT_THROW(PairInteraction{p}, std::invalid_argument);
+  p.normal_law = "jkr";
+  EXPECT_EQ(message_of(p), "");
+}
+
+TEST(BondedTimeStep, TheCheckAcceptsTheRecommendedStepAndRejectsALargerOne) {
+  // One owner for System::check_bonded_time_step and the dnsdem start-up check. The recommended
+  // step is 1/30 of the fastest bonded period, the sliding mode for equal spheres:
+  // 2π sqrt(m_t / k_T), 1/m_t = 2/m + 2r²/I = 7/m, k_T = 8 G a0.
+  const PairInteraction pair{ContactParameters{}};
+  const double r = 0.01, m = sphere_mass(r, 100.0), inertia = 0.4 * m * r * r;
+  const double k_t = 8.0 * pair.effective_shear_modulus() * pair.scales(r, r).equilibrium_radius;
+  const double period = 2.0 * std::numbers::pi * std::sqrt(m / 7.0 / k_t);
+  const double largest = pair.recommended_bonded_time_step(r, r, m, m, inertia, inertia);
+  EXPECT_NEAR(largest, period / 30.0, 1e-12 * period);
+  EXPECT_NO_THROW(pair.check_bonded_time_step(largest, r, r, m, m, inertia, inertia));
+  try {
+    pair.check_bonded_time_step(1.01 * largest, r, r, m, m, inertia, inertia);
+    FAIL() << "accepted a bonded step above the limit";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("bonded time step"), std::string::npos) << e.what();
   }
 }
 
