@@ -174,43 +174,33 @@ void contact_forces(const BodyKinematics& i, const BodyKinematics& j, const Vec3
   out.torque_on_j = torque_j;
 }
 
+// The geometry of a pair: n from i to j, the surface gap h, the overlap δ = h_min − h, dh/dt.
+struct PairGeometry {
+  double distance, reduced, gap, overlap, gap_rate;
+  Vec3 n;
+};
+
+// The pair in contact (or coming into it): the normal law, formation and rupture, the sliders.
 template <class Law>
-PairEvent evaluate_pair(const Law& law, const ContactParameters& p, double effective_shear, double alpha,
-                        const BodyKinematics& i, const BodyKinematics& j, const Vec3& i_to_j, ContactHistory& history,
-                        double time, double dt, PairForces& out) {
-  out = PairForces{};
-  const double distance = i_to_j.norm();
-  if (!(distance > 0.0)) reject("distance between the centres of a pair", distance, "must be > 0");
-  const Vec3 n = i_to_j / distance;
-  const double ri = i.radius;
-  const double rj = j.radius;
-  const double reduced = ri * rj / (ri + rj);
-  const double min_gap = p.lubrication_min_gap_factor * 2.0 * reduced;
-  const double gap = distance - ri - rj;
-  const double overlap = min_gap - gap;  // δ, measured from the h_min gap
-  const double gap_rate = (j.velocity - i.velocity).dot(n);
-  history.gap = gap;
-  history.overlap = overlap;
-
-  // Outside any range and not in contact: no law scales needed (the common case in a neighbour list).
-  if (!history.in_contact && overlap <= 0.0) {
-    add_lubrication(p, reduced, gap, gap_rate, n, out);
-    return PairEvent::none;
-  }
+PairEvent evaluate_contact(const Law& law, const ContactParameters& p, double effective_shear, double alpha,
+                           const BodyKinematics& i, const BodyKinematics& j, const PairGeometry& g,
+                           ContactHistory& history, double time, double dt, PairForces& out) {
   const double mass = effective_mass(i.mass, j.mass);
-  const PairConstants<Law>& pair = pair_constants(law, reduced, mass, alpha);
-  const PairEvent event = update_contact_state(history, overlap, law.rupture_overlap(pair.scales), gap, gap_rate, time);
+  const PairConstants<Law>& pair = pair_constants(law, g.reduced, mass, alpha);
+  const PairEvent event =
+      update_contact_state(history, g.overlap, law.rupture_overlap(pair.scales), g.gap, g.gap_rate, time);
   if (event == PairEvent::contact_broken) return event;
-  history.max_overlap = std::max(history.max_overlap, overlap);
+  history.max_overlap = std::max(history.max_overlap, g.overlap);
 
-  const NormalContact c = law.contact(pair.scales, pair.damping, overlap, history.radius_ratio);
+  const NormalContact c = law.contact(pair.scales, pair.damping, g.overlap, history.radius_ratio);
   history.radius_ratio = c.radius_ratio;
   // Normal force (eq:dem_a), positive = repulsive; the damping resists the normal relative motion.
-  const double normal_force = c.force - c.damping * gap_rate;
-  contact_forces(i, j, n, distance, reduced, normal_force, c, law.pull_off_force(pair.scales), p, effective_shear, dt,
-                 history, out);
+  const double normal_force = c.force - c.damping * g.gap_rate;
+  contact_forces(i, j, g.n, g.distance, g.reduced, normal_force, c, law.pull_off_force(pair.scales), p,
+                 effective_shear, dt, history, out);
   return event;
 }
+
 double effective_young_of(const ContactParameters& p) {
   // eq:delta_eij for two particles of the same material.
   return p.young_modulus / (2.0 * (1.0 - p.poisson_ratio * p.poisson_ratio));
@@ -276,9 +266,30 @@ double PairInteraction::interaction_gap(double ri, double rj) const {
 
 PairEvent PairInteraction::evaluate(const BodyKinematics& i, const BodyKinematics& j, const Vec3& i_to_j,
                                     ContactHistory& history, double time, double dt, PairForces& out) const {
+  out = PairForces{};
+  const double distance = i_to_j.norm();
+  if (!(distance > 0.0)) reject("distance between the centres of a pair", distance, "must be > 0");
+  const Vec3 n = i_to_j / distance;
+  const double ri = i.radius;
+  const double rj = j.radius;
+  const double reduced = ri * rj / (ri + rj);
+  const double min_gap = parameters_.lubrication_min_gap_factor * 2.0 * reduced;
+  const double gap = distance - ri - rj;
+  const double overlap = min_gap - gap;  // δ, measured from the h_min gap
+  const double gap_rate = (j.velocity - i.velocity).dot(n);
+  history.gap = gap;
+  history.overlap = overlap;
+
+  // Outside any range and not in contact: no law needed (the common case in a neighbour list).
+  if (!history.in_contact && overlap <= 0.0) {
+    add_lubrication(parameters_, reduced, gap, gap_rate, n, out);
+    return PairEvent::none;
+  }
+  // In contact: one dispatch to the code of the normal law.
+  const PairGeometry g{distance, reduced, gap, overlap, gap_rate, n};
   return std::visit(
       [&](const auto& law) {
-        return evaluate_pair(law, parameters_, effective_shear_, alpha_, i, j, i_to_j, history, time, dt, out);
+        return evaluate_contact(law, parameters_, effective_shear_, alpha_, i, j, g, history, time, dt, out);
       },
       normal_law_);
 }
