@@ -200,25 +200,21 @@ double surface_gap(const SphereBody& a, const SphereBody& b) {
 }
 }  // namespace
 
-CollisionResult run_collision(const CollisionSetup& setup) {
-  setup.validate();
-  const PairInteraction interaction(setup.contact);
+namespace {
+// Projectile (0) on the −x side of the target sphere (1) at the origin, doublet partner (2) bonded
+// at rest to it; velocities in the centre-of-mass frame, relative speed along x.
+std::vector<SphereBody> initial_bodies(const CollisionSetup& setup, const PairInteraction& interaction,
+                                       double relative_speed) {
   const double r = setup.radius;
   const PairScales scales = interaction.scales(r, r);
   const double reach = interaction.interaction_gap(r, r);
-
-  const double cos_angle = std::sqrt(1.0 - setup.impact_parameter * setup.impact_parameter);
-  const double relative_speed = setup.normal_impact_speed / cos_angle;
   const double contact_distance = 2.0 * r + scales.min_gap;
   const double offset = setup.impact_parameter * contact_distance;
   const double start_distance = 2.0 * r + 1.5 * reach;
-
-  // Projectile (0) on the −x side of the target sphere (1) at the origin; doublet partner (2).
   std::vector<SphereBody> bodies;
   bodies.push_back(make_sphere(setup, Vec3(-std::sqrt(start_distance * start_distance - offset * offset), offset, 0.0)));
   bodies.push_back(make_sphere(setup, Vec3::Zero()));
-  const bool doublet = setup.target == CollisionTarget::doublet;
-  if (doublet) {
+  if (setup.target == CollisionTarget::doublet) {
     if (!(scales.pull_off_force > 0.0))
       reject("surface energy", setup.contact.surface_energy, "must be > 0 for a doublet target (nothing holds it together)");
     const double bond_distance = 2.0 * r + scales.min_gap - interaction.equilibrium_overlap(r, r);
@@ -231,43 +227,18 @@ CollisionResult run_collision(const CollisionSetup& setup) {
   bodies[0].velocity = Vec3(relative_speed * target_mass / total_mass, 0.0, 0.0);
   for (std::size_t k = 1; k < bodies.size(); ++k)
     bodies[k].velocity = Vec3(-relative_speed * bodies[0].mass / total_mass, 0.0, 0.0);
+  return bodies;
+}
 
-  if (setup.check_time_step)
-    interaction.check_collision_time_step(setup.time_step, r, r, bodies[0].mass, bodies[1].mass, relative_speed,
-                                          setup.steps_per_contact);
-
-  ContactSystem system(interaction, bodies);
-  if (doublet) {
-    ContactHistory bond;
-    bond.in_contact = true;
-    bond.formed_at = -std::numeric_limits<double>::infinity();  // bonded long before the experiment
-    system.set_history(1, 2, bond);
-  }
-
-  CollisionResult result;
-  result.momentum_before = system.linear_momentum();
-  result.angular_momentum_before = system.angular_momentum();
-  result.kinetic_energy_before = system.kinetic_energy();
-
-  // Time limits (collision_budget): the free approach, then at most the sticking time in contact,
-  // then the departure.
-  const double dt = setup.time_step;
-  const double approach_time = collision_budget(setup).approach_time;
-  const double give_up_without_contact = 4.0 * approach_time + setup.sticking_time;
+// The projectile's contact as the experiment follows it, step by step.
+struct ContactWatch {
   double first_contact_time = 0.0;
   double contact_end_time = 0.0;
   bool in_contact = false;
   bool contact_ended = false;
-  const std::size_t targets = bodies.size();
   std::size_t struck = 1;
 
-  while (true) {
-    if (setup.stop && setup.stop()) {
-      result.interrupted = true;
-      break;
-    }
-    system.step(dt);
-    ++result.steps;
+  void note_events(const ContactSystem& system, CollisionResult& result) {
     for (const auto& ev : system.last_events()) {
       const bool projectile_pair = ev.i == 0;
       if (!projectile_pair) {
@@ -289,50 +260,103 @@ CollisionResult run_collision(const CollisionSetup& setup) {
       }
     }
     bool projectile_touching = false;
-    for (std::size_t k = 1; k < targets; ++k) projectile_touching = projectile_touching || system.history(0, k).in_contact;
+    for (std::size_t k = 1; k < system.bodies().size(); ++k)
+      projectile_touching = projectile_touching || system.history(0, k).in_contact;
     in_contact = projectile_touching;
+  }
+
+  // The projectile is done once it has stuck (contact for sticking_time) or has left the range of
+  // every target sphere; the doublet is done once its bond broke or survived sticking_time after
+  // the impact. Slow departures through the lubrication film are cut off after 2 sticking times.
+  bool done(const ContactSystem& system, const CollisionSetup& setup, double reach, CollisionResult& result) const {
     const double t = system.time();
-    if (!result.contact_formed) {
-      if (t > give_up_without_contact) break;
-      continue;
-    }
-    // The projectile is done once it has stuck (contact for sticking_time) or has left the range of
-    // every target sphere; the doublet is done once its bond broke or survived sticking_time after
-    // the impact. Slow departures through the lubrication film are cut off after 2 sticking times.
     bool projectile_done = false;
     if (in_contact && t - first_contact_time >= setup.sticking_time) {
       result.projectile_stuck = true;
       projectile_done = true;
     } else if (!in_contact) {
       bool free = true;
-      for (std::size_t k = 1; k < targets; ++k) {
+      for (std::size_t k = 1; k < system.bodies().size(); ++k) {
         const double g = surface_gap(system.bodies()[0], system.bodies()[k]);
         free = free && g > reach && normal_gap_rate(system.bodies()[0], system.bodies()[k]) >= 0.0;
       }
       projectile_done = free || t - contact_end_time > 2.0 * setup.sticking_time;
     }
-    const bool doublet_done =
-        !doublet || result.doublet_broken || t - first_contact_time >= setup.sticking_time;
-    if (projectile_done && doublet_done) break;
-    if (t - first_contact_time > 4.0 * setup.sticking_time) break;  // safety net; cannot normally trigger
+    const bool doublet = setup.target == CollisionTarget::doublet;
+    const bool doublet_done = !doublet || result.doublet_broken || t - first_contact_time >= setup.sticking_time;
+    if (projectile_done && doublet_done) return true;
+    return t - first_contact_time > 4.0 * setup.sticking_time;  // safety net; cannot normally trigger
   }
-  if (result.contact_formed && result.max_overlap == 0.0) result.max_overlap = system.history(0, struck).max_overlap;
+};
 
+// The outcome once the experiment has stopped.
+void finish(const ContactSystem& system, const CollisionSetup& setup, const ContactWatch& watch, CollisionResult& result) {
+  if (result.contact_formed && result.max_overlap == 0.0) result.max_overlap = system.history(0, watch.struck).max_overlap;
   result.simulated_time = system.time();
   result.momentum_after = system.linear_momentum();
   result.angular_momentum_after = system.angular_momentum();
   result.kinetic_energy_after = system.kinetic_energy();
   if (result.contact_formed)
-    result.contact_duration = (contact_ended ? contact_end_time : system.time()) - first_contact_time;
+    result.contact_duration = (watch.contact_ended ? watch.contact_end_time : system.time()) - watch.first_contact_time;
   if (result.projectile_stuck) {
     result.restitution = 0.0;
     result.outcome = CollisionOutcome::stick;
   } else if (result.contact_formed) {
-    result.restitution = normal_gap_rate(system.bodies()[0], system.bodies()[struck]) / setup.normal_impact_speed;
+    result.restitution =
+        normal_gap_rate(system.bodies()[0], system.bodies()[watch.struck]) / setup.normal_impact_speed;
     result.outcome = CollisionOutcome::rebound;
   }
-  if (doublet) result.doublet_broken = result.doublet_broken || !system.history(1, 2).in_contact;
+  if (setup.target == CollisionTarget::doublet)
+    result.doublet_broken = result.doublet_broken || !system.history(1, 2).in_contact;
   if (result.doublet_broken) result.outcome = CollisionOutcome::breakage;
+}
+}  // namespace
+
+CollisionResult run_collision(const CollisionSetup& setup) {
+  setup.validate();
+  const PairInteraction interaction(setup.contact);
+  const double r = setup.radius;
+  const double reach = interaction.interaction_gap(r, r);
+  const double cos_angle = std::sqrt(1.0 - setup.impact_parameter * setup.impact_parameter);
+  const double relative_speed = setup.normal_impact_speed / cos_angle;
+  const std::vector<SphereBody> bodies = initial_bodies(setup, interaction, relative_speed);
+  if (setup.check_time_step)
+    interaction.check_collision_time_step(setup.time_step, r, r, bodies[0].mass, bodies[1].mass, relative_speed,
+                                          setup.steps_per_contact);
+
+  ContactSystem system(interaction, bodies);
+  if (setup.target == CollisionTarget::doublet) {
+    ContactHistory bond;
+    bond.in_contact = true;
+    bond.formed_at = -std::numeric_limits<double>::infinity();  // bonded long before the experiment
+    system.set_history(1, 2, bond);
+  }
+
+  CollisionResult result;
+  result.momentum_before = system.linear_momentum();
+  result.angular_momentum_before = system.angular_momentum();
+  result.kinetic_energy_before = system.kinetic_energy();
+
+  // Time limits (collision_budget): the free approach, then at most the sticking time in contact,
+  // then the departure.
+  const double dt = setup.time_step;
+  const double give_up_without_contact = 4.0 * collision_budget(setup).approach_time + setup.sticking_time;
+  ContactWatch watch;
+  while (true) {
+    if (setup.stop && setup.stop()) {
+      result.interrupted = true;
+      break;
+    }
+    system.step(dt);
+    ++result.steps;
+    watch.note_events(system, result);
+    if (!result.contact_formed) {
+      if (system.time() > give_up_without_contact) break;
+      continue;
+    }
+    if (watch.done(system, setup, reach, result)) break;
+  }
+  finish(system, setup, watch, result);
   return result;
 }
 
