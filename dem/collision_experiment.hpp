@@ -11,7 +11,7 @@
 // keeps the velocity-dependent damping second-order; the contact histories advance once per step.
 // This small integrator is separate from the DNS-DEM multi-time-step integrator.
 //
-// Units: dimensionless (DESIGN.md §2); the CLI `agglo collide` converts SI inputs.
+// Units: dimensionless (docs/design.md §2); the CLI `agglo collide` converts SI inputs.
 #include <cstddef>
 #include <functional>
 #include <optional>

@@ -1,6 +1,6 @@
 #pragma once
 // Two-way coupling of the DEM with the pseudospectral DNS (paper Sec. 2.1, eq:fmom and
-// delta_twoway; issue 5 item 2). Dimensionless units (DESIGN.md §2).
+// delta_twoway; issue 5 item 2). Dimensionless units (docs/design.md §2).
 //
 //  * Fluid -> particles: u and omega of the DNS grid interpolated at the particle centres by periodic
 //    tensor-product Lagrange interpolation (flow/interpolation.hpp, 4 or 6 points per direction).

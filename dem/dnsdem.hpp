@@ -1,7 +1,7 @@
 #pragma once
 // The coupled DNS-DEM run (paper Sec. 2.3-2.4; issue 5): forced isotropic turbulence on the spectral
 // grid (flow/), N monodisperse adhesive spheres (dem/System), two-way coupling (dem/coupling.hpp),
-// event statistics, checkpoints and restart. Dimensionless units (DESIGN.md §2).
+// event statistics, checkpoints and restart. Dimensionless units (docs/design.md §2).
 //
 // One fluid step t_n -> t_n+1 = t_n + dt_F (the order of operations):
 //   1. the particles see u, omega of the flow at t_n, frozen over the step (DnsFluidField);

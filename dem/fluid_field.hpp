@@ -1,7 +1,7 @@
 #pragma once
 // The carrier flow as the DEM sees it: velocity u, vorticity omega = curl u and (optionally) the
 // velocity gradient A_ab = du_a/dx_b at a point. The DNS interpolator (issue 5) implements this
-// interface; the analytic fields below implement it for tests. Dimensionless units (DESIGN.md §2).
+// interface; the analytic fields below implement it for tests. Dimensionless units (docs/design.md §2).
 #include <Eigen/Core>
 
 #include <memory>

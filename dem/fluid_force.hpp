@@ -1,7 +1,7 @@
 #pragma once
 // Fluid force and torque on one particle (paper Sec. 2.2, F^F_i and M^F_i in eq:eoma / eq:eomb).
 // Each law is a pure function plus a thin class; a registry maps keywords to the classes.
-// Dimensionless units (DESIGN.md §2); mu = rho_f nu is the dynamic viscosity, d = 2 r the diameter,
+// Dimensionless units (docs/design.md §2); mu = rho_f nu is the dynamic viscosity, d = 2 r the diameter,
 // v, Omega the particle velocity and rotation rate, u, omega the fluid velocity and vorticity at the
 // particle centre.
 //

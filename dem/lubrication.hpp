@@ -1,6 +1,6 @@
 #pragma once
 // Squeeze-film lubrication between two spheres (paper eq:lubrication; Reynolds lubrication theory,
-// e.g. Davis, Serayssol & Hinch 1986), dimensionless units (DESIGN.md §2; μ = ρ_f ν, ρ_f = 1).
+// e.g. Davis, Serayssol & Hinch 1986), dimensionless units (docs/design.md §2; μ = ρ_f ν, ρ_f = 1).
 //
 //   F_l = −6πμ R² (dh/dt) / h,   R = (1/r_i + 1/r_j)⁻¹,   acting for h_min ≤ h ≤ h_max,
 //

@@ -1,7 +1,7 @@
 #pragma once
 // Particle state of the DEM (paper Sec. 2.2, eq:eoma / eq:eomb) in a triply periodic box.
 // Structure of arrays: one std::vector per quantity, index = particle id. All values dimensionless
-// (DESIGN.md §2): length L0 = 1 mm, velocity U0 = 10 m/s, time T0 = 1e-4 s, mass M0 = 1e-9 kg,
+// (docs/design.md §2): length L0 = 1 mm, velocity U0 = 10 m/s, time T0 = 1e-4 s, mass M0 = 1e-9 kg,
 // density M0/L0^3 = 1 kg/m^3 (the fluid density is 1).
 // Spheres: mass m = (4/3) pi r^3 rho_p, moment of inertia I = (2/5) m r^2.
 #include <cstddef>

@@ -2,7 +2,7 @@
 // Rigid settled agglomerates (optional, SystemParameters::rigid_load_fraction > 0; not in the
 // paper): the motion of an agglomerate whose bonds carry loads far below their limits, as one rigid
 // body over a particle step, and the quasi-static bond loads that decide whether it may be one.
-// Dimensionless units (DESIGN.md §2).
+// Dimensionless units (docs/design.md §2).
 //
 // Why it is allowed: a settled agglomerate (System, "settled clusters") vibrates in its bonds with
 // periods ~ 30 dt_B ≈ 1e-3 (PairInteraction::recommended_bonded_time_step), two to three orders of
@@ -39,6 +39,7 @@
 
 #include <Eigen/Core>
 
+#include "dem/cluster_integrator.hpp"
 #include "dem/fluid_force.hpp"
 #include "dem/types.hpp"
 
@@ -97,5 +98,13 @@ struct BondLoadScratch {
 void tree_bond_loads(std::span<const RigidMember> members,
                      std::span<const std::pair<std::uint32_t, std::uint32_t>> bonds,
                      std::span<const Vec3> contact_points, std::vector<BondLoad>& loads, BondLoadScratch& scratch);
+
+// Moves a settled cluster (dem/cluster_integrator.hpp) as one rigid body over dt_P: the rigid
+// step above, then each tree bond set to the overlap and springs that carry its quasi-static load
+// (PairInteraction::static_overlap, set_static_springs). Returns false, leaving `out` to be
+// rewritten, if a bond is slipping or a load exceeds view.rigid_load_fraction of its limit
+// (PairInteraction::bond_limits).
+bool integrate_rigid_cluster(const StepView& view, const std::vector<std::uint32_t>& members,
+                             const std::vector<std::size_t>& pairs, ClusterResult& out);
 
 }  // namespace agglo::dem
