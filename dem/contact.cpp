@@ -1,4 +1,5 @@
 #include "dem/contact.hpp"
+#include "flow/reject.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -18,17 +19,12 @@
 namespace agglo::dem {
 
 namespace {
-[[noreturn]] void reject(const std::string& name, double value, const std::string& allowed) {
-  std::ostringstream message;
-  message << name << " = " << value << " is not allowed: " << allowed;
-  throw std::invalid_argument(message.str());
-}
 
 void require_positive(const std::string& name, double value) {
-  if (!(value > 0.0) || !std::isfinite(value)) reject(name, value, "must be a finite number > 0");
+  if (!(value > 0.0) || !std::isfinite(value)) flow::reject_value(name, value, "must be a finite number > 0");
 }
 void require_non_negative(const std::string& name, double value) {
-  if (!(value >= 0.0) || !std::isfinite(value)) reject(name, value, "must be a finite number >= 0");
+  if (!(value >= 0.0) || !std::isfinite(value)) flow::reject_value(name, value, "must be a finite number >= 0");
 }
 
 double effective_mass(double mi, double mj) { return mi * mj / (mi + mj); }
@@ -210,16 +206,16 @@ double effective_young_of(const ContactParameters& p) {
 
 void ContactParameters::validate() const {
   require_positive("young_modulus", young_modulus);
-  if (!(poisson_ratio >= 0.0 && poisson_ratio < 0.5)) reject("poisson_ratio", poisson_ratio, "must lie in [0, 0.5)");
+  if (!(poisson_ratio >= 0.0 && poisson_ratio < 0.5)) flow::reject_value("poisson_ratio", poisson_ratio, "must lie in [0, 0.5)");
   require_non_negative("surface_energy", surface_energy);
-  if (!(restitution > 0.0 && restitution <= 1.0)) reject("restitution", restitution, "must lie in (0, 1]");
+  if (!(restitution > 0.0 && restitution <= 1.0)) flow::reject_value("restitution", restitution, "must lie in (0, 1]");
   require_non_negative("friction_coefficient", friction_coefficient);
   require_non_negative("critical_rolling_angle", critical_rolling_angle);
   require_non_negative("fluid_viscosity", fluid_viscosity);
   require_positive("lubrication_min_gap_factor", lubrication_min_gap_factor);
   require_positive("lubrication_max_gap_factor", lubrication_max_gap_factor);
   if (lubrication && !(lubrication_max_gap_factor > lubrication_min_gap_factor))
-    reject("lubrication_max_gap_factor", lubrication_max_gap_factor,
+    flow::reject_value("lubrication_max_gap_factor", lubrication_max_gap_factor,
            "must exceed lubrication_min_gap_factor = " + std::to_string(lubrication_min_gap_factor));
   if (find_normal_law(normal_law) == nullptr)
     throw std::invalid_argument("normal_law = " + normal_law + " is not allowed: must be one of " + normal_law_keywords());
@@ -268,7 +264,7 @@ PairEvent PairInteraction::evaluate(const BodyKinematics& i, const BodyKinematic
                                     ContactHistory& history, double time, double dt, PairForces& out) const {
   out = PairForces{};
   const double distance = i_to_j.norm();
-  if (!(distance > 0.0)) reject("distance between the centres of a pair", distance, "must be > 0");
+  if (!(distance > 0.0)) flow::reject_value("distance between the centres of a pair", distance, "must be > 0");
   const Vec3 n = i_to_j / distance;
   const double ri = i.radius;
   const double rj = j.radius;
@@ -356,7 +352,7 @@ double PairInteraction::recommended_collision_time_step(double ri, double rj, do
       },
       normal_law_);
   if (!std::isfinite(shortest))
-    reject("maximum impact speed", max_impact_speed, "must be > 0 for a non-adhesive contact (nothing else sets the contact time)");
+    flow::reject_value("maximum impact speed", max_impact_speed, "must be > 0 for a non-adhesive contact (nothing else sets the contact time)");
   return shortest / steps_per_contact;
 }
 

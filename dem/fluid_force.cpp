@@ -1,4 +1,5 @@
 #include "dem/fluid_force.hpp"
+#include "flow/reject.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -15,16 +16,11 @@ namespace agglo::dem {
 namespace {
 constexpr double pi = std::numbers::pi;
 
-[[noreturn]] void reject(const std::string& name, double value, const std::string& allowed) {
-  std::ostringstream m;
-  m << name << " = " << value << " is not allowed: " << allowed;
-  throw std::invalid_argument(m.str());
-}
 }  // namespace
 
 void FluidProperties::validate() const {
-  if (!(viscosity > 0.0) || !std::isfinite(viscosity)) reject("fluid viscosity", viscosity, "must be > 0");
-  if (!(density > 0.0) || !std::isfinite(density)) reject("fluid density", density, "must be > 0");
+  if (!(viscosity > 0.0) || !std::isfinite(viscosity)) flow::reject_value("fluid viscosity", viscosity, "must be > 0");
+  if (!(density > 0.0) || !std::isfinite(density)) flow::reject_value("fluid density", density, "must be > 0");
 }
 
 double particle_reynolds_number(double diameter, const Vec3& slip_velocity, double kinematic_viscosity) {
@@ -39,7 +35,7 @@ double di_felice_exponent(double re_p) {
 }
 
 double di_felice_factor(double phi, double re_p) {
-  if (!(phi >= 0.0) || !(phi < 1.0)) reject("local volume fraction", phi, "must be in [0, 1)");
+  if (!(phi >= 0.0) || !(phi < 1.0)) flow::reject_value("local volume fraction", phi, "must be in [0, 1)");
   if (phi == 0.0) return 1.0;
   return std::pow(1.0 - phi, 1.0 - di_felice_exponent(re_p));
 }
@@ -200,7 +196,7 @@ double sphere_intersection_volume(double R, double r, double d) {
 
 std::vector<double> local_volume_fraction(const Particles& particles, const PeriodicBox& box, double sampling_factor,
                                           ThreadPool* pool) {
-  if (!(sampling_factor > 1.0)) reject("volume fraction sampling radius factor", sampling_factor, "must be > 1");
+  if (!(sampling_factor > 1.0)) flow::reject_value("volume fraction sampling radius factor", sampling_factor, "must be > 1");
   const std::size_t n = particles.size();
   std::vector<double> phi(n, 0.0);
   if (n < 2) return phi;

@@ -1,4 +1,5 @@
 #include "dem/jkr.hpp"
+#include "flow/reject.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -11,20 +12,15 @@ namespace agglo::dem {
 namespace {
 constexpr double kSixToMinusTwoThirds = 0.30285343213869;  // 6^{-2/3}: â at Δ = −1
 
-[[noreturn]] void reject(const char* name, double value, const char* allowed) {
-  std::ostringstream message;
-  message << name << " = " << value << " is not allowed: " << allowed;
-  throw std::invalid_argument(message.str());
-}
 }  // namespace
 
 JkrScales jkr_scales(double reduced_radius, double effective_young, double surface_energy) {
   if (!(reduced_radius > 0.0) || !std::isfinite(reduced_radius))
-    reject("reduced radius", reduced_radius, "must be a finite number > 0");
+    flow::reject_value("reduced radius", reduced_radius, "must be a finite number > 0");
   if (!(effective_young > 0.0) || !std::isfinite(effective_young))
-    reject("effective Young's modulus", effective_young, "must be a finite number > 0");
+    flow::reject_value("effective Young's modulus", effective_young, "must be a finite number > 0");
   if (!(surface_energy >= 0.0) || !std::isfinite(surface_energy))
-    reject("surface energy", surface_energy, "must be a finite number >= 0");
+    flow::reject_value("surface energy", surface_energy, "must be a finite number >= 0");
   JkrScales s;
   s.reduced_radius = reduced_radius;
   s.effective_young = effective_young;
@@ -45,7 +41,7 @@ double jkr_overlap_ratio_derivative(double a) {
 }
 
 double jkr_contact_radius_ratio_closed_form(double delta) {
-  if (!(delta >= -1.0)) reject("JKR overlap ratio delta/delta_C", delta, "the JKR branch needs delta/delta_C >= -1");
+  if (!(delta >= -1.0)) flow::reject_value("JKR overlap ratio delta/delta_C", delta, "the JKR branch needs delta/delta_C >= -1");
   const double d3 = delta * delta * delta;
   const double s = std::sqrt(1.0 + d3);
   const double k = std::cbrt(2.0 + d3 + 2.0 * s);
@@ -56,7 +52,7 @@ double jkr_contact_radius_ratio_closed_form(double delta) {
 }
 
 double jkr_contact_radius_ratio_newton(double delta) {
-  if (!(delta >= -1.0)) reject("JKR overlap ratio delta/delta_C", delta, "the JKR branch needs delta/delta_C >= -1");
+  if (!(delta >= -1.0)) flow::reject_value("JKR overlap ratio delta/delta_C", delta, "the JKR branch needs delta/delta_C >= -1");
   // Δ(â) is increasing for â > 6^{-2/3} (where dΔ/dâ = 0 and Δ = −1), convex there: Newton from
   // the right converges monotonically. Start right of the root.
   const double a_min = kSixToMinusTwoThirds;
@@ -155,9 +151,9 @@ double jkr_equilibrium_stiffness(const JkrScales& s) {
 }
 
 double jkr_static_overlap(const JkrScales& s, double normal_force, double& radius_ratio) {
-  if (!s.adhesive()) reject("static_overlap: surface energy", s.surface_energy, "must be > 0 (a bond)");
+  if (!s.adhesive()) flow::reject_value("static_overlap: surface energy", s.surface_energy, "must be > 0 (a bond)");
   const double f = normal_force / s.pull_off_force;
-  if (!(f >= -1.0)) reject("static normal force / F_C", f, "must be >= -1 (beyond the pull-off force no bond holds)");
+  if (!(f >= -1.0)) flow::reject_value("static normal force / F_C", f, "must be >= -1 (beyond the pull-off force no bond holds)");
   const double y = 0.5 * (1.0 + std::sqrt(1.0 + f));  // â^{3/2}
   radius_ratio = std::cbrt(y * y);
   return s.critical_overlap * jkr_overlap_ratio(radius_ratio);

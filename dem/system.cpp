@@ -1,4 +1,5 @@
 #include "dem/system.hpp"
+#include "flow/reject.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -12,11 +13,6 @@
 namespace agglo::dem {
 
 namespace {
-[[noreturn]] void reject(const std::string& name, double value, const std::string& allowed) {
-  std::ostringstream m;
-  m << name << " = " << value << " is not allowed: " << allowed;
-  throw std::invalid_argument(m.str());
-}
 
 bool uses_volume_fraction(const std::vector<std::string>& laws) {
   return std::find(laws.begin(), laws.end(), "di-felice-drag") != laws.end();
@@ -40,14 +36,14 @@ void SystemParameters::validate() const {
   contact.validate();
   events.validate();
   if (!(volume_fraction_sampling_factor > 1.0)) {
-    reject("volume fraction sampling factor", volume_fraction_sampling_factor, "must be > 1");
+    flow::reject_value("volume fraction sampling factor", volume_fraction_sampling_factor, "must be > 1");
   }
-  if (!(neighbor_skin_factor > 0.0)) reject("neighbour skin factor", neighbor_skin_factor, "must be > 0");
-  if (threads < 1) reject("threads", threads, "must be >= 1");
+  if (!(neighbor_skin_factor > 0.0)) flow::reject_value("neighbour skin factor", neighbor_skin_factor, "must be > 0");
+  if (threads < 1) flow::reject_value("threads", threads, "must be >= 1");
   if (!(bond_settle_time >= 0.0) || !std::isfinite(bond_settle_time))
-    reject("bond settle time", bond_settle_time, "must be a finite number >= 0");
+    flow::reject_value("bond settle time", bond_settle_time, "must be a finite number >= 0");
   if (!(rigid_load_fraction >= 0.0 && rigid_load_fraction < 1.0))
-    reject("rigid load fraction", rigid_load_fraction, "must lie in [0, 1) (0 = no rigid agglomerates)");
+    flow::reject_value("rigid load fraction", rigid_load_fraction, "must lie in [0, 1) (0 = no rigid agglomerates)");
   if (std::abs(contact.fluid_viscosity - fluid.dynamic_viscosity()) > 1e-12 * fluid.dynamic_viscosity()) {
     std::ostringstream m;
     m << "contact fluid viscosity = " << contact.fluid_viscosity
