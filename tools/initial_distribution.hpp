@@ -10,8 +10,9 @@
 
 namespace agglo::tools {
 
-// n[A] for A = 0 ... max_size (n[0] = 0), each value multiplied by number_density_factor. `name` is
-// the file name for the messages.
+// n[A] for A = 0 ... the largest size with n > 0 (at most max_size; n[0] = 0, at least n[0], n[1]),
+// each value multiplied by number_density_factor; the solver lengthens the state as larger sizes
+// fill. `name` is the file name for the messages.
 std::vector<double> read_initial_distribution(std::istream& in, const std::string& name, std::size_t max_size,
                                               double number_density_factor);
 

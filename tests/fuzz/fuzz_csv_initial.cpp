@@ -1,6 +1,7 @@
 // libFuzzer target: the `agglo predict --initial` reader (tools/initial_distribution.hpp) on
 // arbitrary bytes. Bad input must end in UsageError; an accepted distribution must be finite,
-// non-negative and not empty (anything else is a finding, as are crashes and undefined behaviour).
+// non-negative, not empty, and end at its largest occupied size within --max-size (anything else is
+// a finding, as are crashes and undefined behaviour).
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -19,7 +20,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       if (!(x >= 0.0) || !std::isfinite(x)) __builtin_trap();
       total += x;
     }
-    if (n.size() != 65 || n[0] != 0.0 || !(total > 0.0)) __builtin_trap();
+    if (n.size() < 2 || n.size() > 65 || n[0] != 0.0 || !(total > 0.0)) __builtin_trap();
+    if (n.size() > 2 && !(n.back() > 0.0)) __builtin_trap();
   } catch (const agglo::tools::UsageError&) {
   }
   return 0;
