@@ -30,6 +30,11 @@ long long address_space_now() {
 // Runs `make` in a child process under an address-space limit that leaves room for a few thread
 // stacks only; `make` must throw std::runtime_error naming "threads = <threads>" and --threads.
 void expect_refused_in_child(int threads, const std::function<void()>& make) {
+#if defined(__SANITIZE_ADDRESS__)
+  // AddressSanitizer's shadow memory and an address-space limit do not mix (ASan documents
+  // RLIMIT_AS as unsupported); the uninstrumented pass of the suite runs this test.
+  GTEST_SKIP() << "address-space limits are not supported under AddressSanitizer";
+#endif
   const pid_t pid = ::fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {

@@ -187,8 +187,8 @@ TEST(DnsDemCli, SigtermWritesACheckpointAndExitsCleanly) {
 TEST(DnsDemCli, SigtermDuringTheSpinUpEndsTheRunAndLeavesNothing) {
   const auto dir = fresh_directory("dnsdem_sigterm_spinup");
   std::filesystem::remove_all(dir);
-  // 10^6 fluid steps of spin-up: minutes, far beyond the 2 s at which the signal comes.
-  const std::string command = "timeout --preserve-status -s TERM 2 " + agglo::test::shell_quote(AGGLO_BINARY) +
+  // 10^6 fluid steps of spin-up: minutes, far beyond the 5 s at which the signal comes.
+  const std::string command = "timeout --preserve-status -s TERM 5 " + agglo::test::shell_quote(AGGLO_BINARY) +
                               " dnsdem --out " + agglo::test::shell_quote(dir.string()) +
                               " --grid 16 --spin-up 5000 --particles 200 --t-end 1 --quiet > /dev/null 2>&1";
   const auto start = std::chrono::steady_clock::now();
