@@ -70,6 +70,10 @@ std::vector<CampaignRun> read_campaign_manifest(const fs::path& manifest) {
   return runs;
 }
 
+fs::path run_claim_file(const fs::path& run_dir) { return run_dir.string() + ".lock"; }
+
+fs::path run_log_file(const fs::path& run_dir) { return run_dir.string() + ".log"; }
+
 RunState run_state(const fs::path& run_dir) {
   std::ifstream in(run_dir / "run.json");
   if (in) {
@@ -109,7 +113,7 @@ int launch_run(const CampaignRun& run, const fs::path& run_dir, const LaunchOpti
     args.insert(args.end(), run.options.begin(), run.options.end());
   }
   args.insert(args.end(), {"--threads", std::to_string(options.threads), "--quiet"});
-  const fs::path log = run_dir.string() + ".log";
+  const fs::path log = run_log_file(run_dir);
   install_interrupt_handlers();
   const pid_t child = fork();
   if (child < 0) throw std::runtime_error(std::string("cannot start agglo dnsdem: ") + std::strerror(errno));

@@ -23,6 +23,13 @@ struct CampaignRun {
 // Parses and checks a manifest; throws UsageError naming the file, line and what is wrong.
 std::vector<CampaignRun> read_campaign_manifest(const std::filesystem::path& manifest);
 
+// RUN_DIR.lock beside the run's folder: the WorkClaim (tools/output.hpp) of the campaign that runs
+// it. Several campaigns may work in one runs folder at once, on one machine or on several over a
+// shared file system (a Slurm array, docs/campaign.md): each runs the runs nobody else holds.
+std::filesystem::path run_claim_file(const std::filesystem::path& run_dir);
+// RUN_DIR.log beside the run's folder: the output of its `agglo dnsdem`.
+std::filesystem::path run_log_file(const std::filesystem::path& run_dir);
+
 enum class RunState { finished, resumable, fresh };
 // finished: run.json says completed; resumable: a checkpoint exists; fresh: neither.
 RunState run_state(const std::filesystem::path& run_dir);

@@ -91,24 +91,34 @@ std::string holder_of(int fd) {
   return text.empty() ? std::string("another agglo process") : text;
 }
 
-// Locks DIR/.agglo.lock (created if `create`; if it does not exist and !create, returns -1) and
-// writes the holder into it. A lock file removed and created again meanwhile (a rejected run's
-// clean-up) is locked again, so that two runs never hold locks on different files of one name.
-int take_lock(const fs::path& dir, const std::string& command, bool create,
+// "pid 1234 on node17" of this process, as a lock file names its holder (a folder on a shared file
+// system may be locked from another machine).
+std::string this_process() {
+  char host[256] = {};
+  std::string who = "pid " + std::to_string(::getpid());
+  if (::gethostname(host, sizeof host - 1) == 0 && host[0] != '\0') who += " on " + std::string(host);
+  return who;
+}
+
+constexpr int kLockBusy = -2;
+
+// Locks FILE (created if `create`; if it does not exist and !create, returns -1), exclusively or
+// `shared`, and writes the holder into it. Returns kLockBusy, the holder in `busy_holder`, if
+// another process holds a conflicting lock. A lock file removed and created again meanwhile (a
+// rejected run's clean-up) is locked again, so that two runs never hold locks on different files of
+// one name. Other failures go to `refuse`.
+int lock_file(const fs::path& file, const std::string& command, bool create, bool shared, std::string& busy_holder,
               const std::function<void(const std::string&)>& refuse) {
-  const fs::path file = dir / kLockFile;
   int fd = -1;
   for (int attempt = 0;; ++attempt) {
     fd = ::open(file.c_str(), O_RDWR | O_CLOEXEC | (create ? O_CREAT : 0), 0644);
     if (fd < 0 && !create && errno == ENOENT) return -1;
     if (fd < 0) refuse(std::string(": cannot write into the folder (") + std::strerror(errno) + ")");
-    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    if (::flock(fd, (shared ? LOCK_SH : LOCK_EX) | LOCK_NB) != 0) {
       const int error = errno;
-      const std::string holder = holder_of(fd);
+      busy_holder = holder_of(fd);
       ::close(fd);
-      if (error == EWOULDBLOCK)
-        refuse("is in use by another run (" + holder +
-               "): two runs cannot share one folder; wait for it to end or choose another folder");
+      if (error == EWOULDBLOCK) return kLockBusy;
       refuse(": cannot lock " + file.string() + " (" + std::strerror(error) + ")");
     }
     struct stat locked {}, named {};
@@ -118,10 +128,21 @@ int take_lock(const fs::path& dir, const std::string& command, bool create,
     ::close(fd);
     if (attempt == 5) refuse(": its lock file keeps changing; is another run starting there?");
   }
-  const std::string holder = "pid " + std::to_string(::getpid()) + ", agglo " + command + ", since " + utc_now() + "\n";
+  const std::string holder = this_process() + ", agglo " + command + ", since " + utc_now() + "\n";
   if (::ftruncate(fd, 0) == 0) {
     [[maybe_unused]] const ssize_t ignored = ::pwrite(fd, holder.data(), holder.size(), 0);
   }
+  return fd;
+}
+
+// Locks DIR/.agglo.lock, the lock of an output folder; a folder in use by another run is refused.
+int take_lock(const fs::path& dir, const std::string& command, bool create, bool shared,
+              const std::function<void(const std::string&)>& refuse) {
+  std::string holder;
+  const int fd = lock_file(dir / kLockFile, command, create, shared, holder, refuse);
+  if (fd == kLockBusy)
+    refuse("is in use by another run (" + holder +
+           "): two runs cannot share one folder; wait for it to end or choose another folder");
   return fd;
 }
 }  // namespace
@@ -168,7 +189,7 @@ OutputFolder::OutputFolder(const std::string& value, const OutputClaim& claim, c
   fs::create_directories(dir_, ec);
   if (ec) refuse(": cannot create the folder (" + ec.message() + ")");
 
-  lock_fd_ = take_lock(dir_, claim.command, /*create=*/true, refuse);
+  lock_fd_ = take_lock(dir_, claim.command, /*create=*/true, claim.shared_lock, refuse);
   if (claim.continuing) return;
 
   const std::string kind = run_kind(dir_);
@@ -231,11 +252,36 @@ OutputFile::OutputFile(const std::string& value, const std::string& command, boo
   if (!fs::is_directory(dir, ec)) refuse("is not allowed: its folder does not exist");
   if (fs::exists(file_, ec) && !overwrite)
     refuse("exists already; give --overwrite to replace it, or choose another name");
-  lock_fd_ = take_lock(dir, command, /*create=*/false, refuse);
+  lock_fd_ = take_lock(dir, command, /*create=*/false, /*shared=*/false, refuse);
 }
 
 OutputFile::~OutputFile() {
   if (lock_fd_ >= 0) ::close(lock_fd_);
+}
+
+WorkClaim::WorkClaim(int fd) : fd_(fd) {}
+
+WorkClaim::WorkClaim(WorkClaim&& other) noexcept : fd_(other.fd_) { other.fd_ = -1; }
+
+WorkClaim::~WorkClaim() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+std::optional<WorkClaim> WorkClaim::try_take(const std::filesystem::path& file, const std::string& command,
+                                             std::string& holder) {
+  const std::function<void(const std::string&)> refuse = [&](const std::string& why) {
+    throw std::runtime_error("cannot claim " + file.string() + (why.front() == ':' ? "" : " ") + why);
+  };
+  const int fd = lock_file(file, command, /*create=*/true, /*shared=*/false, holder, refuse);
+  if (fd == kLockBusy) return std::nullopt;
+  return WorkClaim(fd);
+}
+
+std::optional<std::string> WorkClaim::holder(const std::filesystem::path& file) {
+  if (!fs::exists(file)) return std::nullopt;
+  std::string holder;
+  if (auto claim = try_take(file, "campaign --list", holder)) return std::nullopt;
+  return holder;
 }
 
 // ---------------------------------------------------------------------------------------------

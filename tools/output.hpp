@@ -40,13 +40,16 @@ struct OutputClaim {
   bool overwrite = false;            // --overwrite: the earlier run's entries are deleted first
   bool continuing = false;           // a restart continuing the run that is in the folder
   bool same_command_may_reuse = false;  // e.g. validate: a re-run resumes and replaces the report
+  bool shared_lock = false;          // a folder several runs of this command work in at once (campaign)
   std::string hint{};                // added to the refusal of a folder holding a run of this kind
 };
 
 // The output folder of a run, taken for the run's lifetime:
 //  * created if missing; a file of that name, or a folder that cannot be written, is refused;
 //  * locked (flock on OUT/.agglo.lock, which names the holder): a second run on the same folder
-//    is refused naming the folder and the holder;
+//    is refused naming the folder and the holder; with claim.shared_lock, runs of the same kind
+//    that also share it may work in the folder together (each claims its piece with a WorkClaim),
+//    every other run is refused;
 //  * refused if it holds another kind of run (run.json / summary.json of another command) or any
 //    of claim.entries, unless claim.overwrite (then those entries are deleted) or claim.continuing;
 //  * if the command ends with exit status 2 (a rejected run: UsageError, std::invalid_argument),
@@ -86,6 +89,32 @@ class OutputFile {
  private:
   std::filesystem::path file_;
   int lock_fd_ = -1;
+};
+
+// An exclusive claim on one piece of work that several processes share out among themselves, on one
+// machine or on several over a shared file system (the runs of a campaign): flock on FILE, created
+// if missing and never removed (removing a lock file another process is about to lock would let two
+// processes hold "the" lock). The file names the holder: "pid 1234 on node17, agglo COMMAND, since
+// ...". Released when the claim is destroyed, or by the system when its process ends, however it
+// ends. On a network file system flock relies on the system's lock manager (NFSv4, or NFSv3 with
+// lockd).
+class WorkClaim {
+ public:
+  // The claim, or nullopt with `holder` naming the process that holds it. Throws std::runtime_error
+  // naming the file if it cannot be created or locked.
+  static std::optional<WorkClaim> try_take(const std::filesystem::path& file, const std::string& command,
+                                           std::string& holder);
+  // The holder of FILE's claim if another process holds it; nullopt if nobody does.
+  static std::optional<std::string> holder(const std::filesystem::path& file);
+  WorkClaim(WorkClaim&& other) noexcept;
+  WorkClaim(const WorkClaim&) = delete;
+  WorkClaim& operator=(const WorkClaim&) = delete;
+  WorkClaim& operator=(WorkClaim&&) = delete;
+  ~WorkClaim();
+
+ private:
+  explicit WorkClaim(int fd);
+  int fd_ = -1;
 };
 
 // Called by main() for exit status 2: removes what the output folders of the rejected run created.

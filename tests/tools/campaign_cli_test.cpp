@@ -5,10 +5,12 @@
 #include <gtest/gtest.h>
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <fstream>
 #include <thread>
 
@@ -146,5 +148,148 @@ TEST(CampaignCli, InterruptedCampaignResumesAndCollectsExactly) {
   EXPECT_EQ(third.status, 0);
   EXPECT_NE(third.output.find("2 of 2 runs finished"), std::string::npos) << third.output;
   EXPECT_EQ(third.output.find("running"), std::string::npos) << third.output;
+  fs::remove_all(dir);
+}
+
+// Several campaigns share one runs folder (on one machine, or a Slurm array on a shared file
+// system): a run claimed by another campaign (RUNS/NAME.lock held) is skipped and listed as
+// running with its holder; the folder's lock is shared among campaigns and keeps other runs out.
+TEST(CampaignCli, ARunClaimedByAnotherCampaignIsSkipped) {
+  const auto dir = fresh_directory("campaign_claim");
+  write(dir / "tiny.ini", kTinyCase);
+  write(dir / "campaign.txt", "A tiny.ini\n");
+  fs::create_directories(dir / "runs");
+  // Another campaign: the shared folder lock and the claim of run A.
+  const int folder_lock = ::open((dir / "runs" / ".agglo.lock").c_str(), O_RDWR | O_CREAT, 0644);
+  const int claim = ::open((dir / "runs" / "A.lock").c_str(), O_RDWR | O_CREAT, 0644);
+  ASSERT_GE(folder_lock, 0);
+  ASSERT_GE(claim, 0);
+  ASSERT_EQ(::flock(folder_lock, LOCK_SH | LOCK_NB), 0);
+  ASSERT_EQ(::flock(claim, LOCK_EX | LOCK_NB), 0);
+  const std::string holder = "pid 4242 on node17, agglo campaign (run A), since 2026-12-22T08:00:00Z\n";
+  ASSERT_EQ(::write(claim, holder.data(), holder.size()), static_cast<ssize_t>(holder.size()));
+
+  const auto skipped = run_agglo("campaign", "--manifest", (dir / "campaign.txt").string(), "--runs",
+                                 (dir / "runs").string(), "--threads", "1");
+  EXPECT_EQ(skipped.status, 0) << skipped.output;
+  EXPECT_NE(skipped.output.find("A is being run by another campaign (pid 4242 on node17"), std::string::npos)
+      << skipped.output;
+  EXPECT_NE(skipped.output.find("0 of 1 runs finished; 1 being run by other campaigns"), std::string::npos)
+      << skipped.output;
+  EXPECT_FALSE(fs::exists(dir / "runs" / "A"));  // nothing was started
+  const auto listed = run_agglo("campaign", "--manifest", (dir / "campaign.txt").string(), "--runs",
+                                (dir / "runs").string(), "--list");
+  EXPECT_NE(listed.output.find("running"), std::string::npos) << listed.output;
+  EXPECT_NE(listed.output.find("[pid 4242 on node17"), std::string::npos) << listed.output;
+  // Another kind of run is kept out of a folder campaigns work in.
+  const auto flow = run_agglo("flow", "--grid", "8", "--t-end", "0.01", "--out", (dir / "runs").string());
+  EXPECT_EQ(flow.status, 2) << flow.output;
+  EXPECT_NE(flow.output.find("in use by another run"), std::string::npos) << flow.output;
+
+  ::close(claim);  // the other campaign ends: the run is free, and listed as not started
+  ::close(folder_lock);
+  const auto free = run_agglo("campaign", "--manifest", (dir / "campaign.txt").string(), "--runs",
+                              (dir / "runs").string(), "--list");
+  EXPECT_NE(free.output.find("not started"), std::string::npos) << free.output;
+  fs::remove_all(dir);
+}
+
+// --emit-slurm: a job-array script with one task per run. Run as Slurm would run task 1 (the
+// environment Slurm sets; a stand-in `scontrol` on PATH records its arguments), the task runs its
+// run only; SIGUSR1 (Slurm's warning before the time limit) makes the run checkpoint and the task
+// requeue itself; the task run again continues the run from its checkpoint and collects it.
+TEST(CampaignCli, SlurmArrayTaskRunsItsRunAndRequeuesAtTheTimeLimit) {
+  const auto dir = fresh_directory("campaign_slurm");
+  const auto flow = run_agglo("flow", "--grid", "16", "--viscosity", "0.01", "--t-end", "0.5", "--checkpoint-interval",
+                              "0.5", "--out", (dir / "field").string());
+  ASSERT_EQ(flow.status, 0) << flow.output;
+  write(dir / "tiny.ini", kTinyCase);
+  write(dir / "campaign.txt", "A tiny.ini\nB tiny.ini --particle-seed 7\n");
+  const fs::path script = dir / "job.sh";
+  const auto emitted = run_agglo("campaign", "--manifest", (dir / "campaign.txt").string(), "--runs",
+                                 (dir / "runs").string(), "--collect", (dir / "kept").string(), "--flow-field",
+                                 (dir / "field" / "checkpoint" / "flow.h5").string(), "--threads", "1", "--emit-slurm",
+                                 script.string(), "--slurm-time", "2:00:00", "--slurm-requeue");
+  ASSERT_EQ(emitted.status, 0) << emitted.output;
+  const std::string text = read_text(script);
+  for (const char* line : {"#SBATCH --array=0-1\n", "#SBATCH --cpus-per-task=1\n", "#SBATCH --time=2:00:00\n",
+                           "#SBATCH --signal=B:USR1@600\n", "#SBATCH --requeue\n", "runs=('A' 'B')\n"})
+    EXPECT_NE(text.find(line), std::string::npos) << line << text;
+  EXPECT_FALSE(fs::exists(dir / "runs" / "A"));  // emitting runs nothing
+
+  write(dir / "bin" / "scontrol", "#!/bin/sh\necho \"$@\" >> " + (dir / "scontrol.calls").string() + "\n");
+  fs::permissions(dir / "bin" / "scontrol", fs::perms::owner_all);
+  const auto run_task = [&]() {
+    const pid_t pid = fork();
+    if (pid == 0) {
+      ::setenv("SLURM_ARRAY_TASK_ID", "1", 1);
+      ::setenv("SLURM_ARRAY_JOB_ID", "77", 1);
+      ::setenv("SLURM_CPUS_PER_TASK", "1", 1);
+      ::setenv("PATH", ((dir / "bin").string() + ":" + std::getenv("PATH")).c_str(), 1);
+      const int null = ::open("/dev/null", O_WRONLY);
+      dup2(null, STDOUT_FILENO);
+      execl("/bin/bash", "bash", script.c_str(), static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    return pid;
+  };
+  const pid_t first = run_task();
+  ASSERT_GT(first, 0);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (!fs::exists(dir / "runs" / "B" / "checkpoint" / "latest") && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ::kill(first, SIGUSR1);  // the time limit is near
+  int raw = 0;
+  ::waitpid(first, &raw, 0);
+  ASSERT_TRUE(WIFEXITED(raw));
+  EXPECT_EQ(WEXITSTATUS(raw), 130);
+  EXPECT_EQ(read_text(dir / "scontrol.calls"), "requeue 77_1\n");
+  EXPECT_FALSE(fs::exists(dir / "runs" / "A"));  // task 1 is run B only
+  EXPECT_FALSE(fs::exists(dir / "kept" / "B"));
+
+  const pid_t second = run_task();  // the requeued task
+  ASSERT_GT(second, 0);
+  ::waitpid(second, &raw, 0);
+  ASSERT_TRUE(WIFEXITED(raw));
+  EXPECT_EQ(WEXITSTATUS(raw), 0);
+  EXPECT_NE(read_text(dir / "runs" / "B" / "log.txt").find("restart from"), std::string::npos);
+  EXPECT_TRUE(fs::is_regular_file(dir / "kept" / "B" / "campaign.json"));
+  EXPECT_EQ(read_text(dir / "scontrol.calls"), "requeue 77_1\n");  // no second requeue
+  EXPECT_FALSE(fs::exists(dir / "runs" / "A"));
+  fs::remove_all(dir);
+}
+
+TEST(CampaignCli, SlurmOptionsAreChecked) {
+  const auto dir = fresh_directory("campaign_slurm_bad");
+  write(dir / "tiny.ini", kTinyCase);
+  write(dir / "campaign.txt", "A tiny.ini\n");
+  struct Case {
+    std::vector<std::string> options;
+    std::string expected;
+  };
+  const std::vector<Case> cases = {
+      {{"--slurm-time", "99:99"}, "--slurm-time = 99:99 is not allowed: seconds 0 to 59"},
+      {{"--slurm-time", "1-25:00"}, "--slurm-time = 1-25:00 is not allowed: hours 0 to 23"},
+      {{"--slurm-time", "two hours"}, "--slurm-time = two hours is not allowed: a Slurm time limit"},
+      {{"--slurm-time", "5"}, "--slurm-signal-lead = 600 is not allowed"},
+      {{"--slurm-signal-lead", "10"}, "--slurm-signal-lead = 10 is not allowed: 60 s or more"},
+      {{"--slurm-partition", "a b"}, "--slurm-partition = a b is not allowed"},
+      {{"--slurm-account", "x;rm"}, "--slurm-account = x;rm is not allowed"},
+  };
+  for (const auto& c : cases) {
+    std::vector<std::string> args = {"campaign",      "--manifest", (dir / "campaign.txt").string(), "--runs",
+                                     (dir / "runs").string(), "--emit-slurm", (dir / "job.sh").string()};
+    args.insert(args.end(), c.options.begin(), c.options.end());
+    const auto r = agglo::test::run_agglo_arguments(args);
+    EXPECT_EQ(r.status, 2) << c.expected << r.output;
+    EXPECT_NE(r.output.find(c.expected), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(dir / "job.sh"));
+    EXPECT_FALSE(fs::exists(dir / "runs"));
+  }
+  write(dir / "job.sh", "mine\n");
+  const auto exists = run_agglo("campaign", "--manifest", (dir / "campaign.txt").string(), "--runs",
+                                (dir / "runs").string(), "--emit-slurm", (dir / "job.sh").string());
+  EXPECT_EQ(exists.status, 2);
+  EXPECT_EQ(read_text(dir / "job.sh"), "mine\n");
   fs::remove_all(dir);
 }

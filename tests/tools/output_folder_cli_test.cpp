@@ -151,7 +151,9 @@ TEST(OutputFolder, TwoRunsCannotShareAFolder) {
   const auto r = run_agglo_arguments(dnsdem(dir, {"--overwrite"}));
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find(dir.string() + " is in use by another run"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("pid " + std::to_string(pid) + ", agglo flow"), std::string::npos) << r.output;
+  char host[256] = {};
+  ASSERT_EQ(::gethostname(host, sizeof host - 1), 0);
+  EXPECT_NE(r.output.find("pid " + std::to_string(pid) + " on " + host + ", agglo flow"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir / "events.csv"));
   ASSERT_EQ(::kill(pid, SIGINT), 0);
   int raw = 0;
