@@ -37,6 +37,18 @@ const char* kTinyCase =
     "t-end = 0.4\noutput-interval = 0.025\ncheckpoint-interval = 0.025\npdf-window = 0:0.4\n"
     "size-window = 0:0.4\n";
 
+// A small flow field for the runs (`agglo flow`, 16^3, t = 0.5): its checkpoint file, empty if the
+// flow run failed (its output printed).
+fs::path make_field(const fs::path& out) {
+  const auto flow = run_agglo("flow", "--grid", "16", "--viscosity", "0.01", "--t-end", "0.5", "--checkpoint-interval",
+                              "0.5", "--out", out.string());
+  if (flow.status != 0) {
+    ADD_FAILURE() << flow.output;
+    return {};
+  }
+  return out / "checkpoint" / "flow.h5";
+}
+
 }  // namespace
 
 TEST(CampaignCli, ManifestErrorsExitWithStatus2NamingTheLine) {
@@ -76,11 +88,7 @@ TEST(CampaignCli, ManifestErrorsExitWithStatus2NamingTheLine) {
 
 TEST(CampaignCli, InterruptedCampaignResumesAndCollectsExactly) {
   const auto dir = fresh_directory("campaign_run");
-  // One stationary-enough field for both runs.
-  const auto flow = run_agglo("flow", "--grid", "16", "--viscosity", "0.01", "--t-end", "0.5", "--checkpoint-interval",
-                              "0.5", "--out", (dir / "field").string());
-  ASSERT_EQ(flow.status, 0) << flow.output;
-  const fs::path field = dir / "field" / "checkpoint" / "flow.h5";
+  const fs::path field = make_field(dir / "field");  // one field for both runs
   ASSERT_TRUE(fs::exists(field));
   write(dir / "cases" / "tiny.ini", kTinyCase);
   write(dir / "campaign" / "campaign.txt", "# two identical runs\nA ../cases/tiny.ini\nB ../cases/tiny.ini --particle-seed 12345\n");
@@ -200,15 +208,14 @@ TEST(CampaignCli, ARunClaimedByAnotherCampaignIsSkipped) {
 // requeue itself; the task run again continues the run from its checkpoint and collects it.
 TEST(CampaignCli, SlurmArrayTaskRunsItsRunAndRequeuesAtTheTimeLimit) {
   const auto dir = fresh_directory("campaign_slurm");
-  const auto flow = run_agglo("flow", "--grid", "16", "--viscosity", "0.01", "--t-end", "0.5", "--checkpoint-interval",
-                              "0.5", "--out", (dir / "field").string());
-  ASSERT_EQ(flow.status, 0) << flow.output;
+  const fs::path field = make_field(dir / "field");
+  ASSERT_TRUE(fs::exists(field));
   write(dir / "tiny.ini", kTinyCase);
   write(dir / "campaign.txt", "A tiny.ini\nB tiny.ini --particle-seed 7\n");
   const fs::path script = dir / "job.sh";
   const auto emitted = run_agglo("campaign", "--manifest", (dir / "campaign.txt").string(), "--runs",
                                  (dir / "runs").string(), "--collect", (dir / "kept").string(), "--flow-field",
-                                 (dir / "field" / "checkpoint" / "flow.h5").string(), "--threads", "1", "--emit-slurm",
+                                 field.string(), "--threads", "1", "--emit-slurm",
                                  script.string(), "--slurm-time", "2:00:00", "--slurm-requeue");
   ASSERT_EQ(emitted.status, 0) << emitted.output;
   const std::string text = read_text(script);
