@@ -14,6 +14,31 @@ find_library(FFTW3_THREADS_LIBRARY NAMES fftw3_threads REQUIRED)
 add_library(agglo_fftw INTERFACE)
 target_link_libraries(agglo_fftw INTERFACE ${FFTW3_THREADS_LIBRARY} PkgConfig::FFTW3 Threads::Threads)
 
+# MPI (OpenMPI) and FFTW's MPI library: `mpirun -np P agglo flow` (flow/slab_decomposition.hpp). On by
+# default when both are installed (Debian: openmpi-bin libopenmpi-dev libfftw3-mpi-dev); without
+# them, or with -DAGGLO_MPI=OFF, agglo is the serial program, unchanged.
+find_package(MPI COMPONENTS C QUIET)
+find_library(FFTW3_MPI_LIBRARY NAMES fftw3_mpi)
+find_path(FFTW3_MPI_INCLUDE_DIR NAMES fftw3-mpi.h)
+if(MPI_C_FOUND AND FFTW3_MPI_LIBRARY AND FFTW3_MPI_INCLUDE_DIR)
+  set(agglo_mpi_default ON)
+else()
+  set(agglo_mpi_default OFF)
+endif()
+option(AGGLO_MPI "Build agglo flow for MPI ranks (OpenMPI + FFTW-MPI; on when both are installed)" ${agglo_mpi_default})
+if(AGGLO_MPI AND NOT agglo_mpi_default)
+  message(FATAL_ERROR "AGGLO_MPI needs MPI (libopenmpi-dev) and FFTW's MPI library (libfftw3-mpi-dev); "
+                      "install them or configure with -DAGGLO_MPI=OFF")
+endif()
+message(STATUS "agglo: MPI ${AGGLO_MPI}")
+if(AGGLO_MPI)
+  find_program(AGGLO_MPIEXEC NAMES mpiexec mpirun REQUIRED)
+  target_include_directories(agglo_fftw SYSTEM INTERFACE ${FFTW3_MPI_INCLUDE_DIR})
+  target_link_libraries(agglo_fftw INTERFACE ${FFTW3_MPI_LIBRARY} MPI::MPI_C)
+  # The C API only: no deprecated MPI C++ bindings pulled in by mpi.h.
+  target_compile_definitions(agglo_fftw INTERFACE AGGLO_HAVE_MPI=1 OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+endif()
+
 add_library(agglo_hdf5 INTERFACE)
 target_include_directories(agglo_hdf5 SYSTEM INTERFACE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(agglo_hdf5 INTERFACE ${HDF5_C_LIBRARIES})

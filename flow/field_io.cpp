@@ -256,48 +256,25 @@ FlowState read_flow_state(const std::filesystem::path& path, FlowFileRun* run) {
   return s;
 }
 
-void write_snapshot(const std::filesystem::path& base, NavierStokesSolver& solver, const RealArray* q) {
-  solver.update_physical_fields();
-  const int n = solver.n();
-  const SpectralGrid& grid = solver.grid();
-  std::filesystem::path h5 = base;
-  h5 += ".h5";
-  std::filesystem::path xdmf = base;
-  xdmf += ".xdmf";
-  struct Item {
-    const char* name;
-    const RealArray* field;
-  };
-  std::vector<Item> items{{"u", &solver.velocity(0)},        {"v", &solver.velocity(1)},
-                          {"w", &solver.velocity(2)},        {"omega_x", &solver.vorticity(0)},
-                          {"omega_y", &solver.vorticity(1)}, {"omega_z", &solver.vorticity(2)}};
-  if (q != nullptr) items.push_back({"Q", q});
-  write_sealed_hdf5(h5, "", [&](hid_t file) {
-    attr_double(file, "time", solver.time());
-    attr_int64(file, "n", n);
-    attr_double(file, "dx", grid.dx());
-    std::vector<double> transposed(grid.real_size());
-    const std::vector<hsize_t> dims{static_cast<hsize_t>(n), static_cast<hsize_t>(n), static_cast<hsize_t>(n)};
-    for (const auto& item : items) {
-      for (int i = 0; i < n; ++i)
-        for (int j = 0; j < n; ++j)
-          for (int k = 0; k < n; ++k)
-            transposed[(static_cast<std::size_t>(k) * n + j) * n + i] = (*item.field)[grid.real_index(i, j, k)];
-      write_dataset(file, item.name, transposed.data(), dims);
-    }
-  });
+namespace {
+struct SnapshotItem {
+  const char* name;
+  const RealArray* field;
+};
 
+// NAME.xdmf: the 3DCoRectMesh of the snapshot file `file_name` and its datasets.
+void write_xdmf(const std::filesystem::path& xdmf, const std::string& file_name, int n, double dx, double time,
+                const std::vector<SnapshotItem>& items) {
   std::ostringstream x;
-  const std::string file_name = h5.filename().string();
   const std::string d = std::to_string(n) + " " + std::to_string(n) + " " + std::to_string(n);
   x.precision(17);
   x << "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"2.0\">\n <Domain>\n"
-    << "  <Grid Name=\"flow\" GridType=\"Uniform\">\n   <Time Value=\"" << solver.time() << "\"/>\n"
+    << "  <Grid Name=\"flow\" GridType=\"Uniform\">\n   <Time Value=\"" << time << "\"/>\n"
     << "   <Topology TopologyType=\"3DCoRectMesh\" Dimensions=\"" << d << "\"/>\n"
     << "   <Geometry GeometryType=\"ORIGIN_DXDYDZ\">\n"
     << "    <DataItem Dimensions=\"3\" NumberType=\"Float\" Precision=\"8\" Format=\"XML\">0 0 0</DataItem>\n"
-    << "    <DataItem Dimensions=\"3\" NumberType=\"Float\" Precision=\"8\" Format=\"XML\">" << grid.dx() << " "
-    << grid.dx() << " " << grid.dx() << "</DataItem>\n   </Geometry>\n";
+    << "    <DataItem Dimensions=\"3\" NumberType=\"Float\" Precision=\"8\" Format=\"XML\">" << dx << " "
+    << dx << " " << dx << "</DataItem>\n   </Geometry>\n";
   auto data_item = [&](const char* name) {
     std::ostringstream s;
     s << "<DataItem Dimensions=\"" << d << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << file_name
@@ -314,5 +291,43 @@ void write_snapshot(const std::filesystem::path& base, NavierStokesSolver& solve
   x << "  </Grid>\n </Domain>\n</Xdmf>\n";
   write_text_atomically(xdmf, x.str());
 }
+}  // namespace
+
+void write_snapshot(const std::filesystem::path& base, NavierStokesSolver& solver, const RealArray* q) {
+  solver.update_physical_fields();
+  const int n = solver.n();
+  const SpectralGrid& grid = solver.grid();
+  std::filesystem::path h5 = base;
+  h5 += ".h5";
+  std::filesystem::path xdmf = base;
+  xdmf += ".xdmf";
+  std::vector<SnapshotItem> items{{"u", &solver.velocity(0)},        {"v", &solver.velocity(1)},
+                          {"w", &solver.velocity(2)},        {"omega_x", &solver.vorticity(0)},
+                          {"omega_y", &solver.vorticity(1)}, {"omega_z", &solver.vorticity(2)}};
+  if (q != nullptr) items.push_back({"Q", q});
+  // The fields of every rank gathered onto the root, which alone writes (one rank: a copy).
+  const SlabDecomposition& layout = grid.layout();
+  std::vector<std::vector<double>> whole;
+  for (const auto& item : items) whole.push_back(layout.gather_real(item.field->data()));
+  layout.on_root([&] {
+    write_sealed_hdf5(h5, "", [&](hid_t file) {
+      attr_double(file, "time", solver.time());
+      attr_int64(file, "n", n);
+      attr_double(file, "dx", grid.dx());
+      std::vector<double> transposed(static_cast<std::size_t>(n) * n * n);
+      const std::vector<hsize_t> dims{static_cast<hsize_t>(n), static_cast<hsize_t>(n), static_cast<hsize_t>(n)};
+      for (std::size_t f = 0; f < items.size(); ++f) {
+        for (int i = 0; i < n; ++i)
+          for (int j = 0; j < n; ++j)
+            for (int k = 0; k < n; ++k)
+              transposed[(static_cast<std::size_t>(k) * n + j) * n + i] =
+                  whole[f][(static_cast<std::size_t>(i) * n + j) * n + k];
+        write_dataset(file, items[f].name, transposed.data(), dims);
+      }
+    });
+    write_xdmf(xdmf, h5.filename().string(), n, grid.dx(), solver.time(), items);
+  });
+}
+
 
 }  // namespace agglo::flow

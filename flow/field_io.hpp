@@ -52,6 +52,7 @@ void write_flow_group(hid_t file, const FlowState& state);
 FlowState read_flow_group(hid_t file, const std::filesystem::path& path);
 
 // Writes NAME.h5 and NAME.xdmf (path without extension). Updates the solver's physical fields.
+// Collective on several ranks: the fields are gathered onto rank 0, which alone writes.
 void write_snapshot(const std::filesystem::path& path_without_extension, NavierStokesSolver& solver,
                     const RealArray* q_field = nullptr);
 

@@ -64,21 +64,18 @@ void set_random_field(NavierStokesSolver& solver, const RandomFieldParameters& p
     throw std::invalid_argument(m.str());
   }
   const SpectralGrid& g = solver.grid();
-  const int n = g.n();
   SpectralVector v{g.make_spectral(), g.make_spectral(), g.make_spectral()};
-  for (int i = 0; i < n; ++i) {
+  g.for_each_row([&](int i, int j, std::size_t row) {
     const int kx = g.wavenumber(i);
-    for (int j = 0; j < n; ++j) {
-      const int ky = g.wavenumber(j);
-      for (int kz = 0; kz < g.half(); ++kz) {
-        // On the kz = 0 plane only one of ±(kx, ky) draws; the other is its conjugate (real field).
-        const bool canonical = kz > 0 || kx > 0 || (kx == 0 && ky >= 0);
-        auto z = canonical ? mode_noise(p.seed, kx, ky, kz) : mode_noise(p.seed, -kx, -ky, kz);
-        const std::size_t idx = g.spectral_index(i, j, kz);
-        for (int c = 0; c < 3; ++c) v[c][idx] = canonical ? z[c] : std::conj(z[c]);
-      }
+    const int ky = g.wavenumber(j);
+    for (int kz = 0; kz < g.half(); ++kz) {
+      // On the kz = 0 plane only one of ±(kx, ky) draws; the other is its conjugate (real field).
+      const bool canonical = kz > 0 || kx > 0 || (kx == 0 && ky >= 0);
+      auto z = canonical ? mode_noise(p.seed, kx, ky, kz) : mode_noise(p.seed, -kx, -ky, kz);
+      const std::size_t idx = row + kz;
+      for (int c = 0; c < 3; ++c) v[c][idx] = canonical ? z[c] : std::conj(z[c]);
     }
-  }
+  });
   solver.set_velocity_hat(std::move(v));  // truncation + projection
   SpectralVector w = solver.velocity_hat();
   const auto actual = energy_spectrum(g, w);
@@ -88,18 +85,16 @@ void set_random_field(NavierStokesSolver& solver, const RandomFieldParameters& p
   double sum = 0.0;
   for (int k = 1; k <= kmax; ++k)
     if (actual[k] > 0.0) sum += target[k];
-  for (int i = 0; i < n; ++i) {
+  g.for_each_row([&](int i, int j, std::size_t row) {
     const int kx = g.wavenumber(i);
-    for (int j = 0; j < n; ++j) {
-      const int ky = g.wavenumber(j);
-      for (int kz = 0; kz < g.half(); ++kz) {
-        const int shell = static_cast<int>(std::floor(std::sqrt(double(kx * kx + ky * ky + kz * kz)) + 0.5));
-        const std::size_t idx = g.spectral_index(i, j, kz);
-        const double f = actual[shell] > 0.0 ? std::sqrt(p.energy * target[shell] / sum / actual[shell]) : 0.0;
-        for (int c = 0; c < 3; ++c) w[c][idx] *= f;
-      }
+    const int ky = g.wavenumber(j);
+    for (int kz = 0; kz < g.half(); ++kz) {
+      const int shell = static_cast<int>(std::floor(std::sqrt(double(kx * kx + ky * ky + kz * kz)) + 0.5));
+      const std::size_t idx = row + kz;
+      const double f = actual[shell] > 0.0 ? std::sqrt(p.energy * target[shell] / sum / actual[shell]) : 0.0;
+      for (int c = 0; c < 3; ++c) w[c][idx] *= f;
     }
-  }
+  });
   solver.set_velocity_hat(std::move(w));
   solver.seed = p.seed;
   solver.initial_condition = "random";
@@ -111,7 +106,8 @@ void set_taylor_green(NavierStokesSolver& solver, double v0) {
   const int n = g.n();
   RealVector u{g.make_real(), g.make_real(), g.make_real()};
   const double dx = g.dx();
-  for (int i = 0; i < n; ++i)
+  const int i_begin = g.layout().x_start();  // this rank's x planes (all of them on one rank)
+  for (int i = i_begin; i < i_begin + g.layout().x_count(); ++i)
     for (int j = 0; j < n; ++j)
       for (int k = 0; k < n; ++k) {
         const double x = i * dx, y = j * dx, z = k * dx;
@@ -137,6 +133,7 @@ SpectralVector resample_spectral(const SpectralVector& from, int from_n, const S
       for (int kz = 0; kz < limit; ++kz) {
         const std::size_t a =
             (static_cast<std::size_t>(index_of(kx, from_n)) * from_n + index_of(ky, from_n)) * from_half + kz;
+        if (!to.layout().owns_mode(index_of(kx, to.n()), index_of(ky, to.n()))) continue;
         const std::size_t b = to.spectral_index(index_of(kx, to.n()), index_of(ky, to.n()), kz);
         for (int c = 0; c < 3; ++c) out[c][b] = from[c][a];
       }

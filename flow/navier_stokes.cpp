@@ -27,6 +27,14 @@ SpectralVector make_spectral_vector(const SpectralGrid& g) {
 RealVector make_real_vector(const SpectralGrid& g) { return {g.make_real(), g.make_real(), g.make_real()}; }
 
 constexpr Complex kI(0.0, 1.0);
+
+// A distributed spectral array in the serial layout, on the root (empty elsewhere).
+SpectralArray whole_spectral(const SlabDecomposition& layout, const SpectralArray& local) {
+  const std::vector<double> whole = layout.gather_spectral(reinterpret_cast<const double*>(local.data()), 2);
+  SpectralArray out(whole.size() / 2);
+  std::copy(whole.begin(), whole.end(), reinterpret_cast<double*>(out.data()));
+  return out;
+}
 }  // namespace
 
 NavierStokesSolver::NavierStokesSolver(const GridOptions& grid, const SolverParameters& parameters,
@@ -83,22 +91,19 @@ void NavierStokesSolver::compute_forced_modes() {
   const double kf2 = forcing_.band_wavenumber * forcing_.band_wavenumber;
   const int n = grid_.n();
   const int kmax = static_cast<int>(std::ceil(forcing_.band_wavenumber));
-  for (int i = 0; i < n; ++i) {
+  grid_.for_each_row([&](int i, int j, std::size_t row) {
     const int kx = grid_.wavenumber(i);
-    if (std::abs(kx) > kmax) continue;
-    for (int j = 0; j < n; ++j) {
-      const int ky = grid_.wavenumber(j);
-      if (std::abs(ky) > kmax) continue;
-      for (int kz = 0; kz <= std::min(kmax, grid_.half() - 1); ++kz) {
-        const int k2 = kx * kx + ky * ky + kz * kz;
-        if (k2 == 0 || k2 > kf2 + 1e-12) continue;
-        if (!grid_.retained(kx, ky, kz)) continue;
-        forced_modes_.push_back(grid_.spectral_index(i, j, kz));
-        forced_weights_.push_back(grid_.hermitian_weight(kz));
-      }
+    const int ky = grid_.wavenumber(j);
+    if (std::abs(kx) > kmax || std::abs(ky) > kmax) return;
+    for (int kz = 0; kz <= std::min(kmax, grid_.half() - 1); ++kz) {
+      const int k2 = kx * kx + ky * ky + kz * kz;
+      if (k2 == 0 || k2 > kf2 + 1e-12) continue;
+      if (!grid_.retained(kx, ky, kz)) continue;
+      forced_modes_.push_back(row + kz);
+      forced_weights_.push_back(grid_.hermitian_weight(kz));
     }
-  }
-  if (forced_modes_.empty()) {
+  });
+  if (grid_.layout().sum(static_cast<double>(forced_modes_.size())) == 0.0) {
     std::ostringstream m;
     m << "forcing band wavenumber k_f = " << forcing_.band_wavenumber << " is not allowed: no resolved mode has "
       << "0 < |k| <= k_f on the " << n << "^3 grid";
@@ -132,11 +137,10 @@ void NavierStokesSolver::set_time(double t) {
 void NavierStokesSolver::clean(SpectralVector& v) const {
   const int n = grid_.n();
   const int h = grid_.half();
-  for (int i = 0; i < n; ++i) {
+  grid_.for_each_row([&](int i, int j, std::size_t row) {
     const double kx = wavenumber_xy_[i];
-    for (int j = 0; j < n; ++j) {
-      const double ky = wavenumber_xy_[j];
-      const std::size_t row = grid_.spectral_index(i, j, 0);
+    const double ky = wavenumber_xy_[j];
+    {
       for (int kz = 0; kz < h; ++kz) {
         const std::size_t idx = row + kz;
         const double k2 = kx * kx + ky * ky + double(kz) * kz;
@@ -153,17 +157,26 @@ void NavierStokesSolver::clean(SpectralVector& v) const {
         v[2][idx] -= double(kz) * s;
       }
     }
-  }
-  // The kz = 0 plane must be Hermitian (û(−k) = conj û(k)) for the field to be real; average the
-  // pairs so that a field given with an inconsistent plane becomes the nearest real one.
-  {
-    const int kzp = 0;
+  });
+  make_kz0_plane_hermitian(v);
+}
+
+// The kz = 0 plane must be Hermitian (û(−k) = conj û(k)) for the field to be real; average the
+// pairs so that a field given with an inconsistent plane becomes the nearest real one. Each pair is
+// averaged once, and 0.5·(a + conj b) is exactly conj of 0.5·(b + conj a), so the result does not
+// depend on which member of a pair is visited first. On several ranks (i, j) and (−i, −j) lie on
+// different y slabs: the plane (N² modes, small) is gathered, averaged on every rank alike, and
+// each rank keeps its part.
+void NavierStokesSolver::make_kz0_plane_hermitian(SpectralVector& v) const {
+  const int n = grid_.n();
+  const SlabDecomposition& layout = grid_.layout();
+  if (!layout.distributed()) {
     for (int i = 0; i < n; ++i) {
       const int im = (n - i) % n;
       for (int j = 0; j < n; ++j) {
         const int jm = (n - j) % n;
-        const std::size_t a = grid_.spectral_index(i, j, kzp);
-        const std::size_t b = grid_.spectral_index(im, jm, kzp);
+        const std::size_t a = grid_.spectral_index(i, j, 0);
+        const std::size_t b = grid_.spectral_index(im, jm, 0);
         if (b < a) continue;
         for (int c = 0; c < 3; ++c) {
           const Complex mean = 0.5 * (v[c][a] + std::conj(v[c][b]));
@@ -172,7 +185,41 @@ void NavierStokesSolver::clean(SpectralVector& v) const {
         }
       }
     }
+    return;
   }
+  // The plane in the serial order (i, j), 3 complex components per mode.
+  std::vector<double> part;
+  part.reserve(static_cast<std::size_t>(layout.y_count()) * n * 6);
+  grid_.for_each_row([&](int, int, std::size_t row) {
+    for (int c = 0; c < 3; ++c) {
+      part.push_back(v[c][row].real());
+      part.push_back(v[c][row].imag());
+    }
+  });
+  const std::vector<double> parts = layout.all_gather(part);  // rank r: rows (j = r·n_y + jl, i)
+  std::vector<Complex> plane(static_cast<std::size_t>(n) * n * 3);
+  std::size_t at = 0;
+  for (int r = 0; r < layout.ranks(); ++r)
+    for (int jl = 0; jl < layout.y_count(); ++jl)
+      for (int i = 0; i < n; ++i) {
+        const int j = r * layout.y_count() + jl;
+        for (int c = 0; c < 3; ++c, at += 2)
+          plane[(static_cast<std::size_t>(i) * n + j) * 3 + c] = Complex(parts[at], parts[at + 1]);
+      }
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      const std::size_t a = static_cast<std::size_t>(i) * n + j;
+      const std::size_t b = static_cast<std::size_t>((n - i) % n) * n + (n - j) % n;
+      if (b < a) continue;
+      for (int c = 0; c < 3; ++c) {
+        const Complex mean = 0.5 * (plane[3 * a + c] + std::conj(plane[3 * b + c]));
+        plane[3 * a + c] = mean;
+        plane[3 * b + c] = std::conj(mean);
+      }
+    }
+  grid_.for_each_row([&](int i, int j, std::size_t row) {
+    for (int c = 0; c < 3; ++c) v[c][row] = plane[(static_cast<std::size_t>(i) * n + j) * 3 + c];
+  });
 }
 
 void NavierStokesSolver::set_velocity_hat(SpectralVector velocity_hat) {
@@ -214,8 +261,15 @@ FlowState NavierStokesSolver::state() const {
   s.body_force_work = body_force_work_;
   s.previous_forcing_power = previous_forcing_power_;
   s.previous_body_force_power = previous_body_force_power_;
-  s.velocity_hat = velocity_hat_;
-  if (has_history_) s.history = history_;
+  if (!grid_.layout().distributed()) {
+    s.velocity_hat = velocity_hat_;
+    if (has_history_) s.history = history_;
+  } else {
+    for (int c = 0; c < 3; ++c) {
+      s.velocity_hat[c] = whole_spectral(grid_.layout(), velocity_hat_[c]);
+      if (has_history_) s.history[c] = whole_spectral(grid_.layout(), history_[c]);
+    }
+  }
   s.seed = seed;
   s.initial_condition = initial_condition;
   s.fftw_wisdom = SpectralGrid::wisdom_text();
@@ -226,11 +280,12 @@ void NavierStokesSolver::restore(const FlowState& s) {
   if (s.n != n() || s.dealiasing != grid_.dealiasing())
     throw std::invalid_argument("restore: the state is for a " + std::to_string(s.n) + "^3 " + to_string(s.dealiasing) +
                                 " grid, the solver has " + std::to_string(n()) + "^3 " + to_string(grid_.dealiasing()));
+  const std::size_t whole = static_cast<std::size_t>(n()) * n() * grid_.half();
   for (const auto& c : s.velocity_hat)
-    if (c.size() != grid_.spectral_size()) throw std::invalid_argument("restore: velocity_hat has the wrong size");
+    if (c.size() != whole) throw std::invalid_argument("restore: velocity_hat has the wrong size");
   if (s.has_history)
     for (const auto& c : s.history)
-      if (c.size() != grid_.spectral_size()) throw std::invalid_argument("restore: AB2 history has the wrong size");
+      if (c.size() != whole) throw std::invalid_argument("restore: AB2 history has the wrong size");
   check_parameters(s.parameters);
   validate(s.forcing);
   parameters_ = s.parameters;
@@ -244,9 +299,22 @@ void NavierStokesSolver::restore(const FlowState& s) {
   body_force_work_ = s.body_force_work;
   previous_forcing_power_ = s.previous_forcing_power;
   previous_body_force_power_ = s.previous_body_force_power;
-  velocity_hat_ = s.velocity_hat;  // bit-exact: no cleaning of a state the solver wrote itself
-  has_history_ = s.has_history;
-  if (has_history_) history_ = s.history;
+  // Bit-exact: no cleaning of a state the solver wrote itself.
+  if (!grid_.layout().distributed()) {
+    velocity_hat_ = s.velocity_hat;
+    has_history_ = s.has_history;
+    if (has_history_) history_ = s.history;
+  } else {
+    has_history_ = s.has_history;
+    if (has_history_ && history_[0].size() != grid_.spectral_size()) history_ = make_spectral_vector(grid_);
+    for (int c = 0; c < 3; ++c) {
+      grid_.layout().take_spectral(reinterpret_cast<const double*>(s.velocity_hat[c].data()),
+                                   reinterpret_cast<double*>(velocity_hat_[c].data()), 2);
+      if (has_history_)
+        grid_.layout().take_spectral(reinterpret_cast<const double*>(s.history[c].data()),
+                                     reinterpret_cast<double*>(history_[c].data()), 2);
+    }
+  }
   seed = s.seed;
   initial_condition = s.initial_condition;
   physical_current_ = false;
@@ -254,15 +322,13 @@ void NavierStokesSolver::restore(const FlowState& s) {
 }
 
 void NavierStokesSolver::synthesize(const SpectralVector& v, double& energy, double& dissipation) {
-  const int n = grid_.n();
   const int h = grid_.half();
   double e = 0.0;
   double d = 0.0;
-  for (int i = 0; i < n; ++i) {
+  grid_.for_each_row([&](int i, int j, std::size_t row) {
     const double kx = wavenumber_xy_[i];
-    for (int j = 0; j < n; ++j) {
+    {
       const double ky = wavenumber_xy_[j];
-      const std::size_t row = grid_.spectral_index(i, j, 0);
       double e_row = 0.0;
       double d_row = 0.0;
       for (int kz = 0; kz < h; ++kz) {
@@ -286,9 +352,9 @@ void NavierStokesSolver::synthesize(const SpectralVector& v, double& energy, dou
       e += e_row;
       d += d_row;
     }
-  }
-  energy = 0.5 * e;
-  dissipation = parameters_.viscosity * d;
+  });
+  energy = 0.5 * grid_.layout().sum(e);
+  dissipation = parameters_.viscosity * grid_.layout().sum(d);
   for (int c = 0; c < 3; ++c) {
     grid_.inverse(scratch_[c], u_[c]);
     grid_.inverse(scratch_[3 + c], omega_[c]);
@@ -315,21 +381,17 @@ void NavierStokesSolver::update_velocity_gradient() {
   if (gradient_current_) return;
   for (auto& g : gradient_)
     if (g.size() != grid_.real_size()) g = grid_.make_real();
-  const int n = grid_.n();
   const int h = grid_.half();
   SpectralArray& work = scratch_[0];
   for (int a = 0; a < 3; ++a) {
     for (int b = 0; b < 3; ++b) {
-      for (int i = 0; i < n; ++i) {
-        for (int j = 0; j < n; ++j) {
-          const std::size_t row = grid_.spectral_index(i, j, 0);
-          const double kb_xy = b == 0 ? wavenumber_xy_[i] : wavenumber_xy_[j];
-          for (int kz = 0; kz < h; ++kz) {
-            const double kb = b == 2 ? double(kz) : kb_xy;
-            work[row + kz] = kI * kb * velocity_hat_[a][row + kz];
-          }
+      grid_.for_each_row([&](int i, int j, std::size_t row) {
+        const double kb_xy = b == 0 ? wavenumber_xy_[i] : wavenumber_xy_[j];
+        for (int kz = 0; kz < h; ++kz) {
+          const double kb = b == 2 ? double(kz) : kb_xy;
+          work[row + kz] = kI * kb * velocity_hat_[a][row + kz];
         }
-      }
+      });
       grid_.inverse(work, gradient_[3 * a + b]);
     }
   }
@@ -346,6 +408,8 @@ const RealArray& NavierStokesSolver::velocity_gradient(int a, int b) const {
 
 void NavierStokesSolver::sample(const std::vector<Eigen::Vector3d>& positions, std::vector<FlowSample>& out,
                                 bool with_gradient, int points) {
+  if (grid_.layout().distributed())
+    throw std::logic_error("sample(): interpolation across slab boundaries is not supported on several MPI ranks");
   update_physical_fields();
   if (with_gradient) update_velocity_gradient();
   const PeriodicInterpolator interpolator(n(), SpectralGrid::length(), points);
@@ -387,7 +451,7 @@ void NavierStokesSolver::clear_body_force() {
 }
 
 double NavierStokesSolver::nonlinear_term() {
-  const std::size_t size = grid_.real_size();
+  const int n = grid_.n();
   const double* ux = u_[0].data();
   const double* uy = u_[1].data();
   const double* uz = u_[2].data();
@@ -402,19 +466,23 @@ double NavierStokesSolver::nonlinear_term() {
     const double* fx = body_force_[0].data();
     const double* fy = body_force_[1].data();
     const double* fz = body_force_[2].data();
-    for (std::size_t p = 0; p < size; ++p) {
-      nx[p] = uy[p] * wz[p] - uz[p] * wy[p] + fx[p];
-      ny[p] = uz[p] * wx[p] - ux[p] * wz[p] + fy[p];
-      nz[p] = ux[p] * wy[p] - uy[p] * wx[p] + fz[p];
-      body_power += ux[p] * fx[p] + uy[p] * fy[p] + uz[p] * fz[p];
-    }
-    body_power /= static_cast<double>(size);
+    grid_.for_each_real_row([&](std::size_t offset) {
+      for (std::size_t p = offset; p < offset + n; ++p) {
+        nx[p] = uy[p] * wz[p] - uz[p] * wy[p] + fx[p];
+        ny[p] = uz[p] * wx[p] - ux[p] * wz[p] + fy[p];
+        nz[p] = ux[p] * wy[p] - uy[p] * wx[p] + fz[p];
+        body_power += ux[p] * fx[p] + uy[p] * fy[p] + uz[p] * fz[p];
+      }
+    });
+    body_power = grid_.layout().sum(body_power) / grid_.points();
   } else {
-    for (std::size_t p = 0; p < size; ++p) {
-      nx[p] = uy[p] * wz[p] - uz[p] * wy[p];
-      ny[p] = uz[p] * wx[p] - ux[p] * wz[p];
-      nz[p] = ux[p] * wy[p] - uy[p] * wx[p];
-    }
+    grid_.for_each_real_row([&](std::size_t offset) {
+      for (std::size_t p = offset; p < offset + n; ++p) {
+        nx[p] = uy[p] * wz[p] - uz[p] * wy[p];
+        ny[p] = uz[p] * wx[p] - ux[p] * wz[p];
+        nz[p] = ux[p] * wy[p] - uy[p] * wx[p];
+      }
+    });
   }
   for (int c = 0; c < 3; ++c) grid_.forward(nonlinear_[c], nonlinear_hat_[c]);
   return body_power;
@@ -426,7 +494,7 @@ double NavierStokesSolver::band_energy(const SpectralVector& v) const {
     const std::size_t idx = forced_modes_[m];
     e += forced_weights_[m] * (std::norm(v[0][idx]) + std::norm(v[1][idx]) + std::norm(v[2][idx]));
   }
-  return 0.5 * e;
+  return 0.5 * grid_.layout().sum(e);
 }
 
 double NavierStokesSolver::forcing_coefficient(const SpectralVector& v, double energy, double dissipation,
@@ -456,13 +524,11 @@ void for_each_rhs(const SpectralGrid& g, const std::vector<double>& kxy, const s
   const double n2 = static_cast<double>(n) * n;
   int kz_end = 0;  // keep_z is a prefix: kz < N/3
   while (kz_end < g.half() && keep_z[kz_end]) ++kz_end;
-  for (int i = 0; i < n; ++i) {
-    if (!keep_xy[i]) continue;
+  g.for_each_row([&](int i, int j, std::size_t row) {
+    if (!keep_xy[i] || !keep_xy[j]) return;
     const double kx = kxy[i];
-    for (int j = 0; j < n; ++j) {
-      if (!keep_xy[j]) continue;
+    {
       const double ky = kxy[j];
-      const std::size_t row = g.spectral_index(i, j, 0);
       const double exy = dxy[i] * dxy[j];
       for (int kz = 0; kz < kz_end; ++kz) {
         const std::size_t idx = row + kz;
@@ -480,7 +546,7 @@ void for_each_rhs(const SpectralGrid& g, const std::vector<double>& kxy, const s
         update(idx, exy * dz[kz], ax - kx * q, ay - ky * q, az - kzd * q);
       }
     }
-  }
+  });
 }
 }  // namespace
 
@@ -598,42 +664,39 @@ void NavierStokesSolver::step_rk2_start() {
 
 double NavierStokesSolver::energy() const {
   double e = 0.0;
-  const int n = grid_.n();
   const int h = grid_.half();
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j)
-      for (int kz = 0; kz < h; ++kz) {
-        const std::size_t idx = grid_.spectral_index(i, j, kz);
-        e += grid_.hermitian_weight(kz) *
-             (std::norm(velocity_hat_[0][idx]) + std::norm(velocity_hat_[1][idx]) + std::norm(velocity_hat_[2][idx]));
-      }
-  return 0.5 * e;
+  grid_.for_each_row([&](int, int, std::size_t row) {
+    for (int kz = 0; kz < h; ++kz) {
+      const std::size_t idx = row + kz;
+      e += grid_.hermitian_weight(kz) *
+           (std::norm(velocity_hat_[0][idx]) + std::norm(velocity_hat_[1][idx]) + std::norm(velocity_hat_[2][idx]));
+    }
+  });
+  return 0.5 * grid_.layout().sum(e);
 }
 
 double NavierStokesSolver::dissipation() const {
   double d = 0.0;
-  const int n = grid_.n();
   const int h = grid_.half();
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j)
-      for (int kz = 0; kz < h; ++kz) {
-        const std::size_t idx = grid_.spectral_index(i, j, kz);
-        const double k2 = wavenumber_xy_[i] * wavenumber_xy_[i] + wavenumber_xy_[j] * wavenumber_xy_[j] + double(kz) * kz;
-        d += grid_.hermitian_weight(kz) * k2 *
-             (std::norm(velocity_hat_[0][idx]) + std::norm(velocity_hat_[1][idx]) + std::norm(velocity_hat_[2][idx]));
-      }
-  return parameters_.viscosity * d;
+  grid_.for_each_row([&](int i, int j, std::size_t row) {
+    for (int kz = 0; kz < h; ++kz) {
+      const std::size_t idx = row + kz;
+      const double k2 = wavenumber_xy_[i] * wavenumber_xy_[i] + wavenumber_xy_[j] * wavenumber_xy_[j] + double(kz) * kz;
+      d += grid_.hermitian_weight(kz) * k2 *
+           (std::norm(velocity_hat_[0][idx]) + std::norm(velocity_hat_[1][idx]) + std::norm(velocity_hat_[2][idx]));
+    }
+  });
+  return parameters_.viscosity * grid_.layout().sum(d);
 }
 
 double NavierStokesSolver::max_divergence() const {
   double div = 0.0;
   double scale = 0.0;
-  const int n = grid_.n();
   const int h = grid_.half();
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j)
-      for (int kz = 0; kz < h; ++kz) {
-        const std::size_t idx = grid_.spectral_index(i, j, kz);
+  grid_.for_each_row([&](int i, int j, std::size_t row) {
+    for (int kz = 0; kz < h; ++kz) {
+      {
+        const std::size_t idx = row + kz;
         const double kx = wavenumber_xy_[i];
         const double ky = wavenumber_xy_[j];
         const double kzd = kz;
@@ -644,13 +707,23 @@ double NavierStokesSolver::max_divergence() const {
         div = std::max(div, std::abs(d));
         scale = std::max(scale, m);
       }
+    }
+  });
+  div = grid_.layout().max(div);
+  scale = grid_.layout().max(scale);
   return scale > 0.0 ? div / scale : 0.0;
 }
 
 double cfl_number(const NavierStokesSolver& solver) {
   double umax = 0.0;
-  for (int c = 0; c < 3; ++c)
-    for (double v : solver.velocity(c)) umax = std::max(umax, std::abs(v));
+  const int n = solver.n();
+  for (int c = 0; c < 3; ++c) {
+    const double* u = solver.velocity(c).data();
+    solver.grid().for_each_real_row([&](std::size_t offset) {
+      for (std::size_t p = offset; p < offset + n; ++p) umax = std::max(umax, std::abs(u[p]));
+    });
+  }
+  umax = solver.grid().layout().max(umax);
   return umax * solver.dt() / solver.dx();
 }
 

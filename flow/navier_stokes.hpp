@@ -58,8 +58,10 @@ struct FlowState {
   double body_force_work = 0.0;   // ∫ P_body dt
   double previous_forcing_power = 0.0;
   double previous_body_force_power = 0.0;
-  SpectralVector velocity_hat;    // û, grid layout of spectral_grid.hpp
+  SpectralVector velocity_hat;    // û, the one-rank layout of spectral_grid.hpp (the whole grid)
   SpectralVector history;         // G^{n−1} (empty arrays when !has_history)
+  // On several ranks, NavierStokesSolver::state() gathers both arrays onto rank 0 (empty on the
+  // others) and restore() takes each rank's slab from the whole arrays, present on every rank.
   std::uint64_t seed = 0;         // of the initial condition (informational)
   std::string initial_condition;  // informational
   std::string fftw_wisdom;        // plans of the run that wrote it, so a restart makes the same plans
@@ -94,7 +96,7 @@ class NavierStokesSolver {
   // and clears the AB2 history.
   void set_velocity_hat(SpectralVector velocity_hat);
   void set_velocity(const RealVector& velocity);  // the same from grid values
-  FlowState state() const;
+  FlowState state() const;               // collective on several ranks (see FlowState)
   void restore(const FlowState& state);  // grid size and dealiasing must match
   std::uint64_t seed = 0;                // of the initial condition, carried into state()
   std::string initial_condition;         // "random", "taylor-green", a file name…
@@ -144,6 +146,7 @@ class NavierStokesSolver {
   void compute_exponentials();
   void compute_forced_modes();
   void clean(SpectralVector& v) const;  // truncate, project, zero the mean
+  void make_kz0_plane_hermitian(SpectralVector& v) const;
   // u, ω of `state` into u_, omega_; returns E and ε of `state`.
   void synthesize(const SpectralVector& state, double& energy, double& dissipation);
   // u×ω (+ f_P) into nonlinear_, 3 forward transforms into nonlinear_hat_; returns ⟨u·f_P⟩.

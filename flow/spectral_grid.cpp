@@ -13,6 +13,11 @@
 #include <stdexcept>
 #include <unistd.h>
 
+#ifdef AGGLO_HAVE_MPI
+#include <fftw3-mpi.h>
+#include <mpi.h>
+#endif
+
 namespace agglo::flow {
 
 namespace {
@@ -106,20 +111,56 @@ std::string to_string(FftwPlanner p) {
   return "estimate";
 }
 
-SpectralGrid::SpectralGrid(const GridOptions& options)
-    : n_(options.n), threads_(options.threads), dealiasing_(options.dealiasing), planner_(options.planner) {
-  if (n_ < 8 || n_ % 2 != 0 || n_ > 4096) {
+namespace {
+int checked_grid_size(int n) {
+  if (n < 8 || n % 2 != 0 || n > 4096) {
     std::ostringstream m;
-    m << "grid size N = " << n_ << " is not allowed: an even number of points per direction, 8 to 4096";
+    m << "grid size N = " << n << " is not allowed: an even number of points per direction, 8 to 4096";
     throw std::invalid_argument(m.str());
   }
+  return n;
+}
+}  // namespace
+
+void SpectralGrid::make_plans(RealArray& real, SpectralArray& spectral, unsigned flags) {
+  auto* c = reinterpret_cast<fftw_complex*>(spectral.data());
+  if (!layout_.distributed()) {
+    forward_plan_ = fftw_plan_dft_r2c_3d(n_, n_, n_, real.data(), c, flags);
+    inverse_plan_ = fftw_plan_dft_c2r_3d(n_, n_, n_, c, real.data(), flags);
+    return;
+  }
+#ifdef AGGLO_HAVE_MPI
+  static const bool mpi_initialised = [] {
+    fftw_mpi_init();  // after fftw_init_threads (ensure_fftw_threads), as FFTW requires
+    return true;
+  }();
+  (void)mpi_initialised;
+  const MPI_Comm comm = *static_cast<MPI_Comm*>(layout_.mpi_comm());
+  ptrdiff_t n0 = 0, start0 = 0, n1 = 0, start1 = 0;
+  const ptrdiff_t alloc = fftw_mpi_local_size_3d_transposed(n_, n_, n_ / 2 + 1, comm, &n0, &start0, &n1, &start1);
+  if (n0 != layout_.x_count() || start0 != layout_.x_start() || n1 != layout_.y_count() ||
+      start1 != layout_.y_start() || static_cast<std::size_t>(alloc) > spectral_size_)
+    throw std::logic_error("FFTW-MPI distributes the grid differently from flow/slab_decomposition.hpp");
+  forward_plan_ = fftw_mpi_plan_dft_r2c_3d(n_, n_, n_, real.data(), c, comm, flags | FFTW_MPI_TRANSPOSED_OUT);
+  inverse_plan_ = fftw_mpi_plan_dft_c2r_3d(n_, n_, n_, c, real.data(), comm, flags | FFTW_MPI_TRANSPOSED_IN);
+#else
+  throw std::logic_error("a distributed grid in a build without MPI");
+#endif
+}
+
+SpectralGrid::SpectralGrid(const GridOptions& options)
+    : n_(checked_grid_size(options.n)),
+      layout_(n_, options.ranks),
+      threads_(options.threads),
+      dealiasing_(options.dealiasing),
+      planner_(options.planner) {
   if (threads_ < 1 || threads_ > kMaxThreads) {
     std::ostringstream m;
     m << "threads = " << threads_ << " is not allowed: 1 to " << kMaxThreads;
     throw std::invalid_argument(m.str());
   }
-  real_size_ = static_cast<std::size_t>(n_) * n_ * n_;
-  spectral_size_ = static_cast<std::size_t>(n_) * n_ * half();
+  real_size_ = layout_.real_size();
+  spectral_size_ = layout_.spectral_size();
 
   RealArray real = make_real();
   SpectralArray spectral = make_spectral();
@@ -129,13 +170,13 @@ SpectralGrid::SpectralGrid(const GridOptions& options)
   if (!options.wisdom_file.empty() && std::filesystem::is_regular_file(options.wisdom_file))
     fftw_import_wisdom_from_filename(options.wisdom_file.c_str());
   fftw_plan_with_nthreads(threads_);
-  const unsigned flags = planner_flag(planner_);
-  auto* c = reinterpret_cast<fftw_complex*>(spectral.data());
-  forward_plan_ = fftw_plan_dft_r2c_3d(n_, n_, n_, real.data(), c, flags);
-  inverse_plan_ = fftw_plan_dft_c2r_3d(n_, n_, n_, c, real.data(), flags);
+  make_plans(real, spectral, planner_flag(planner_));
   if (forward_plan_ == nullptr || inverse_plan_ == nullptr)
     throw std::runtime_error("FFTW could not make the plans for N = " + std::to_string(n_));
-  if (!options.wisdom_file.empty()) {
+#ifdef AGGLO_HAVE_MPI
+  if (layout_.distributed()) fftw_mpi_gather_wisdom(*static_cast<MPI_Comm*>(layout_.mpi_comm()));
+#endif
+  if (!options.wisdom_file.empty() && layout_.root()) {
     // Complete or absent (flow/atomic_file.hpp). The file is a cache: failing to update it is not an error.
     TemporaryPath temporary(options.wisdom_file);
     if (fftw_export_wisdom_to_filename(temporary.path().c_str()) != 0) {
@@ -154,10 +195,22 @@ SpectralGrid::~SpectralGrid() {
 }
 
 void SpectralGrid::inverse(SpectralArray& spectral, RealArray& physical) const {
+#ifdef AGGLO_HAVE_MPI
+  if (layout_.distributed()) {
+    fftw_mpi_execute_dft_c2r(inverse_plan_, reinterpret_cast<fftw_complex*>(spectral.data()), physical.data());
+    return;
+  }
+#endif
   fftw_execute_dft_c2r(inverse_plan_, reinterpret_cast<fftw_complex*>(spectral.data()), physical.data());
 }
 
 void SpectralGrid::forward(RealArray& physical, SpectralArray& spectral) const {
+#ifdef AGGLO_HAVE_MPI
+  if (layout_.distributed()) {
+    fftw_mpi_execute_dft_r2c(forward_plan_, physical.data(), reinterpret_cast<fftw_complex*>(spectral.data()));
+    return;
+  }
+#endif
   fftw_execute_dft_r2c(forward_plan_, physical.data(), reinterpret_cast<fftw_complex*>(spectral.data()));
 }
 

@@ -2,10 +2,15 @@
 // The periodic box [0, 2π)³ sampled on N³ points and its Fourier dual, with the FFTW real-to-complex
 // plans every spectral operation of the DNS uses.
 //
-// Layouts (row-major, z fastest):
+// Layouts (row-major, z fastest) on one rank:
 //   physical  u(i, j, k) at x = (i, j, k)·dx, dx = 2π/N, index (i·N + j)·N + k;
 //   spectral  û(kx, ky, kz) with kx = wavenumber(i), ky = wavenumber(j), kz = 0..N/2,
 //             index (i·N + j)·(N/2 + 1) + kz (the other half follows from û(−k) = conj û(k)).
+// On several MPI ranks (GridOptions::ranks = Ranks::world under mpirun) each rank holds a slab:
+// x planes of the physical field, y planes of the (transposed) spectrum, with FFTW-MPI's padded
+// real rows — flow/slab_decomposition.hpp owns that layout; real_index(), spectral_index() and
+// for_each_row() below hide it. Loops over modes use for_each_row(), loops over points
+// for_each_real_row(); sums over the grid go through layout().sum().
 // Normalisation: û(k) = N⁻³ Σ_x u(x) e^{−ik·x}, so u(x) = Σ_k û(k) e^{ik·x}. forward() returns the
 // unnormalised FFTW sum; the caller multiplies by normalisation() where it touches the data anyway.
 //
@@ -27,7 +32,10 @@
 #include <memory>
 #include <new>
 #include <string>
+#include <utility>
 #include <vector>
+
+#include "flow/slab_decomposition.hpp"
 
 namespace agglo::flow {
 
@@ -75,6 +83,7 @@ struct GridOptions {
   FftwPlanner planner = FftwPlanner::estimate;  // estimate: deterministic plans, instant planning
   std::string wisdom_file;         // optional FFTW wisdom cache: read before planning, updated after
   std::string wisdom;              // optional wisdom text (e.g. from a checkpoint), imported first
+  Ranks ranks = Ranks::one;        // world: the slab of this MPI rank (every rank makes the grid)
 };
 
 class SpectralGrid {
@@ -89,15 +98,27 @@ class SpectralGrid {
   int threads() const { return threads_; }
   Dealiasing dealiasing() const { return dealiasing_; }
   FftwPlanner planner() const { return planner_; }
-  std::size_t real_size() const { return real_size_; }
+  const SlabDecomposition& layout() const { return layout_; }
+  std::size_t real_size() const { return real_size_; }          // of this rank's arrays
   std::size_t spectral_size() const { return spectral_size_; }
+  double points() const { return static_cast<double>(n_) * n_ * n_; }  // N³, of the whole grid
   static constexpr double length() { return 6.283185307179586476925286766559; }
   double dx() const { return length() / n_; }
-  double normalisation() const { return 1.0 / static_cast<double>(real_size_); }
+  double normalisation() const { return 1.0 / points(); }
 
-  std::size_t real_index(int i, int j, int k) const { return (static_cast<std::size_t>(i) * n_ + j) * n_ + k; }
-  std::size_t spectral_index(int i, int j, int kz) const {
-    return (static_cast<std::size_t>(i) * n_ + j) * half() + kz;
+  // Point (i, j, k), i one of this rank's x planes (any i on one rank).
+  std::size_t real_index(int i, int j, int k) const { return layout_.real_index(i, j, k); }
+  // Mode of FFT indices (i, j, kz), held by this rank (any on one rank).
+  std::size_t spectral_index(int i, int j, int kz) const { return layout_.spectral_index(i, j, kz); }
+  // f(i, j, row) for this rank's spectral rows in storage order (on one rank: i, then j).
+  template <class F>
+  void for_each_row(F&& f) const {
+    layout_.for_each_row(std::forward<F>(f));
+  }
+  // f(offset) for this rank's physical rows: grid values at [offset, offset + N).
+  template <class F>
+  void for_each_real_row(F&& f) const {
+    layout_.for_each_real_row(std::forward<F>(f));
   }
   // Signed wavenumber of FFT index i along x or y (the Nyquist index N/2 maps to −N/2).
   int wavenumber(int index) const { return index < n_ / 2 ? index : index - n_; }
@@ -124,7 +145,9 @@ class SpectralGrid {
   static std::string wisdom_text();
 
  private:
+  void make_plans(RealArray& real, SpectralArray& spectral, unsigned flags);
   int n_;
+  SlabDecomposition layout_;
   int threads_;
   Dealiasing dealiasing_;
   FftwPlanner planner_;

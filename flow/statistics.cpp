@@ -6,22 +6,21 @@
 namespace agglo::flow {
 
 std::vector<double> energy_spectrum(const SpectralGrid& grid, const SpectralVector& v) {
-  const int n = grid.n();
+  const int n = grid.n();  // the shells of the whole grid, on every rank
   const int h = grid.half();
   const int shells = static_cast<int>(std::ceil(std::sqrt(3.0) * n / 2.0)) + 1;
   std::vector<double> e(shells, 0.0);
-  for (int i = 0; i < n; ++i) {
+  grid.for_each_row([&](int i, int j, std::size_t row) {
     const int kx = grid.wavenumber(i);
-    for (int j = 0; j < n; ++j) {
-      const int ky = grid.wavenumber(j);
-      for (int kz = 0; kz < h; ++kz) {
-        const std::size_t idx = grid.spectral_index(i, j, kz);
-        const double k = std::sqrt(double(kx * kx + ky * ky + kz * kz));
-        const int shell = static_cast<int>(std::floor(k + 0.5));
-        e[shell] += 0.5 * grid.hermitian_weight(kz) * (std::norm(v[0][idx]) + std::norm(v[1][idx]) + std::norm(v[2][idx]));
-      }
+    const int ky = grid.wavenumber(j);
+    for (int kz = 0; kz < h; ++kz) {
+      const std::size_t idx = row + kz;
+      const double k = std::sqrt(double(kx * kx + ky * ky + kz * kz));
+      const int shell = static_cast<int>(std::floor(k + 0.5));
+      e[shell] += 0.5 * grid.hermitian_weight(kz) * (std::norm(v[0][idx]) + std::norm(v[1][idx]) + std::norm(v[2][idx]));
     }
-  }
+  });
+  grid.layout().sum(e);
   return e;
 }
 
@@ -55,18 +54,23 @@ FlowStatistics compute_statistics(NavierStokesSolver& solver, bool with_gradient
   s.time = solver.time();
   if (!with_gradient) return s;
   solver.update_velocity_gradient();
-  const std::size_t size = solver.grid().real_size();
+  const SpectralGrid& grid = solver.grid();
+  const double size = grid.points();
+  const int n = grid.n();
   double skew = 0.0;
   for (int a = 0; a < 3; ++a) {
-    const RealArray& d = solver.velocity_gradient(a, a);
+    const double* d = solver.velocity_gradient(a, a).data();
     double m2 = 0.0;
     double m3 = 0.0;
-    for (double x : d) {
-      m2 += x * x;
-      m3 += x * x * x;
-    }
-    m2 /= static_cast<double>(size);
-    m3 /= static_cast<double>(size);
+    grid.for_each_real_row([&](std::size_t offset) {
+      for (std::size_t p = offset; p < offset + n; ++p) {
+        const double x = d[p];
+        m2 += x * x;
+        m3 += x * x * x;
+      }
+    });
+    m2 = grid.layout().sum(m2) / size;
+    m3 = grid.layout().sum(m3) / size;
     skew += m2 > 0.0 ? m3 / std::pow(m2, 1.5) : 0.0;
   }
   s.derivative_skewness = skew / 3.0;
@@ -74,12 +78,14 @@ FlowStatistics compute_statistics(NavierStokesSolver& solver, bool with_gradient
   const RealArray q = q_criterion_field(solver, tau);
   double q1 = 0.0;
   double q2 = 0.0;
-  for (double x : q) {
-    q1 += x;
-    q2 += x * x;
-  }
-  s.q_mean = q1 / static_cast<double>(size);
-  s.q_rms = std::sqrt(q2 / static_cast<double>(size));
+  grid.for_each_real_row([&](std::size_t offset) {
+    for (std::size_t p = offset; p < offset + n; ++p) {
+      q1 += q[p];
+      q2 += q[p] * q[p];
+    }
+  });
+  s.q_mean = grid.layout().sum(q1) / size;
+  s.q_rms = std::sqrt(grid.layout().sum(q2) / size);
   s.has_gradient_statistics = true;
   return s;
 }

@@ -54,6 +54,36 @@ agglo_module_tests(dem agglo_dem)
 agglo_module_tests(tools agglo_cli)
 agglo_module_tests(validation agglo_validation LABEL checks)
 
+# The flow solver on MPI ranks (tests/flow/mpi, label mpi), only in a build with AGGLO_MPI.
+# flow_mpi_tests runs inside the MPI job on 1, 2 and 3 ranks (--oversubscribe: 3 on 2 cores);
+# flow_mpi_cli_tests starts `mpiexec ... agglo flow` itself.
+if(AGGLO_MPI)
+  set(mpi_root_env "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")  # CI runs as root
+  add_executable(flow_mpi_tests flow/mpi/flow_ranks_test.cpp)
+  target_link_libraries(flow_mpi_tests PRIVATE agglo_flow GTest::gtest agglo_warnings)
+  foreach(ranks 1 2 3)
+    add_test(NAME flow_mpi_ranks_${ranks}
+             COMMAND ${AGGLO_MPIEXEC} --oversubscribe -np ${ranks} $<TARGET_FILE:flow_mpi_tests>)
+    set(cores ${ranks})
+    if(cores GREATER 2)
+      set(cores 2)
+    endif()
+    set_tests_properties(flow_mpi_ranks_${ranks} PROPERTIES LABELS mpi TIMEOUT 300 PROCESSORS ${cores}
+                         ENVIRONMENT "${mpi_root_env}")
+  endforeach()
+  add_executable(flow_mpi_cli_tests flow/mpi/flow_mpi_cli_test.cpp)
+  target_link_libraries(flow_mpi_cli_tests PRIVATE agglo_flow GTest::gtest GTest::gtest_main agglo_warnings)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    target_compile_options(flow_mpi_cli_tests PRIVATE -Wno-restrict)
+    target_compile_options(flow_mpi_tests PRIVATE -Wno-restrict)
+  endif()
+  target_compile_definitions(flow_mpi_cli_tests PRIVATE AGGLO_BINARY="$<TARGET_FILE:agglo>"
+                             AGGLO_MPIEXEC="${AGGLO_MPIEXEC}")
+  add_dependencies(flow_mpi_cli_tests agglo)
+  gtest_discover_tests(flow_mpi_cli_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                       PROPERTIES LABELS mpi PROCESSORS 2 TIMEOUT 300 DISCOVERY_TIMEOUT 60)
+endif()
+
 # Install + find_package: the installed package builds and runs a project outside the tree.
 add_test(NAME install_find_package
          COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}

@@ -19,6 +19,7 @@
 #include "flow/flow_run.hpp"
 #include "flow/forcing.hpp"
 #include "flow/initial_conditions.hpp"
+#include "flow/mpi_runtime.hpp"
 #include "flow/sealed_hdf5.hpp"
 #include "flow/navier_stokes.hpp"
 #include "flow/statistics.hpp"
@@ -185,6 +186,9 @@ std::string format_duration(double seconds) {
   std::snprintf(buffer, sizeof buffer, "%02ld:%02ld:%02ld", s / 3600, (s / 60) % 60, s % 60);
   return buffer;
 }
+
+// The output-folder refusals, which every rank reports as a refused input (exit status 2).
+bool is_usage_error(const std::exception& e) { return dynamic_cast<const UsageError*>(&e) != nullptr; }
 
 using fl::AverageRow;
 using RunState = fl::FlowRunState;
@@ -412,10 +416,15 @@ int continue_flow(const CommandLine& cl, fl::NavierStokesSolver& s, const std::f
   };
   const auto checkpoint_dir = out / "checkpoint";
   auto state_file = [&]() { return fl::FlowFileRun{run.to_json().dump(), fingerprint, true}; };
+  // Every rank computes; rank 0 alone writes (a state gathered onto it, docs/mpi.md).
+  const fl::SlabDecomposition& ranks = s.grid().layout();
   auto write_checkpoint = [&]() {
-    std::filesystem::create_directories(checkpoint_dir);
-    fl::write_flow_state(checkpoint_dir / "flow.h5", s.state(), state_file());
-    tables.write(out, true);
+    const fl::FlowState state = s.state();
+    ranks.on_root([&] {
+      std::filesystem::create_directories(checkpoint_dir);
+      fl::write_flow_state(checkpoint_dir / "flow.h5", state, state_file());
+      tables.write(out, true);
+    });
   };
 
   install_interrupt_handlers();
@@ -424,20 +433,22 @@ int continue_flow(const CommandLine& cl, fl::NavierStokesSolver& s, const std::f
   {
     std::ostringstream m;
     m << "agglo flow: " << s.n() << "^3, nu = " << s.viscosity() << ", dt = " << run_dt << ", t = " << s.time()
-      << " -> " << t_end << ", forcing " << fl::to_string(s.forcing().scheme) << ", " << get<int>(cl, "threads")
-      << " thread(s); output in " << out.string();
+      << " -> " << t_end << ", forcing " << fl::to_string(s.forcing().scheme) << ", ";
+    if (ranks.distributed()) m << ranks.ranks() << " MPI ranks x ";
+    m << get<int>(cl, "threads") << " thread(s); output in " << out.string();
     log.line(m.str());
   }
   if (!restarted) record_statistics();
   fl::FlowLoopHooks hooks;
-  hooks.stop = [] { return stop_requested(); };
+  // A signal on any rank stops every rank at the same step (one small reduction per step).
+  hooks.stop = [&] { return ranks.any(stop_requested()); };
   hooks.on_statistics = [&] {
     record_statistics();
-    tables.write(out, false);
+    ranks.on_root([&] { tables.write(out, false); });
   };
   hooks.on_checkpoint = write_checkpoint;
   hooks.on_snapshot = [&] {
-    std::filesystem::create_directories(out / "snapshots");
+    ranks.on_root([&] { std::filesystem::create_directories(out / "snapshots"); });
     char name[64];
     std::snprintf(name, sizeof name, "field_%08lld", static_cast<long long>(s.step_count()));
     const auto st = fl::compute_statistics(s, true);
@@ -454,12 +465,17 @@ int continue_flow(const CommandLine& cl, fl::NavierStokesSolver& s, const std::f
   const bool interrupted = !fl::step_flow(s, last_step, cadence, hooks);
 
   write_checkpoint();
-  if (!interrupted) fl::write_flow_state(out / "field.h5", s.state(), state_file());
+  if (!interrupted) {
+    const fl::FlowState state = s.state();
+    ranks.on_root([&] { fl::write_flow_state(out / "field.h5", state, state_file()); });
+  }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   const std::int64_t steps = s.step_count() - first_step;
   const nlohmann::json summary = flow_summary(s, run, last, interrupted, wall, steps, average_start);
-  write_json_atomically(out / "summary.json", summary);
-  report_end(summary, s, out, log, interrupted, wall, steps, average_start);
+  ranks.on_root([&] {
+    write_json_atomically(out / "summary.json", summary);
+    report_end(summary, s, out, log, interrupted, wall, steps, average_start);
+  });
   return 0;
 }
 
@@ -497,6 +513,7 @@ std::unique_ptr<fl::NavierStokesSolver> make_solver(const FlowSettings& f, const
   grid.dealiasing = fl::parse_dealiasing(f.dealias);
   grid.planner = fl::parse_fftw_planner(f.fftw_planner);
   grid.wisdom_file = f.fftw_wisdom;
+  grid.ranks = fl::Ranks::world;  // the slab of this MPI rank under mpirun (docs/mpi.md)
   if (restart) return fl::NavierStokesSolver::from_state(restart->state, grid);
   fl::ForcingParameters forcing;
   forcing.scheme = f.forcing == "off" ? fl::ForcingScheme::none : fl::parse_forcing_scheme(f.forcing_scheme);
@@ -578,8 +595,13 @@ int run_flow(const std::vector<std::string>& args) {
                           .overwrite = overwrite_given(cl),
                           .continuing = restart.has_value(),
                           .hint = "continue it with --restart " + settings.out + "/checkpoint/flow.h5"};
-  const OutputFolder folder(settings.out, claim);
-  const auto& out = folder.path();
+  // Rank 0 alone claims and writes the output folder; the other ranks compute (docs/mpi.md).
+  const fl::SlabDecomposition ranks(settings.grid, fl::Ranks::world);  // refuses a bad rank count first
+  std::optional<OutputFolder> folder;
+  ranks.on_root([&] { folder.emplace(settings.out, claim); }, is_usage_error);
+  std::string out_name = folder ? folder->path().string() : std::string();
+  ranks.broadcast(out_name);
+  const std::filesystem::path out = out_name;
 
   const auto planning_start = std::chrono::steady_clock::now();
   const auto solver = make_solver(settings, restart, initial_state);
@@ -588,7 +610,7 @@ int run_flow(const std::vector<std::string>& args) {
   fl::NavierStokesSolver& s = *solver;
   const double cfl0 = check_start(s, settings.t_end, restart.has_value());
 
-  RunLog log(out / "log.txt", &std::cerr);
+  RunLog log(ranks.root() ? out / "log.txt" : std::filesystem::path("/dev/null"), ranks.root() ? &std::cerr : nullptr);
   if (restart) {
     std::ostringstream m;
     m << "agglo flow: restarting from " << restart->path.string() << " at t = " << s.time() << " (step "
@@ -597,7 +619,7 @@ int run_flow(const std::vector<std::string>& args) {
   }
   RunState run = run_state(cl, s, restart, cfl0, planning_seconds);
   const std::string fingerprint = run.record.value("fingerprint", std::string());
-  write_json_atomically(out / "run.json", run.record);
+  ranks.on_root([&] { write_json_atomically(out / "run.json", run.record); });
 
   try {
     return continue_flow(cl, s, out, log, run, fingerprint, restart.has_value());

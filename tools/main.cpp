@@ -7,6 +7,8 @@
 #include <vector>
 
 #include "agglo_version.hpp"
+#include "flow/mpi_runtime.hpp"
+#include "flow/slab_decomposition.hpp"
 #include "tools/cli.hpp"
 #include "tools/command_registry.hpp"
 #include "tools/huge_pages.hpp"
@@ -20,6 +22,9 @@ void print_usage(std::ostream& out) {
     out << "  " << name << std::string(name.size() < 12 ? 12 - name.size() : 1, ' ') << command.summary << "\n";
   out << "\n`agglo <command> --help` lists a command's options with units and defaults.\n";
 }
+// The commands that run on several MPI ranks (docs/mpi.md); every other one is refused there.
+bool runs_on_ranks(const std::string& name) { return name == "flow"; }
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -30,6 +35,15 @@ int main(int argc, char** argv) {
   const std::string name = argv[1];
   // The two commands that run for hours; the others start faster without the second exec.
   if (name == "dnsdem" || name == "flow") agglo::tools::restart_with_huge_pages(argv);
+  agglo::flow::mpi::Session mpi(argc, argv);  // MPI_Init only under an MPI launcher
+  const bool root = agglo::flow::mpi::is_root();
+  const int ranks = agglo::flow::mpi::world_size();
+  if (ranks > 1 && !runs_on_ranks(name)) {
+    if (root)
+      std::cerr << "agglo " << name << ": " << name << " on more than one rank is not supported yet (" << ranks
+                << " MPI ranks): run it as one process; agglo flow runs on several ranks\n";
+    return 2;
+  }
   if (name == "--help" || name == "-h" || name == "help") {
     print_usage(std::cout);
     return 0;
@@ -50,19 +64,27 @@ int main(int argc, char** argv) {
     return found->second.run(args);
   } catch (const agglo::tools::UsageError& e) {
     agglo::tools::discard_rejected_output();  // a rejected run leaves nothing behind
-    std::cerr << "agglo " << name << ": " << e.what() << "\n";
+    if (root) std::cerr << "agglo " << name << ": " << e.what() << "\n";
     return 2;
+  } catch (const agglo::flow::RootFailed& e) {
+    // The root reported it; this rank ends with the same status.
+    if (e.usage()) agglo::tools::discard_rejected_output();
+    return e.usage() ? 2 : 1;
   } catch (const agglo::tools::InterruptedBeforeOutput& e) {
     agglo::tools::discard_rejected_output();  // nothing to continue from
-    std::cerr << "agglo " << name << ": " << e.what() << "\n";
+    if (root) std::cerr << "agglo " << name << ": " << e.what() << "\n";
     return 130;
   } catch (const std::invalid_argument& e) {
     // Parameter checks inside the libraries throw invalid_argument naming the parameter.
     agglo::tools::discard_rejected_output();
-    std::cerr << "agglo " << name << ": " << e.what() << "\n";
+    if (root) std::cerr << "agglo " << name << ": " << e.what() << "\n";
     return 2;
   } catch (const std::exception& e) {
-    std::cerr << "agglo " << name << ": error: " << e.what() << "\n";
+    std::cerr << "agglo " << name << ": error: " << e.what();
+    if (ranks > 1) std::cerr << " (MPI rank " << agglo::flow::mpi::world_rank() << ")";
+    std::cerr << "\n";
+    // Seen by this rank alone, perhaps: the others would wait for it forever.
+    agglo::flow::mpi::abort_job(1);
     return 1;
   }
 }

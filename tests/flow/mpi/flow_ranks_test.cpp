@@ -1,0 +1,141 @@
+// The flow solver on MPI ranks against the same solver on one rank (run by ctest under
+// `mpirun --oversubscribe -np P`, P = 1, 2, 3; label mpi). Every rank also runs the one-rank
+// solver of the same case in-process (Ranks::one), the independent reference: the slab
+// decomposition changes only the order of the sums over modes (partial sums per rank, combined
+// in rank order), so the two agree to round-off, and on one rank bit for bit.
+#include <gtest/gtest.h>
+#include <mpi.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "flow/initial_conditions.hpp"
+#include "flow/mpi_runtime.hpp"
+#include "flow/navier_stokes.hpp"
+#include "flow/statistics.hpp"
+
+namespace agglo::flow {
+namespace {
+
+GridOptions grid_of(int n, Ranks ranks) {
+  GridOptions g;
+  g.n = n;
+  g.planner = FftwPlanner::estimate;
+  g.ranks = ranks;
+  return g;
+}
+
+double relative(double a, double b) { return std::abs(a - b) / std::max(std::abs(b), 1e-300); }
+
+// Largest |û_a − û_b| over the whole grid relative to max |û_b| (on the root: gathered states).
+double state_difference(const FlowState& a, const FlowState& b) {
+  double diff = 0.0, scale = 0.0;
+  for (int c = 0; c < 3; ++c)
+    for (std::size_t m = 0; m < b.velocity_hat[c].size(); ++m) {
+      diff = std::max(diff, std::abs(a.velocity_hat[c][m] - b.velocity_hat[c][m]));
+      scale = std::max(scale, std::abs(b.velocity_hat[c][m]));
+    }
+  return diff / scale;
+}
+
+const int kRanks = mpi::world_size();
+
+TEST(FlowOnRanks, TaylorGreenEnergyAndDissipationFollowTheSerialRun) {
+  const SolverParameters p{1.0 / 400.0, 0.01};
+  NavierStokesSolver serial(grid_of(24, Ranks::one), p);
+  NavierStokesSolver ranks(grid_of(24, Ranks::world), p);
+  set_taylor_green(serial, 1.0);
+  set_taylor_green(ranks, 1.0);
+  double worst_e = 0.0, worst_d = 0.0;
+  for (int step = 0; step < 200; ++step) {
+    serial.step();
+    ranks.step();
+    worst_e = std::max(worst_e, relative(ranks.energy(), serial.energy()));
+    worst_d = std::max(worst_d, relative(ranks.dissipation(), serial.dissipation()));
+  }
+  EXPECT_LE(worst_e, 1e-12) << kRanks << " ranks";
+  EXPECT_LE(worst_d, 1e-12) << kRanks << " ranks";
+  if (kRanks == 1) {  // one rank is the serial program itself
+    EXPECT_EQ(ranks.energy(), serial.energy());
+    EXPECT_EQ(ranks.dissipation(), serial.dissipation());
+  }
+  // The case itself: E decays from V0²/8 as the vortex dissipates.
+  EXPECT_LT(serial.energy(), 0.125);
+  EXPECT_GT(serial.energy(), 0.05);
+}
+
+TEST(FlowOnRanks, ForcedTurbulenceStatisticsMatchTheSerialRun) {
+  const SolverParameters p{0.01, 0.01};
+  ForcingParameters forcing;
+  forcing.scheme = ForcingScheme::constant_energy;
+  forcing.band_wavenumber = 2.5;
+  forcing.target_energy = 0.1176;
+  NavierStokesSolver serial(grid_of(24, Ranks::one), p, forcing);
+  NavierStokesSolver ranks(grid_of(24, Ranks::world), p, forcing);
+  const RandomFieldParameters random{0.1176, 2.0, 7};
+  set_random_field(serial, random);
+  set_random_field(ranks, random);
+  EXPECT_LE(relative(ranks.energy(), serial.energy()), 1e-13) << "the random field depends on the rank count";
+  serial.advance(100);
+  ranks.advance(100);
+  const FlowStatistics a = compute_statistics(ranks, true);
+  const FlowStatistics b = compute_statistics(serial, true);
+  for (const auto& [name, x, y] : {std::tuple{"E", a.energy, b.energy},
+                                   {"epsilon", a.dissipation, b.dissipation},
+                                   {"Re_lambda", a.re_lambda, b.re_lambda},
+                                   {"L", a.integral_length, b.integral_length},
+                                   {"S_der", a.derivative_skewness, b.derivative_skewness},
+                                   {"Q_rms", a.q_rms, b.q_rms},
+                                   {"forcing work", ranks.forcing_work(), serial.forcing_work()}})
+    EXPECT_LE(relative(x, y), 1e-10) << name << " on " << kRanks << " ranks: " << x << " vs " << y;
+  ASSERT_EQ(a.spectrum.size(), b.spectrum.size());
+  for (std::size_t k = 1; k < 12; ++k) EXPECT_LE(relative(a.spectrum[k], b.spectrum[k]), 1e-10) << "E(k), k = " << k;
+  EXPECT_LE(ranks.max_divergence(), 1e-12);
+  ranks.update_physical_fields();
+  serial.update_physical_fields();
+  EXPECT_LE(relative(cfl_number(ranks), cfl_number(serial)), 1e-10);
+}
+
+TEST(FlowOnRanks, StateGathersAndRestoresAcrossRankCounts) {
+  const SolverParameters p{0.01, 0.01};
+  ForcingParameters forcing;
+  forcing.scheme = ForcingScheme::constant_power;
+  forcing.band_wavenumber = 2.5;
+  forcing.power = 0.01;
+  NavierStokesSolver serial(grid_of(24, Ranks::one), p, forcing);
+  set_random_field(serial, {0.1176, 2.0, 3});
+  serial.advance(10);
+  // The serial state continued on the ranks, and the ranks' state gathered back.
+  NavierStokesSolver ranks(grid_of(24, Ranks::world), p, forcing);
+  ranks.restore(serial.state());
+  serial.advance(10);
+  ranks.advance(10);
+  const FlowState gathered = ranks.state();
+  EXPECT_EQ(gathered.step, serial.step_count());
+  if (mpi::is_root()) {
+    const FlowState reference = serial.state();
+    ASSERT_EQ(gathered.velocity_hat[0].size(), reference.velocity_hat[0].size());
+    EXPECT_LE(state_difference(gathered, reference), 1e-12);
+    EXPECT_TRUE(gathered.has_history);
+    if (kRanks == 1) EXPECT_EQ(state_difference(gathered, reference), 0.0);
+  } else {
+    EXPECT_TRUE(gathered.velocity_hat[0].empty());  // gathered onto rank 0 alone
+  }
+}
+
+}  // namespace
+}  // namespace agglo::flow
+
+// GoogleTest's main inside one MPI job: every rank runs every test.
+int main(int argc, char** argv) {
+  agglo::flow::mpi::Session session(argc, argv);
+  ::testing::InitGoogleTest(&argc, argv);
+  if (!agglo::flow::mpi::is_root()) {
+    auto& listeners = ::testing::UnitTest::GetInstance()->listeners();
+    delete listeners.Release(listeners.default_result_printer());  // one report, the root's
+  }
+  const int failed = RUN_ALL_TESTS();
+  int any = failed;
+  if (agglo::flow::mpi::active()) MPI_Allreduce(&failed, &any, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+  return any;
+}
