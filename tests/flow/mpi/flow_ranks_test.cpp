@@ -25,6 +25,9 @@ GridOptions grid_of(int n, Ranks ranks) {
   return g;
 }
 
+// The job's rank count (MPI starts in main(), after static initialisation).
+int job_ranks() { return mpi::world_size(); }
+
 double relative(double a, double b) { return std::abs(a - b) / std::max(std::abs(b), 1e-300); }
 
 // Largest |û_a − û_b| over the whole grid relative to max |û_b| (on the root: gathered states).
@@ -38,7 +41,6 @@ double state_difference(const FlowState& a, const FlowState& b) {
   return diff / scale;
 }
 
-const int kRanks = mpi::world_size();
 
 TEST(FlowOnRanks, TaylorGreenEnergyAndDissipationFollowTheSerialRun) {
   const SolverParameters p{1.0 / 400.0, 0.01};
@@ -53,9 +55,9 @@ TEST(FlowOnRanks, TaylorGreenEnergyAndDissipationFollowTheSerialRun) {
     worst_e = std::max(worst_e, relative(ranks.energy(), serial.energy()));
     worst_d = std::max(worst_d, relative(ranks.dissipation(), serial.dissipation()));
   }
-  EXPECT_LE(worst_e, 1e-12) << kRanks << " ranks";
-  EXPECT_LE(worst_d, 1e-12) << kRanks << " ranks";
-  if (kRanks == 1) {  // one rank is the serial program itself
+  EXPECT_LE(worst_e, 1e-12) << job_ranks() << " ranks";
+  EXPECT_LE(worst_d, 1e-12) << job_ranks() << " ranks";
+  if (job_ranks() == 1) {  // one rank is the serial program itself
     EXPECT_EQ(ranks.energy(), serial.energy());
     EXPECT_EQ(ranks.dissipation(), serial.dissipation());
   }
@@ -87,7 +89,7 @@ TEST(FlowOnRanks, ForcedTurbulenceStatisticsMatchTheSerialRun) {
                                    {"S_der", a.derivative_skewness, b.derivative_skewness},
                                    {"Q_rms", a.q_rms, b.q_rms},
                                    {"forcing work", ranks.forcing_work(), serial.forcing_work()}})
-    EXPECT_LE(relative(x, y), 1e-10) << name << " on " << kRanks << " ranks: " << x << " vs " << y;
+    EXPECT_LE(relative(x, y), 1e-10) << name << " on " << job_ranks() << " ranks: " << x << " vs " << y;
   ASSERT_EQ(a.spectrum.size(), b.spectrum.size());
   for (std::size_t k = 1; k < 12; ++k) EXPECT_LE(relative(a.spectrum[k], b.spectrum[k]), 1e-10) << "E(k), k = " << k;
   EXPECT_LE(ranks.max_divergence(), 1e-12);
@@ -117,7 +119,9 @@ TEST(FlowOnRanks, StateGathersAndRestoresAcrossRankCounts) {
     ASSERT_EQ(gathered.velocity_hat[0].size(), reference.velocity_hat[0].size());
     EXPECT_LE(state_difference(gathered, reference), 1e-12);
     EXPECT_TRUE(gathered.has_history);
-    if (kRanks == 1) EXPECT_EQ(state_difference(gathered, reference), 0.0);
+    if (job_ranks() == 1) {
+      EXPECT_EQ(state_difference(gathered, reference), 0.0);
+    }
   } else {
     EXPECT_TRUE(gathered.velocity_hat[0].empty());  // gathered onto rank 0 alone
   }
