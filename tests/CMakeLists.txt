@@ -58,7 +58,8 @@ agglo_module_tests(validation agglo_validation LABEL checks)
 # flow_mpi_tests runs inside the MPI job on 1, 2 and 3 ranks (--oversubscribe: 3 on 2 cores);
 # flow_mpi_cli_tests starts `mpiexec ... agglo flow` itself.
 if(AGGLO_MPI)
-  set(mpi_root_env "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")  # CI runs as root
+  # CI runs as root; ranks that wait yield the core (3 ranks share 2 cores).
+  set(mpi_root_env "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_mpi_yield_when_idle=1")
   add_executable(flow_mpi_tests flow/mpi/flow_ranks_test.cpp)
   target_link_libraries(flow_mpi_tests PRIVATE agglo_flow GTest::gtest agglo_warnings)
   foreach(ranks 1 2 3)

@@ -25,6 +25,7 @@ ProgramResult run_on_ranks(int ranks, const std::vector<std::string>& args) {
   // mpirun refuses root unless told; CI runs as root.
   ::setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 1);
   ::setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 1);
+  ::setenv("OMPI_MCA_mpi_yield_when_idle", "1", 1);  // waiting ranks yield the core (3 ranks on 2 cores)
   std::vector<std::string> all{"--oversubscribe", "-np", std::to_string(ranks), AGGLO_BINARY};
   all.insert(all.end(), args.begin(), args.end());
   std::string command = shell_quote(AGGLO_MPIEXEC);
