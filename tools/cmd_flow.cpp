@@ -19,7 +19,6 @@
 #include "flow/flow_run.hpp"
 #include "flow/forcing.hpp"
 #include "flow/initial_conditions.hpp"
-#include "flow/mpi_runtime.hpp"
 #include "flow/sealed_hdf5.hpp"
 #include "flow/navier_stokes.hpp"
 #include "flow/statistics.hpp"
