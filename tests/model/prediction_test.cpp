@@ -1,9 +1,11 @@
-// Assembly of a prediction: the kernel, p_S, Psi and breakage laws it builds from the inputs.
+// Assembly of a prediction (model/prediction.hpp) against independent numbers: Saffman & Turner's
+// published kernel constant, the initial balance of a monodisperse start, the constant-kernel
+// Smoluchowski solution, conservation of primary particles, the closed form of Psi for a Rayleigh
+// P_C, eq_fbr_vs_adn and eq_fbr_vs_A written out, and published (Ad, Ad_n) pairs.
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "model/breakage_fraction.hpp"
 #include "model/prediction.hpp"
 #include "model/turbulent_collision.hpp"
 
@@ -21,32 +23,87 @@ PredictionInputs paper_case(double st, double ad) {
 }
 }  // namespace
 
-// The singlet kernel is Gamma(1,1)/Gamma_0(St) times the Saffman-Turner kernel, here worked out
-// independently: Gamma_0 = (8 pi eps/(15 nu))^(1/2) (2 r_p)^3, and the ratio at the St between two
-// table entries from its law (linear in ln St).
-TEST(Prediction, TurbulentKernelIsTheRatioTimesSaffmanTurner) {
-  const auto table = paper_kernel_ratio_table();
+// Independent numbers: Saffman & Turner's published zero-inertia kernel 1.294 (2 r_p)^3
+// (epsilon/nu)^(1/2) times the paper's measured Gamma(1,1)/Gamma_0 = 11.1 at St = 5.8 (Sec. 3.2),
+// given as an input, and the balance of a monodisperse start: at t = 0 only singlets collide,
+// (1/2) Gamma(1,1) n0^2 collisions per volume and time, each sticking with p_S removes two singlets
+// and makes one doublet: dn(1)/dt = -p_S Gamma(1,1) n0^2, dn(2)/dt = +p_S Gamma(1,1) n0^2 / 2.
+// A singlet meets a doublet at Gamma(1,2) = Gamma(1,1) (1 + R_g(2)/r_p)^2/4 (eq_gamma with R_ij =
+// R_g(i) + R_g(j)), R_g(2) = r_p (2/1.3)^(1/1.8) (D_f = 1.8, k_f = 1.3).
+TEST(Prediction, InitialRatesOfAMonodisperseStart) {
+  auto in = paper_case(5.8, 6.4);
+  in.kernel_ratio = 11.1;
+  in.sticking_probability = 0.3;
+  const auto s = build_prediction(in);
   const FlowConditions flow;
-  const double gamma0 = std::sqrt(8.0 * M_PI * flow.dissipation / (15.0 * flow.viscosity)) * 8e-6;
-  for (double st : {2.0, std::sqrt(2.9 * 5.8), 8.0}) {
-    const auto s = build_prediction(paper_case(st, 1.3));
-    EXPECT_NEAR(s.stokes, st, 1e-9);
-    EXPECT_NEAR(s.zero_inertia_kernel, gamma0, 1e-12 * gamma0);
-    EXPECT_NEAR(s.singlet_kernel / s.zero_inertia_kernel, table(st), 1e-12);
-    // Gamma(i,j) = Gamma(1,1) (R_i + R_j)^2/(2 r_p)^2 with R_g(2) = r_p (2/1.3)^(1/1.8).
-    const double r2 = std::pow(2.0 / 1.3, 1.0 / 1.8);
-    EXPECT_NEAR(s.singlet_doublet_ratio, (1 + r2) * (1 + r2) / 4.0, 1e-12);
-    for (const auto& w : s.warnings) EXPECT_EQ(w.find("St ="), std::string::npos) << w;  // inside the kernel table
-  }
-  EXPECT_NEAR(build_prediction(paper_case(std::sqrt(2.9 * 5.8), 1.3)).singlet_kernel / gamma0, 0.5 * (table(2.9) + table(5.8)),
-              1e-12);
+  const double gamma11 = 11.1 * 1.294 * 8e-6 * std::sqrt(flow.dissipation / flow.viscosity);
+  EXPECT_NEAR(s.singlet_kernel / gamma11, 1.0, 5e-4);
+  const double r2 = std::pow(2.0 / 1.3, 1.0 / 1.8);
+  EXPECT_NEAR(s.singlet_doublet_ratio, (1 + r2) * (1 + r2) / 4.0, 1e-12);
+  PopulationBalanceSolver solver(s.problem, FftPlanning::estimate);
+  const double n0 = in.primary_number_density;
+  const auto r = solver.rates(monodisperse_distribution(in.max_size, n0));
+  EXPECT_NEAR(r.collision_rate / (0.5 * gamma11 * n0 * n0), 1.0, 5e-4);
+  EXPECT_NEAR(r.dndt[1] / (-0.3 * gamma11 * n0 * n0), 1.0, 5e-4);
+  EXPECT_NEAR(r.dndt[2] / (0.15 * gamma11 * n0 * n0), 1.0, 5e-4);
+  for (std::size_t k = 3; k < r.dndt.size(); ++k) EXPECT_EQ(r.dndt[k], 0.0) << k;
+}
+
+// Independent number: the constant-kernel solution of Smoluchowski (1916), written out here: with
+// kernel K, sticking probability p, no breakage and n_k(0) = n0 delta_k1, tau = p K n0 t/2 gives
+// N(t) = n0/(1 + tau) and n_k(t) = n0 tau^(k-1)/(1 + tau)^(k+1). The prediction assembled with the
+// constant kernel and integrated must follow it; the mass sum_k k n_k stays n0.
+TEST(Prediction, ConstantKernelFollowsSmoluchowski) {
+  auto in = paper_case(5.8, 6.4);
+  in.kernel = "constant";
+  in.kernel_scale = 0.01;
+  in.sticking_probability = 0.5;
+  in.breakage = "none";
+  const auto s = build_prediction(in);
+  PopulationBalanceSolver solver(s.problem, FftPlanning::estimate);
+  const double n0 = in.primary_number_density;
+  PopulationState state{0.0, monodisperse_distribution(in.max_size, n0), 0.0};
+  IntegratorOptions io;
+  io.rtol = 1e-9;
+  const std::vector<double> times{1.0, 2.5, 5.0};
+  std::size_t seen = 0;
+  solver.integrate(state, times.back(), io, times, [&](const PopulationState& st) {
+    const double tau = 0.5 * 0.5 * 0.01 * n0 * st.time;
+    const auto m = compute_moments(st.n);
+    EXPECT_NEAR(m.m0 / (n0 / (1.0 + tau)), 1.0, 1e-6) << st.time;
+    EXPECT_NEAR((m.m1 + st.lost_mass) / n0, 1.0, 1e-10) << st.time;
+    for (std::size_t k : {1u, 2u, 5u, 20u}) {
+      const double exact = n0 * std::pow(tau, static_cast<double>(k) - 1.0) / std::pow(1.0 + tau, static_cast<double>(k) + 1.0);
+      EXPECT_NEAR(st.n[k] / exact, 1.0, 1e-5) << st.time << " k=" << k;
+    }
+    ++seen;
+  });
+  EXPECT_EQ(seen, times.size());
+}
+
+// Conservation law: with the turbulent kernel and collision breakage the primary particles are
+// conserved, sum_k k n_k + the mass that left through the largest size = n0, at every output time.
+TEST(Prediction, TurbulentPredictionConservesPrimaryParticles) {
+  auto in = paper_case(5.8, 1.3);
+  in.max_size = 64;  // small: what grows beyond it is counted as lost
+  const auto s = build_prediction(in);
+  ASSERT_GT(s.breakage_fraction, 0.0);
+  PopulationBalanceSolver solver(s.problem, FftPlanning::estimate);
+  const double n0 = in.primary_number_density;
+  PopulationState state{0.0, monodisperse_distribution(in.max_size, n0), 0.0};
+  IntegratorOptions io;
+  io.rtol = 1e-8;
+  const std::vector<double> times{10.0, 100.0, 400.0};
+  solver.integrate(state, times.back(), io, times, [&](const PopulationState& st) {
+    const auto m = compute_moments(st.n);
+    EXPECT_NEAR((m.m1 + st.lost_mass) / n0, 1.0, 1e-10) << st.time;
+    EXPECT_LE(m.m0, m.m1 * (1 + 1e-12)) << st.time;  // every agglomerate holds at least one primary particle
+  });
 }
 
 TEST(Prediction, BreakageFractionIsTheIntegralOfTheTransferFunction) {
   const auto in = paper_case(5.8, 6.4);
   const auto s = build_prediction(in);
-  const auto psi = TransferFunction::from_laws(6.4, SlopeLaw{}, OnsetVelocityLaw{});
-  EXPECT_NEAR(s.breakage_fraction, breakage_fraction(RayleighImpactVelocity(s.mean_impact_velocity), psi).value, 1e-12);
   EXPECT_NEAR(s.problem.collision_breakage_fraction, s.breakage_fraction, 0.0);
   // Independent closed form (Rayleigh P_C, vbar_n = 0.936 u'): Psi = s sigma sqrt(pi/2) [erf(b) - erf(a)].
   const double sigma = 0.28 * std::sqrt(6.4 / 7.3) / std::sqrt(2.0);
@@ -56,9 +113,11 @@ TEST(Prediction, BreakageFractionIsTheIntegralOfTheTransferFunction) {
   EXPECT_NEAR(s.breakage_fraction, closed, 1e-10);
   EXPECT_NEAR(s.breakage_fraction, 0.3006, 5e-4);
   EXPECT_NEAR(*s.vc1, 7.4e-4 * 6.4 * 6.4, 1e-15);
-  // Ad_n/Ad = 7.3/6.4 at St = 5.8 and p_S(7.3) = 0.4 (fig_nevent1 b).
-  EXPECT_NEAR(s.impact_adhesion, 7.3, 1e-9);
-  EXPECT_NEAR(s.sticking_probability, 0.4, 1e-9);
+  // Published pairs the vbar_n table was not built from (it uses Ad = 6.4 -> Ad_n = 7.3): fig_nevent1 a,
+  // St = 5.8, Ad = 0.64 has Ad_n = 0.73, where N_S is "nearly zero" (p_S < 0.05, Sec. 3.1).
+  const auto weak = build_prediction(paper_case(5.8, 0.64));
+  EXPECT_NEAR(weak.impact_adhesion, 0.73, 0.005);
+  EXPECT_LT(weak.sticking_probability, 0.05);
   // Stronger adhesion breaks less (fig_psi b).
   EXPECT_GT(build_prediction(paper_case(5.8, 1.3)).breakage_fraction, s.breakage_fraction);
   EXPECT_LT(build_prediction(paper_case(5.8, 12.0)).breakage_fraction, s.breakage_fraction);
