@@ -1,13 +1,16 @@
 // The fitted constants against the paper's (validation/checks/constant_checks.hpp) on hand-made
-// calibration reports: a fit within max(3 sigma, 0.3 |paper|) passes, one outside fails, a law the
-// runs could not fit and a regime boundary the runs do not bracket are "not run", and
-// Gamma(1,1)/Gamma_0 is compared at the paper's Stokes numbers only.
+// calibration reports: a fit within its sigma-based tolerance passes, one twice the tolerance or a
+// factor 2 off fails, a law the runs could not fit and a regime boundary the runs do not bracket are
+// "not run", and Gamma(1,1)/Gamma_0 is compared at the paper's Stokes numbers only, found by the
+// configured St where run.json has one.
 #include "validation/checks/constant_checks.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace agglo::validation {
 namespace {
@@ -25,25 +28,32 @@ const NotRunCheck* find_not_run(const CheckTable& t, const std::string& prefix) 
   return nullptr;
 }
 
-TEST(ConstantChecks, FitsPassWithinTheToleranceAndFailOutside) {
+// Tolerance of a fitted constant against the paper's: 3 sqrt(2) sigma (the paper's sigma taken
+// equal to the fit's) + half a unit of the paper's last printed digit.
+double constant_tolerance(double sigma, double half_digit) { return 3.0 * std::sqrt(2.0) * sigma + half_digit; }
+
+TEST(ConstantChecks, FitsPassWithinTheirSigmaToleranceAndFailOutside) {
+  const double ta = constant_tolerance(0.1, 0.05), tc = constant_tolerance(4.0, 0.5);
   m::CalibrationReport rep;
-  rep.slope_law = m::LogarithmicLaw{{2.5, 0.01}, {13.5, 0.1}, {}};  // |2.5 - 2.1| = 0.4 <= 0.3 * 2.1 = 0.63
-  rep.doublet_law = m::ExponentialLaw{{150.0, 1.0}, {0.12, 0.001}, {}};  // |150 - 86| = 64 > 25.8
+  rep.slope_law = m::LogarithmicLaw{{2.1 + 0.5 * ta, 0.1}, {13.0 - 2.0 * constant_tolerance(0.5, 0.5), 0.5}, {}};
+  rep.doublet_law = m::ExponentialLaw{{86.0 * 2.0, 4.0}, {0.12 + 0.9 * constant_tolerance(0.01, 0.005), 0.01}, {}};
   CheckTable table;
   check_fitted_constants(table, rep);
   const auto* a = find_check(table, "slope coefficient a");
   ASSERT_NE(a, nullptr);
   EXPECT_EQ(a->reference, 2.1);
-  EXPECT_NEAR(a->tolerance, 0.63, 1e-12);
-  EXPECT_TRUE(a->pass);
+  EXPECT_NEAR(a->tolerance, ta, 1e-12);
+  EXPECT_TRUE(a->pass);  // half its tolerance off
+  EXPECT_NE(a->source.find("half a unit of the paper's last printed digit"), std::string::npos);
   const auto* ad0 = find_check(table, "slope reference Ad_0");
   ASSERT_NE(ad0, nullptr);
   EXPECT_EQ(ad0->reference, 13.0);
-  EXPECT_TRUE(ad0->pass);
+  EXPECT_FALSE(ad0->pass);  // twice its tolerance off
   const auto* c = find_check(table, "f_br(2) prefactor C");
   ASSERT_NE(c, nullptr);
   EXPECT_EQ(c->reference, 86.0);
-  EXPECT_FALSE(c->pass);
+  EXPECT_NEAR(c->tolerance, tc, 1e-12);
+  EXPECT_FALSE(c->pass);  // a factor 2 in the rate
   const auto* k = find_check(table, "f_br(2) exponent k");
   ASSERT_NE(k, nullptr);
   EXPECT_TRUE(k->pass);
@@ -55,7 +65,22 @@ TEST(ConstantChecks, FitsPassWithinTheToleranceAndFailOutside) {
   EXPECT_NE(find_not_run(table, "zeta exponent"), nullptr);
   EXPECT_EQ(find_check(table, "onset prefactor b"), nullptr);
   EXPECT_EQ(table.checks().size(), 4u);
-  EXPECT_EQ(table.failures(), 1u);
+  EXPECT_EQ(table.failures(), 2u);
+}
+
+// The zeta law of a run set a factor 2 off in its prefactor fails; one within its sigma passes.
+TEST(ConstantChecks, ZetaPrefactorAFactorTwoOffFails) {
+  m::CalibrationReport rep;
+  rep.zeta_law = m::PowerLaw{{0.024, 0.002}, {-0.81 + 0.02, 0.03}, {}};
+  CheckTable table;
+  check_fitted_constants(table, rep);
+  const auto* z = find_check(table, "zeta prefactor");
+  ASSERT_NE(z, nullptr);
+  EXPECT_NEAR(z->tolerance, constant_tolerance(0.002, 0.0005), 1e-15);
+  EXPECT_FALSE(z->pass);
+  const auto* e = find_check(table, "zeta exponent");
+  ASSERT_NE(e, nullptr);
+  EXPECT_TRUE(e->pass);
 }
 
 // logit p = alpha + beta ln Ad_n with p(boundary) at the given Ad_n.
@@ -74,6 +99,7 @@ m::CalibrationReport runs_spanning(double lo, double hi) {
   return rep;
 }
 
+// Compared in ln Ad_n with tolerance 3 sigma_ln + ln sqrt(2) (the paper's reading of its runs).
 TEST(ConstantChecks, RegimeBoundariesNeedRunsThatBracketThem) {
   {  // the law crosses p_S = 0.05 at Ad_n = 1.5 and (beta = 2) p_S = 0.95 at 1.5 * 19 = 28.5
     auto rep = runs_spanning(0.5, 60.0);
@@ -81,17 +107,28 @@ TEST(ConstantChecks, RegimeBoundariesNeedRunsThatBracketThem) {
     CheckTable table;
     check_regime_boundaries(table, rep);
     ASSERT_EQ(table.checks().size(), 2u);
-    EXPECT_NEAR(table.checks()[0].measured, 1.5, 1e-9);
+    EXPECT_NEAR(table.checks()[0].measured, std::log(1.5), 1e-9);
+    EXPECT_NEAR(table.checks()[0].reference, std::log(1.5), 1e-12);
+    EXPECT_NEAR(table.checks()[0].tolerance, std::log(std::sqrt(2.0)), 1e-12);  // an exact law: no sigma
     EXPECT_TRUE(table.checks()[0].pass);
-    EXPECT_NEAR(table.checks()[1].measured, 28.5, 1e-9);  // |28.5 - 35| = 6.5 <= 10.5
+    EXPECT_NEAR(table.checks()[1].measured, std::log(28.5), 1e-9);  // ln(35/28.5) = 0.21 <= 0.35
     EXPECT_TRUE(table.checks()[1].pass);
   }
-  {  // the law crosses p_S = 0.05 at Ad_n = 3: outside 0.3 * 1.5
+  {  // the law crosses p_S = 0.05 at Ad_n = 3: a factor 2 off the paper's 1.5
     auto rep = runs_spanning(0.5, 60.0);
     rep.sticking_law = logistic_through(3.0, 2.0);
     CheckTable table;
     check_regime_boundaries(table, rep);
     EXPECT_FALSE(table.checks()[0].pass);
+  }
+  {  // the same law from a broad fit: the tolerance widens by 3 sigma_ln, and ln 2 = 0.69 <= 0.80
+    auto rep = runs_spanning(0.5, 60.0);
+    rep.sticking_law = logistic_through(3.0, 2.0);
+    rep.sticking_law->line.var_intercept = 0.09;  // sigma(ln Ad_n) = sigma(alpha)/beta = 0.15
+    CheckTable table;
+    check_regime_boundaries(table, rep);
+    EXPECT_NEAR(table.checks()[0].tolerance, 0.45 + std::log(std::sqrt(2.0)), 1e-9);
+    EXPECT_TRUE(table.checks()[0].pass);
   }
   {  // runs in [2, 20]: neither boundary is bracketed
     auto rep = runs_spanning(2.0, 20.0);
@@ -112,6 +149,8 @@ TEST(ConstantChecks, RegimeBoundariesNeedRunsThatBracketThem) {
   }
 }
 
+// Tolerance 3 sqrt(2) sigma + 0.05 + the paper's ratio's change between the run's measured St and
+// the paper's St.
 TEST(ConstantChecks, KernelRatioAtThePapersStokesNumbers) {
   m::CalibrationReport rep;
   rep.runs.resize(2);
@@ -124,13 +163,46 @@ TEST(ConstantChecks, KernelRatioAtThePapersStokesNumbers) {
   ASSERT_EQ(table.checks().size(), 1u);
   EXPECT_EQ(table.checks()[0].name, "Gamma(1,1)/Gamma_0 at St = 5.8 (1 run)");
   EXPECT_EQ(table.checks()[0].reference, 11.1);
+  // The paper's table at 5.9: 11.1 - 0.1 ln(5.9/5.8)/ln(12/5.8).
+  const double shift = 0.1 * std::log(5.9 / 5.8) / std::log(12.0 / 5.8);
+  const double t = 3.0 * std::sqrt(2.0) * 0.1 + 0.05 + shift;
+  EXPECT_NEAR(table.checks()[0].tolerance, t, 1e-9);
   EXPECT_TRUE(table.checks()[0].pass);
   EXPECT_EQ(table.skipped().size(), 3u);  // St = 1.4, 2.9, 12
 
-  rep.runs[0].kernel_ratio = m::Estimate{20.0, 0.1};
-  CheckTable failing;
-  check_kernel_ratios(failing, {}, rep);
-  EXPECT_FALSE(failing.checks()[0].pass);
+  for (auto [value, pass] : {std::pair{11.1 + 0.5 * t, true}, std::pair{11.1 + 2.0 * t, false}, std::pair{20.0, false}}) {
+    rep.runs[0].kernel_ratio = m::Estimate{value, 0.1};
+    CheckTable again;
+    check_kernel_ratios(again, {}, rep);
+    EXPECT_EQ(again.checks()[0].pass, pass) << value;
+  }
+}
+
+// A run configured at St = 5.8 whose flow measured St = 5.32 (8 % off, outside the 5 % match) is
+// found by its configured St; without the configured St (0: not in run.json) it is not.
+TEST(ConstantChecks, KernelRatioFindsARunByItsConfiguredStokesNumber) {
+  m::CalibrationReport rep;
+  rep.runs.resize(1);
+  rep.runs[0].path = "runs/St5.8-N40000";
+  rep.runs[0].stokes = 5.32;
+  rep.runs[0].kernel_ratio = m::Estimate{11.0, 0.2};
+  std::vector<m::RunFolder> folders(1);
+  folders[0].path = "runs/St5.8-N40000";
+  folders[0].info.configured_stokes = 5.8;
+  CheckTable table;
+  check_kernel_ratios(table, folders, rep);
+  ASSERT_EQ(table.checks().size(), 1u);
+  EXPECT_EQ(table.checks()[0].name, "Gamma(1,1)/Gamma_0 at St = 5.8 (1 run)");
+  // The allowance for the measured St: 11.1 - table(5.32) = 0.9 ln(5.8/5.32)/ln 2.
+  const double shift = 0.9 * std::log(5.8 / 5.32) / std::log(2.0);
+  EXPECT_NEAR(table.checks()[0].tolerance, 3.0 * std::sqrt(2.0) * 0.2 + 0.05 + shift, 1e-9);
+  EXPECT_TRUE(table.checks()[0].pass);
+
+  folders[0].info.configured_stokes = 0.0;
+  CheckTable measured_only;
+  check_kernel_ratios(measured_only, folders, rep);
+  EXPECT_TRUE(measured_only.checks().empty());
+  EXPECT_EQ(measured_only.skipped().size(), 4u);
 }
 
 TEST(ConstantChecks, PaperLawsForTheReportScripts) {

@@ -1,9 +1,14 @@
 // Check families of `agglo validate` on small inputs: a missing input makes a check "not run"
-// (never passed), and the DNS-DEM run checks on one synthetic run folder.
+// (never passed), and the DNS-DEM run checks on synthetic run folders (validation/checks/
+// synthetic_run.hpp): drawn from the paper's laws they pass, drawn from a law a plausible margin off
+// (a factor 2 in a rate or a parameter) they fail.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "model/run_folder.hpp"
 #include "validation/checks/run_checks.hpp"
@@ -58,6 +63,150 @@ TEST(RunChecks, OneSyntheticRunWithoutSizeCensus) {
   EXPECT_TRUE(out.figure_data["prediction"].empty());
   EXPECT_EQ(out.figure_data["runs"].size(), 1u);
   EXPECT_EQ(out.figure_data["laws"]["paper"]["doublet_prefactor"], 86.0);
+  fs::remove_all(dir);
+}
+
+// ---- tolerances of the DNS-DEM run checks ---------------------------------------------------
+
+fs::path scratch(const std::string& name) {
+  const auto dir = fs::temp_directory_path() / ("agglo_family_checks_" + name + "_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  return dir;
+}
+
+const ValidationCheck* check_named(const CheckTable& t, const std::string& prefix) {
+  for (const auto& c : t.checks())
+    if (c.name.rfind(prefix, 0) == 0) return &c;
+  return nullptr;
+}
+
+model::RunFolder synthetic(const fs::path& dir, SyntheticRunSpec spec) {
+  write_synthetic_run(dir, spec);
+  return model::read_run_folder(dir.string());
+}
+
+// Psi from the paper's Ad laws against a run drawn from them passes within 3 sqrt(2) sigma_binomial
+// + the rounding allowance; against a run whose psi has half the paper's slope coefficient a (a
+// factor 2 in a parameter of eq_slopad_fitting) it fails, while the run's own psi fit still agrees
+// with its own data.
+TEST(RunChecks, PsiOfThePapersLawsFailsARunDrawnFromAnotherLaw) {
+  SyntheticRunSpec spec;
+  spec.adhesion = 6.4;
+  spec.singlet_doublet_collisions = 20000;
+  spec.seed = 11;
+  const auto right = scratch("psi_right"), wrong = scratch("psi_wrong");
+  CheckTable ok;
+  check_runs(ok, {synthetic(right, spec)}, {});
+  const auto* paper_ok = check_named(ok, "Psi = int P_C psi (the paper's Ad laws)");
+  ASSERT_NE(paper_ok, nullptr);
+  EXPECT_TRUE(paper_ok->pass) << paper_ok->measured << " vs " << paper_ok->reference << " +- " << paper_ok->tolerance;
+  EXPECT_NE(paper_ok->source.find("binomial"), std::string::npos);
+  const auto* own_ok = check_named(ok, "Psi = int P_C psi (run's own psi fit)");
+  ASSERT_NE(own_ok, nullptr);
+  EXPECT_TRUE(own_ok->pass) << own_ok->measured << " vs " << own_ok->reference << " +- " << own_ok->tolerance;
+
+  spec.truth.slope.coefficient = 0.5 * model::paper::slope_coefficient;
+  CheckTable bad;
+  check_runs(bad, {synthetic(wrong, spec)}, {});
+  const auto* paper_bad = check_named(bad, "Psi = int P_C psi (the paper's Ad laws)");
+  ASSERT_NE(paper_bad, nullptr);
+  EXPECT_FALSE(paper_bad->pass) << paper_bad->measured << " vs " << paper_bad->reference << " +- " << paper_bad->tolerance;
+  const auto* own_bad = check_named(bad, "Psi = int P_C psi (run's own psi fit)");
+  ASSERT_NE(own_bad, nullptr);
+  EXPECT_TRUE(own_bad->pass) << own_bad->measured << " vs " << own_bad->reference << " +- " << own_bad->tolerance;
+  fs::remove_all(right);
+  fs::remove_all(wrong);
+}
+
+// eq_col_bdl2 is linear in the run's measured Gamma(1,1): scaled so that the model lies 1.5 sigma
+// above the measured f_br(2) it passes; a factor 2 fails (sigma = model sqrt(1/N_C(1,2) + (sigma_G/G)^2)).
+TEST(RunChecks, DoubletBreakageRateAFactorTwoOffFails) {
+  SyntheticRunSpec spec;
+  spec.singlet_doublet_collisions = 4000;
+  spec.seed = 12;
+  const auto dir = scratch("col_bdl2");
+  auto run = synthetic(dir, spec);
+  const std::string name = "f_br(2) = n(1) S_12 Psi Gamma(1,1) (eq_col_bdl2)";
+  CheckTable first;
+  check_runs(first, {run}, {});
+  const auto* c = check_named(first, name);
+  ASSERT_NE(c, nullptr);
+  const double rel = c->tolerance / (3.0 * c->measured);  // the relative sigma of the model
+  EXPECT_GT(rel, 1.0 / std::sqrt(4000.0) * 0.99);         // at least the singlet-doublet collisions' Poisson sigma
+  EXPECT_LT(rel, 0.05);
+  const double to_reference = c->reference / c->measured;
+  for (auto [factor, pass] : {std::pair{1.0 + 1.5 * rel, true}, std::pair{2.0, false}, std::pair{0.5, false}}) {
+    auto scaled = run;
+    scaled.info.gamma11_measured *= to_reference * factor;
+    CheckTable table;
+    check_runs(table, {scaled}, {});
+    const auto* s = check_named(table, name);
+    ASSERT_NE(s, nullptr);
+    EXPECT_NEAR(s->measured / s->reference, factor, 1e-9);
+    EXPECT_EQ(s->pass, pass) << factor << ": " << s->measured << " vs " << s->reference << " +- " << s->tolerance;
+  }
+  fs::remove_all(dir);
+}
+
+// fig_rpnpscaling: runs drawn from eq_fbr_vs_adn at fixed St and Ad have f_br(2) ∝ r_p^3 n(1) (its
+// normalisation r_p^3 n(1)/tau_k): the n(1) exponent 1 passes, the r_p exponent comes out 3 and
+// fails against the paper's 2 (3 sigma of the fit, no floor).
+TEST(RunChecks, ScalingExponentsAgainstTheirFitSigma) {
+  std::vector<model::RunFolder> runs;
+  std::vector<fs::path> dirs;
+  int i = 0;
+  for (auto [radius, density] : {std::pair{0.0075, 80.6}, std::pair{0.01, 80.6}, std::pair{0.0125, 80.6}, std::pair{0.01, 40.3}}) {
+    SyntheticRunSpec spec;
+    spec.radius = radius;
+    spec.singlet_density = density;
+    spec.singlet_doublet_collisions = 4000;
+    spec.seed = 20 + static_cast<unsigned>(i);
+    dirs.push_back(scratch("scaling" + std::to_string(i++)));
+    runs.push_back(synthetic(dirs.back(), spec));
+  }
+  model::CalibrationOptions options;
+  CheckTable table;
+  check_runs(table, runs, options);
+  const auto* rp = check_named(table, "exponent of f_br(2) vs r_p");
+  ASSERT_NE(rp, nullptr);
+  EXPECT_NEAR(rp->measured, 3.0, 0.2);
+  EXPECT_LT(rp->tolerance, 0.6);
+  EXPECT_FALSE(rp->pass);
+  const auto* n1 = check_named(table, "exponent of f_br(2) vs n(1)");
+  ASSERT_NE(n1, nullptr);
+  EXPECT_TRUE(n1->pass) << n1->measured << " +- " << n1->tolerance;
+  for (const auto& d : dirs) fs::remove_all(d);
+}
+
+// The population balance against the run's census: the prediction does not read the census, so
+// setting the run's N(1) at the last sample to the prediction + half the tolerance passes, and to
+// half the prediction (a factor 2) fails; the tolerance is 3 sqrt(sigma_pred^2 + N(1)) with
+// sigma_pred > 0 propagated from the run's p_S, Psi and Gamma(1,1)/Gamma_0.
+TEST(RunChecks, PopulationBalanceAgainstACensusAFactorTwoOffFails) {
+  SyntheticRunSpec spec;
+  spec.singlet_doublet_collisions = 4000;
+  spec.seed = 13;
+  const auto dir = scratch("prediction");
+  const auto run = synthetic(dir, spec);
+  const std::string name = "N(1) at t = ";
+  CheckTable first;
+  check_runs(first, {run}, {});
+  const auto* c = check_named(first, name);
+  ASSERT_NE(c, nullptr);
+  const double model = c->measured, t_last = run.agglomerates->back().t;
+  EXPECT_GT(c->tolerance, 3.0 * std::sqrt(c->reference) * 1.0001);  // the prediction's own sigma is in it
+  for (auto [census, pass] : {std::pair{model + 0.5 * c->tolerance, true}, std::pair{0.5 * model, false}}) {
+    auto edited = run;
+    for (auto& row : *edited.agglomerates)
+      if (row.t == t_last && row.size == 1) row.number = census;
+    CheckTable table;
+    check_runs(table, {edited}, {});
+    const auto* e = check_named(table, name);
+    ASSERT_NE(e, nullptr);
+    EXPECT_NEAR(e->measured, model, 1e-9 * model);
+    EXPECT_EQ(e->reference, census);
+    EXPECT_EQ(e->pass, pass) << e->measured << " vs " << e->reference << " +- " << e->tolerance;
+  }
   fs::remove_all(dir);
 }
 

@@ -1,7 +1,11 @@
 // The population-balance prediction (model/prediction.hpp) against the time series of a DNS-DEM
 // run: calibrated from the runs, the run's St, Ad, n0, measured vbar_n and Gamma(1,1)/Gamma_0,
-// monodisperse start; N(1), N(2) and N_B at the last sample (r = 0.3).
+// monodisperse start; N(1), N(2) and N_B at the last sample. Tolerance 3 sqrt(sigma^2 + sigma_ref^2)
+// (run_check_support.hpp): sigma of the prediction propagated from its measured inputs (p_S, Psi,
+// Gamma(1,1)/Gamma_0, each moved by its 1-sigma: binomial in N_S of N_C and N_B of N_C(1,2), Poisson in
+// N_C(1,1)), sigma_ref = sqrt(N) of the run's count (Poisson; one run has no replica scatter).
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <set>
 #include <stdexcept>
@@ -103,6 +107,40 @@ nlohmann::json prediction_series(const m::RunFolder& run, const m::PredictionInp
   return series;
 }
 
+// 1-sigma of the predicted N(1), N(2), N_B at the last sample from the inputs' 1-sigma: each input
+// moved by its sigma in turn, the changes added in quadrature (the inputs are independent counts).
+std::array<double, 3> prediction_sigma(const m::RunFolder& run, const m::RunMeasurement& r, const m::PredictionInputs& in,
+                                       const std::array<double, 3>& central) {
+  const auto setup = m::build_prediction(in);
+  const auto* sd = run.collision_histogram("singlet-doublet");
+  const double n_sd = sd ? sd->normalisation_count() : 0.0;
+  const double psi = setup.breakage_fraction;
+  std::vector<m::PredictionInputs> moved;
+  if (r.collisions > 0.0) {
+    auto p = in;
+    p.sticking_probability = std::min(1.0, setup.sticking_probability + r.sticking_fraction.sigma);
+    moved.push_back(p);
+  }
+  if (n_sd > 0.0 && psi > 0.0) {
+    auto p = in;
+    p.breakage_fraction = std::min(1.0, psi + std::sqrt(psi * (1.0 - psi) / n_sd));
+    moved.push_back(p);
+  }
+  if (r.kernel_ratio && in.kernel_ratio) {
+    auto p = in;
+    p.kernel_ratio = *in.kernel_ratio + r.kernel_ratio->sigma;
+    moved.push_back(p);
+  }
+  std::array<double, 3> var{0.0, 0.0, 0.0};
+  for (const auto& p : moved) {
+    std::vector<double> times;
+    const auto s = prediction_series(run, p, times);
+    const double v[3] = {s["N1_model"].back().get<double>(), s["N2_model"].back().get<double>(), s["NB_model"].back().get<double>()};
+    for (int k = 0; k < 3; ++k) var[k] += (v[k] - central[k]) * (v[k] - central[k]);
+  }
+  return {std::sqrt(var[0]), std::sqrt(var[1]), std::sqrt(var[2])};
+}
+
 }  // namespace
 
 std::optional<nlohmann::json> check_prediction(CheckTable& table, const m::RunFolder& run, const m::RunMeasurement& r,
@@ -125,12 +163,14 @@ std::optional<nlohmann::json> check_prediction(CheckTable& table, const m::RunFo
     const double n1 = m::mean_number_in_window(*run.agglomerates, 1, t_last, t_last);
     const double n2 = m::mean_number_in_window(*run.agglomerates, 2, t_last, t_last);
     const double nb = series["NB_dns"].back().get<double>();
+    const auto sigma = prediction_sigma(run, r, in, {n1_last, n2_last, nb_model});
     const std::string src = "model/prediction.hpp (calibration from the runs, " + inputs +
-                            ", the run's vbar_n and Gamma(1,1)/Gamma_0, monodisperse start); " + tol_text(0.3) +
-                            ", sigma = sqrt(N)";
-    table.add(kModel, "N(1) at t = " + fmt(t_last) + ", " + name, n1_last, n1, tol(std::sqrt(n1), 0.3, n1), src);
-    table.add(kModel, "N(2) at t = " + fmt(t_last) + ", " + name, n2_last, n2, tol(std::sqrt(n2), 0.3, n2), src);
-    table.add(kModel, "N_B at t = " + fmt(t_last) + ", " + name, nb_model, nb, tol(std::sqrt(nb), 0.3, nb), src);
+                            ", the run's vbar_n and Gamma(1,1)/Gamma_0, monodisperse start)";
+    const std::string basis = "sigma of the prediction from its inputs p_S, Psi, Gamma(1,1)/Gamma_0 moved by their 1-sigma "
+                              "(binomial, Poisson); sigma_ref = sqrt(N) of the run's count; no systematic";
+    add_with(table, kModel, "N(1) at t = " + fmt(t_last) + ", " + name, n1_last, n1, Tolerance{sigma[0], std::sqrt(n1), 0.0, basis}, src);
+    add_with(table, kModel, "N(2) at t = " + fmt(t_last) + ", " + name, n2_last, n2, Tolerance{sigma[1], std::sqrt(n2), 0.0, basis}, src);
+    add_with(table, kModel, "N_B at t = " + fmt(t_last) + ", " + name, nb_model, nb, Tolerance{sigma[2], std::sqrt(nb), 0.0, basis}, src);
     return series;
   } catch (const std::exception& e) {
     table.not_run(kModel, name, e.what(), "model/prediction.hpp");

@@ -137,8 +137,28 @@ nlohmann::json psi_bins_json(const m::TransferFunctionMeasurement& g) {
   return j;
 }
 
+// 1-sigma of Psi(p) = int P_C psi(p) for parameters p = (p0, p1) with covariance [[v0, c], [c, v1]]:
+// J^T C J with J by central differences of one sigma.
+template <class F>
+double propagated_sigma(const F& psi_of, double p0, double p1, double v0, double v1, double c) {
+  const double s0 = std::sqrt(std::max(v0, 0.0)), s1 = std::sqrt(std::max(v1, 0.0));
+  const double j0 = s0 > 0.0 ? (psi_of(p0 + s0, p1) - psi_of(p0 - s0, p1)) / (2.0 * s0) : 0.0;
+  const double j1 = s1 > 0.0 ? (psi_of(p0, p1 + s1) - psi_of(p0, p1 - s1)) / (2.0 * s1) : 0.0;
+  return std::sqrt(std::max(0.0, j0 * j0 * v0 + j1 * j1 * v1 + 2.0 * j0 * j1 * c));
+}
+
+// psi of eq_psi_fitting from (v_C1, slope); a slope that is not > 0 (one sigma off a weak fit) is
+// held at a small positive value.
+m::TransferFunction transfer_function_of(double vc1, double slope) {
+  return m::TransferFunction(std::max(0.0, vc1), std::max(slope, 1e-9));
+}
+
+const char* kPsiSigmaBasis = "sigma = binomial sigma of N_B/N_C (singlet-doublet, pdf window)";
+
 // Psi = int P_C psi of one (St, Ad) group with the run's own psi fit, the calibrated Ad laws and
-// the paper's, against the measured N_B/N_C; returns the group's figure data.
+// the paper's, against the measured N_B/N_C; returns the group's figure data. The model's sigma is
+// propagated from the fits' covariances; it is added in quadrature to the measured one although the
+// two share the data (conservative: their correlation is positive).
 nlohmann::json check_breakage_fraction(CheckTable& table, const m::TransferFunctionMeasurement& g,
                                        const m::CalibrationReport& rep, const m::Calibration& cal) {
   nlohmann::json j = psi_bins_json(g);
@@ -154,14 +174,21 @@ nlohmann::json check_breakage_fraction(CheckTable& table, const m::TransferFunct
   j["slope_sigma"] = g.fit->slope.sigma;
   j["Psi_fit"] = g.fitted_breakage_fraction;
   const double psi_meas = g.breakage_fraction.value, sig = g.breakage_fraction.sigma;
-  table.add(kModel, "Psi = int P_C psi (run's own psi fit) vs measured N_B/N_C, " + who, g.fitted_breakage_fraction, psi_meas,
-            tol(sig, 0.15, psi_meas), "eq_Psi, eq_psi_fitting; " + tol_text(0.15));
   std::vector<double> lo, hi;
   for (const auto& b : g.bins) {
     lo.push_back(b.v_lo);
     hi.push_back(b.v_hi);
   }
   const auto pc = singlet_doublet_pdf(lo, hi, g.collision_counts);
+  if (pc) {  // the fitted line psi = c0 + c1 v: v_C1 = -c0/c1, slope = c1
+    const auto& line = g.fit->line;
+    const double s_fit = propagated_sigma(
+        [&](double c0, double c1) { return m::breakage_fraction(*pc, transfer_function_of(-c0 / c1, c1)); }, line.intercept,
+        line.slope, line.var_intercept, line.var_slope, line.covariance);
+    add_with(table, kModel, "Psi = int P_C psi (run's own psi fit) vs measured N_B/N_C, " + who, g.fitted_breakage_fraction,
+             psi_meas, Tolerance{s_fit, sig, 0.0, "sigma = the fit's, from its covariance; sigma_ref: binomial of N_B/N_C"},
+             "eq_Psi, eq_psi_fitting");
+  }
   auto psi_from = [&](const m::Calibration& c) -> std::optional<double> {
     if (!pc || !(g.adhesion < c.slope.reference_adhesion)) return std::nullopt;
     return m::breakage_fraction(*pc, m::TransferFunction::from_laws(g.adhesion, c.slope, c.onset));
@@ -169,16 +196,37 @@ nlohmann::json check_breakage_fraction(CheckTable& table, const m::TransferFunct
   if (rep.slope_law) {
     if (auto v2 = psi_from(cal)) {
       j["Psi_calibrated"] = *v2;
-      table.add(kModel, "Psi = int P_C psi (calibrated Ad laws) vs measured, " + who, *v2, psi_meas, tol(sig, 0.25, psi_meas),
-                "eq_Psi with eq_slopad_fitting and v_C1 = b Ad^2 fitted across the runs; " + tol_text(0.25) + " (fig_psi b)");
+      // The slope law is the line (v_C2 - v_C1)^-1 = c0 + c1 ln Ad, the onset law v_C1 = b Ad^2: two
+      // independent fits, so the slope's sigma at this Ad (line covariance) and v_C1's add in quadrature.
+      const double s_slope = rep.slope_law->line.sigma_at(std::log(g.adhesion));
+      const double s_vc1 = rep.onset_law ? rep.onset_law->coefficient.sigma * g.adhesion * g.adhesion : 0.0;
+      const double s_law = propagated_sigma(
+          [&](double v, double sl) { return m::breakage_fraction(*pc, transfer_function_of(v, sl)); }, cal.onset(g.adhesion),
+          cal.slope(g.adhesion), s_vc1 * s_vc1, s_slope * s_slope, 0.0);
+      add_with(table, kModel, "Psi = int P_C psi (calibrated Ad laws) vs measured, " + who, *v2, psi_meas,
+               Tolerance{s_law, sig, 0.0, "sigma = the calibrated laws', from the fits' covariances; sigma_ref: binomial of N_B/N_C"},
+               "eq_Psi with eq_slopad_fitting and v_C1 = b Ad^2 fitted across the runs (fig_psi b)");
     } else {
       table.not_run(kModel, "Psi from the calibrated Ad laws, " + who, "Ad >= fitted Ad_0 (the slope law ends there)", "eq_slopad_fitting");
     }
   }
-  if (auto v3 = psi_from(m::Calibration::paper())) {
+  const auto paper = m::Calibration::paper();
+  if (auto v3 = psi_from(paper)) {
     j["Psi_paper"] = *v3;
-    table.add(kModel, "Psi = int P_C psi (the paper's Ad laws) vs measured, " + who, *v3, psi_meas, tol(sig, 0.25, psi_meas),
-              "eq_Psi with psi of eq_psi_fitting, eq_slopad_fitting (2.1, 13) and v_C1 = 7.4e-4 Ad^2; " + tol_text(0.25));
+    // The paper's a, Ad_0 and b are printed with two digits: Psi's change when each moves by half a
+    // unit of its last digit, summed, is the systematic allowance.
+    double rounding = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      auto c = paper;
+      if (k == 0) c.slope.coefficient += 0.05;
+      if (k == 1) c.slope.reference_adhesion += 0.5;
+      if (k == 2) c.onset.prefactor += 0.05e-4;
+      if (auto v = psi_from(c)) rounding += std::abs(*v - *v3);
+    }
+    add_with(table, kModel, "Psi = int P_C psi (the paper's Ad laws) vs measured, " + who, *v3, psi_meas,
+             paper_reference(sig, kPsiSigmaBasis, rounding,
+                             "Psi's change with a, Ad_0 and b moved by half their last printed digit"),
+             "eq_Psi with psi of eq_psi_fitting, eq_slopad_fitting (2.1, 13) and v_C1 = 7.4e-4 Ad^2");
   }
   return j;
 }
@@ -204,11 +252,19 @@ void check_doublet_breakage_rates(CheckTable& table, const std::vector<m::RunFol
       table.not_run(kModel, name, "run.json has no measured Gamma(1,1) or no singlet-doublet histograms", "eq_col_bdl2");
       continue;
     }
+    // The numerator of Psi and the measured f_br(2) are the same breakages (singlet-doublet,
+    // pdf window), so they cancel in model/measured = Gamma(1,2) n(1) Nbar(2) (t1 - t0) / N_C(1,2):
+    // the check's statistics are those of N_C(1,2) (Poisson) and of Gamma(1,1) (Poisson in N_C(1,1)).
     const double model = *r.singlet_density * s12 * psi->value * info.gamma11_measured;
-    const double sigma = std::hypot(r.doublet_rate->sigma, model * psi->sigma / std::max(psi->value, 1e-300));
-    table.add(kModel, name, model, r.doublet_rate->value, tol(sigma, 0.25, r.doublet_rate->value),
-              "eq_col_bdl2 with S_12 = " + fmt(s12) + " (R_g(2) = r_p (2/" + fmt(paper::fractal_prefactor) + ")^(1/" +
-                  fmt(paper::fractal_dimension) + ")); " + tol_text(0.25) + " (fig_fbrcompare a)");
+    const double n_sd = runs[i].collision_histogram("singlet-doublet")->normalisation_count();
+    const double kernel_rel = r.kernel_ratio && r.kernel_ratio->value > 0.0 ? r.kernel_ratio->sigma / r.kernel_ratio->value : 0.0;
+    const Tolerance t{model * std::sqrt(1.0 / n_sd + kernel_rel * kernel_rel), 0.0, 0.0,
+                      "sigma = model sqrt(1/N_C(1,2) + (sigma/Gamma(1,1))^2) with N_C(1,2) = " + fmt(n_sd) +
+                          " (N_B cancels between Psi and the measured f_br(2)); no systematic: eq_col_bdl2 counts the same "
+                          "singlet-doublet events as the measurement"};
+    add_with(table, kModel, name, model, r.doublet_rate->value, t,
+             "eq_col_bdl2 with S_12 = " + fmt(s12) + " (R_g(2) = r_p (2/" + fmt(paper::fractal_prefactor) + ")^(1/" +
+                 fmt(paper::fractal_dimension) + ")) (fig_fbrcompare a)");
   }
 }
 
@@ -226,8 +282,10 @@ void scaling_check(CheckTable& table, const std::vector<const m::RunMeasurement*
   const auto s = fit.slope_estimate();
   table.add(kModel, name + " at St " + fmt(group.front()->stokes) + ", Ad " + fmt(group.front()->adhesion) + " (" +
                         std::to_string(group.size()) + " runs)",
-            s.value, expected, std::max(3.0 * s.sigma, 0.3),
-            "paper fig_rpnpscaling; weighted log-log fit by doublet breakages; tolerance max(3 sigma, 0.3)");
+            s.value, expected, 3.0 * s.sigma,
+            "paper fig_rpnpscaling; weighted log-log fit by doublet breakages; tolerance 3 sigma (sigma = the fit's standard "
+            "error, inflated by sqrt(chi^2/dof)); the exponents 2 and 1 are the paper's law (eq_col_bdl2 at fixed St and Ad), "
+            "stated without uncertainty: no reference sigma, no systematic");
 }
 
 // f_br(2) ∝ r_p^2 and ∝ n(1) from runs at the same St and Ad that vary one of them.

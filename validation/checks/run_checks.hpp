@@ -4,18 +4,22 @@
 // here (run_checks.cpp, prediction_checks.cpp), the fitted constants against the paper's in
 // validation/checks/constant_checks.hpp.
 //
-// Checks (tolerances are absolute numbers built from the measurement's 1-sigma and a stated
-// model tolerance: tol = max(3 sigma, r |reference|)):
+// Checks (tolerance 3 sqrt(sigma^2 + sigma_ref^2) + systematic, validation/checks/run_check_support.hpp;
+// each check's source states its numbers and their basis):
 //  * Psi = int P_C psi dv (eq_Psi) with the measured P_C and the run's own fitted psi, against the
-//    measured breakage fraction N_B/N_C of singlet-doublet collisions (r = 0.15): the fit's consistency;
-//  * the same with psi from the calibrated Ad laws and from the paper's laws (r = 0.25; fig_psi b);
+//    measured breakage fraction N_B/N_C of singlet-doublet collisions: sigma from the fit's
+//    covariance, sigma_ref binomial; the fit's consistency;
+//  * the same with psi from the calibrated Ad laws (sigma from their fits' covariances) and from the
+//    paper's laws (sigma_ref = the binomial sigma, as the paper fitted from runs of this size; systematic:
+//    the change of Psi with the paper's a, Ad_0, b moved by half their last digit) (fig_psi b);
 //  * eq_col_bdl2 f_br(2) = n(1) S_12 Psi Gamma(1,1) with the run's Psi and Gamma(1,1) against the
-//    measured doublet breakage rate (r = 0.25; fig_fbrcompare a), S_12 = (R_g(1)+R_g(2))^2/(2 r_p)^2;
+//    measured doublet breakage rate (fig_fbrcompare a), S_12 = (R_g(1)+R_g(2))^2/(2 r_p)^2: the
+//    breakages cancel between Psi and f_br(2), sigma from N_C(1,2) and N_C(1,1) (Poisson);
 //  * the population-balance prediction (model/prediction.hpp, calibrated, the run's St, Ad, n0,
 //    measured vbar_n and Gamma(1,1)/Gamma_0, monodisperse start) against N(1), N(2) and N_B at the
-//    last sample of the run (r = 0.3);
+//    last sample of the run (prediction_checks.cpp);
 //  * f_br(2) ∝ r_p^2 and ∝ n(1) (fig_rpnpscaling) from runs at the same St and Ad that vary them:
-//    fitted log-log exponent against 2 and 1 (tol = max(3 sigma, 0.3));
+//    fitted log-log exponent against 2 and 1, 3 sigma of the fit;
 //  * the fitted constants against the paper's (validation/checks/constant_checks.hpp).
 #include <nlohmann/json.hpp>
 
