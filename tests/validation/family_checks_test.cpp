@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <string>
@@ -207,6 +208,37 @@ TEST(RunChecks, PopulationBalanceAgainstACensusAFactorTwoOffFails) {
     EXPECT_EQ(e->reference, census);
     EXPECT_EQ(e->pass, pass) << e->measured << " vs " << e->reference << " +- " << e->tolerance;
   }
+  fs::remove_all(dir);
+}
+
+// The run's own psi fit against its N_B/N_C fails when psi does not have the paper's form: the
+// breakage histogram of a run drawn from the paper's psi, clipped to psi <= 0.5 (half the energetic
+// collisions' breakages missed, a plateau where eq_psi_fitting rises to 1), cannot be represented by
+// the piecewise-linear fit, whose integral then misses the measured Psi by far more than the sigmas.
+TEST(RunChecks, OwnPsiFitFailsAPsiThatLevelsOffAtOneHalf) {
+  SyntheticRunSpec spec;
+  spec.adhesion = 1.3;
+  spec.singlet_doublet_collisions = 20000;
+  spec.seed = 14;
+  const auto dir = scratch("psi_plateau");
+  auto run = synthetic(dir, spec);
+  const std::string name = "Psi = int P_C psi (run's own psi fit)";
+  CheckTable as_drawn;
+  check_runs(as_drawn, {run}, {});
+  ASSERT_NE(check_named(as_drawn, name), nullptr);
+  EXPECT_TRUE(check_named(as_drawn, name)->pass);
+  const auto* pc = run.collision_histogram("singlet-doublet");
+  for (auto& h : run.breakage_pdf) {
+    if (h.collision_class != "singlet-doublet") continue;
+    double total = 0.0;
+    for (std::size_t k = 0; k < h.count.size(); ++k) total += h.count[k] = std::min(h.count[k], std::floor(0.5 * pc->count[k]));
+    for (std::size_t k = 0; k < h.count.size(); ++k) h.pdf[k] = h.count[k] / (total * (h.v_hi[k] - h.v_lo[k]));
+  }
+  CheckTable clipped;
+  check_runs(clipped, {run}, {});
+  const auto* c = check_named(clipped, name);
+  ASSERT_NE(c, nullptr);
+  EXPECT_FALSE(c->pass) << c->measured << " vs " << c->reference << " +- " << c->tolerance;
   fs::remove_all(dir);
 }
 
