@@ -242,5 +242,35 @@ TEST(RunChecks, OwnPsiFitFailsAPsiThatLevelsOffAtOneHalf) {
   fs::remove_all(dir);
 }
 
+// Psi from the calibrated Ad laws: runs drawn from the paper's laws at Ad = 0.64, 1.3, 2.6, 6.4 and
+// 9.6 calibrate them, and each run's Psi passes against the calibrated laws' Psi within the laws'
+// sigma (from the fits' covariances) and the binomial sigma. (A run that does not follow the laws
+// is part of their fit, and the chi^2/dof
+// inflation of the fit widens the tolerance with it: the failing side is covered by the paper's-laws
+// check and the fitted constants.)
+TEST(RunChecks, PsiOfTheCalibratedLawsPassesRunsThatFollowThem) {
+  std::vector<model::RunFolder> runs;
+  std::vector<fs::path> dirs;
+  const double ad[] = {0.64, 1.3, 2.6, 6.4, 9.6};
+  for (int i = 0; i < 5; ++i) {
+    SyntheticRunSpec spec;
+    spec.adhesion = ad[i];
+    spec.singlet_doublet_collisions = 20000;
+    spec.seed = 30 + static_cast<unsigned>(i);
+    dirs.push_back(scratch("calibrated" + std::to_string(i)));
+    runs.push_back(synthetic(dirs.back(), spec));
+  }
+  CheckTable table;
+  check_runs(table, runs, {});
+  std::size_t made = 0;
+  for (const auto& c : table.checks()) {
+    if (c.name.rfind("Psi = int P_C psi (calibrated Ad laws)", 0) != 0) continue;
+    ++made;
+    EXPECT_TRUE(c.pass) << c.name << ": " << c.measured << " vs " << c.reference << " +- " << c.tolerance;
+  }
+  EXPECT_EQ(made, 5u);
+  for (const auto& d : dirs) fs::remove_all(d);
+}
+
 }  // namespace
 }  // namespace agglo::validation
