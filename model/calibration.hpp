@@ -13,9 +13,18 @@
 //   "sticking_probability": {"anchors": [[1.5, 0.05], [7.3, 0.4], [35, 0.95]]},
 //   "collision_kernel":  {"stokes": [...], "gamma11_over_gamma0": [...], "value_at_zero": 1},
 //   "mean_impact_velocity": {"stokes": [...], "vbar_over_urms": [...], "value_at_zero": ...},
-//   "uncertainty": { same keys, 1-sigma values, optional }
+//   "uncertainty": { same keys, 1-sigma values, optional },
+//   "left_to_paper": ["block: why calibrate could not fit it", ...],     (optional)
+//   "provenance": {"command": ..., "version": ..., "git": ..., "created_utc": ...}  (optional)
 // }
-// Every block is optional; a missing block keeps the paper's value (and is listed in `defaulted`).
+// Every block is optional; a missing block keeps the paper's value (and is listed in `defaulted`,
+// with calibrate's reason in `left_to_paper` when the file gives one).
+//
+// Built-in calibrations (`agglo predict --calibration NAME`, `select`):
+//  * "paper": the paper's fits (the default);
+//  * "campaign": validation/campaign/calibration.json, `agglo calibrate` over the committed
+//    campaign runs (validation/campaign/README.md regenerates it), embedded at build time.
+// Any other value is the path of a calibration.json.
 #include <nlohmann/json.hpp>
 
 #include <string>
@@ -38,10 +47,23 @@ struct Calibration {
   StokesTable mean_impact_velocity = paper_mean_impact_velocity_table();
   std::string source = "built-in: Chen & Li (JFM), eq_psi_fitting, eq_slopad_fitting, v_C1 = 7.4e-4 Ad^2, "
                        "eq_fbr_vs_adn, eq_fbr_vs_A, Gamma(1,1)/Gamma_0 table of Sec. 3.2";
+  std::string name = "paper";          // "paper", "campaign" or the file it was read from
   std::vector<std::string> defaulted;  // blocks that were not in the file
+  std::vector<std::string> left_to_paper;  // "block: why" of the defaulted blocks, as calibrate wrote them
+  std::vector<std::string> runs;           // the run folders it was fitted on (empty: the paper's)
+  nlohmann::json provenance = nlohmann::json::object();  // command, version, git, date of the fit
   nlohmann::json uncertainty = nlohmann::json::object();
+  nlohmann::json document;  // the calibration.json it was read from (null for the paper's)
 
   static Calibration paper();
+  // The embedded campaign calibration (validation/campaign/calibration.json at build time).
+  static Calibration campaign();
+  // The names of the built-in calibrations: {"paper", "campaign"}.
+  static const std::vector<std::string>& builtin_names();
+  // A built-in by name, or a calibration.json by path. A value that names no built-in and no
+  // existing file, and does not look like a path (no '/', no ".json"), throws std::invalid_argument
+  // "--calibration = VALUE: ... (allowed: paper, campaign or the path of a calibration.json)".
+  static Calibration select(const std::string& choice);
   // Throws std::invalid_argument naming the file and the offending key.
   static Calibration read(const std::string& path);
   static Calibration from_json(const nlohmann::json& j, const std::string& origin);

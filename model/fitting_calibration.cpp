@@ -226,6 +226,7 @@ RunMeasurement measure_run(const RunFolder& run, const CalibrationOptions& optio
   m.path = run.path;
   m.name = run.name();
   m.stokes = info.stokes;
+  m.configured_stokes = info.configured_stokes;
   m.adhesion = info.adhesion;
   m.impact_adhesion = info.impact_adhesion;
   m.radius = info.radius;
@@ -583,18 +584,24 @@ CalibrationBlock fit_stokes_table_block(const CalibrationReport& rep, std::optio
   std::vector<const RunMeasurement*> rs;
   for (const auto& r : rep.runs)
     if ((r.*member).has_value()) rs.push_back(&r);
-  std::sort(rs.begin(), rs.end(), [](auto a, auto b) { return a->stokes < b->stokes; });
+  // A run's St as configured where it has one, else as measured: runs at one configured St are one point.
+  auto stokes_key = [](const RunMeasurement* r) {
+    return std::isfinite(r->configured_stokes) && r->configured_stokes > 0.0 ? r->configured_stokes : r->stokes;
+  };
+  std::sort(rs.begin(), rs.end(), [&](auto a, auto b) { return stokes_key(a) < stokes_key(b); });
   for (std::size_t i = 0; i < rs.size();) {
     std::size_t j = i;
     std::vector<double> v, s;
     StokesPoint p;
-    while (j < rs.size() && same(rs[j]->stokes, rs[i]->stokes)) {
+    double measured_stokes = 0.0;
+    while (j < rs.size() && same(stokes_key(rs[j]), stokes_key(rs[i]))) {
       v.push_back((rs[j]->*member)->value);
       s.push_back((rs[j]->*member)->sigma);
       p.runs.push_back(rs[j]->path);
+      measured_stokes += rs[j]->stokes;
       ++j;
     }
-    p.stokes = rs[i]->stokes;
+    p.stokes = measured_stokes / static_cast<double>(j - i);
     p.value = weighted_mean(v, s);
     out.push_back(p);
     i = j;

@@ -25,7 +25,9 @@
 //    pool-adjacent-violators algorithm (count-weighted), written as the anchors of
 //    model/sticking.hpp, p = (N_S + 1/2)/(N_C + 1); a logistic fit logit p = alpha + beta ln Ad_n gives
 //    the regime boundaries (p_S = 0.05 and 0.95, the paper's 1.5 and 35) with 1-sigma;
-//  * vbar_n/u'(St) and Gamma(1,1)/Gamma_0(St): weighted means per Stokes number, as tables.
+//  * vbar_n/u'(St) and Gamma(1,1)/Gamma_0(St): weighted means per Stokes number, as tables; runs
+//    configured at one St are one point (at their mean measured St), whatever their measured St
+//    (the flow's epsilon differs a little from run to run), so runs at one configured St fit no table.
 // Each law needs data from at least two different Ad (Ad_n, St); a block that cannot be fitted is
 // left out of the file (model/calibration.hpp then keeps the paper's value and lists it in
 // `defaulted`), and the report says why. Uncertainties: 1-sigma, inflated by sqrt(chi^2/dof) when
@@ -77,6 +79,7 @@ struct TransferFunctionMeasurement {
 struct RunMeasurement {
   std::string path, name;
   double stokes = 0.0, adhesion = 0.0, impact_adhesion = 0.0, radius = 0.0, particle_count = 0.0;
+  double configured_stokes = 0.0;  // St as the run was configured (NaN if it gave rho_p instead)
   double kolmogorov_time = 0.0, shear_rate = 0.0, u_rms = 0.0;
   // doublet breakage over the pdf window
   std::optional<double> doublet_breakages, mean_doublets, singlet_density;

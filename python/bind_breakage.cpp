@@ -107,6 +107,13 @@ void bind_calibration(py::module_& m) {
   py::class_<model::Calibration>(m, "Calibration", "the model's constants: the paper's, or a calibration.json")
       .def_static("paper", &model::Calibration::paper)
       .def_static("read", &model::Calibration::read, py::arg("path"), "read a calibration.json written by `agglo calibrate`")
+      .def_static("campaign", &model::Calibration::campaign,
+                  "agglo's fit to its DNS-DEM campaign runs (validation/campaign/calibration.json)")
+      .def_static("select", &model::Calibration::select, py::arg("choice"),
+                  "'paper', 'campaign' or the path of a calibration.json (as agglo predict --calibration)")
+      .def_readonly("name", &model::Calibration::name)
+      .def_readonly("left_to_paper", &model::Calibration::left_to_paper)
+      .def_readonly("runs", &model::Calibration::runs)
       .def("to_dict", [](const model::Calibration& c) { return to_python(c.to_json()); })
       .def_readonly("source", &model::Calibration::source)
       .def_readonly("defaulted", &model::Calibration::defaulted)

@@ -54,6 +54,14 @@ std::vector<model::RunFolder> read_run_folders(const std::vector<std::string>& p
   return runs;
 }
 
+// The calibration with what made it: the command as given, the agglo version and commit, the date.
+nlohmann::json with_provenance(nlohmann::json calibration, const std::vector<std::string>& args) {
+  std::string command = "agglo calibrate";
+  for (const auto& a : args) command += " " + a;
+  calibration["provenance"] = {{"command", command}, {"version", kVersion}, {"git", kGitDescribe}, {"created_utc", utc_now()}};
+  return calibration;
+}
+
 int run_calibrate(const std::vector<std::string>& args) {
   po::options_description options("agglo calibrate options");
   options.add_options()
@@ -144,7 +152,7 @@ int run_calibrate(const std::vector<std::string>& args) {
   out << (report.fitted.empty() ? " none" : "") << "\n";
   out << "left to the paper's values:" << (report.defaulted.empty() ? " none" : "") << "\n";
   for (const auto& d : report.defaulted) out << "  " << d << "\n";
-  write_json_atomically(out_path, report.calibration);
+  write_json_atomically(out_path, with_provenance(report.calibration, args));
   out << "wrote " << out_path.string() << "\n";
   return 0;
 }

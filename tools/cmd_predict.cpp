@@ -90,7 +90,10 @@ po::options_description predict_options() {
       ("shear-breakage", po::value<std::string>()->default_value("off"), "add shear-induced breakage eq_fbr_sh: on|off")
       ("effective-shear-rate", po::value<double>(), "G_eff of eq_fbr_sh [1/T0 | 1/s] (default 1/tau_k)")
       ("fragments", po::value<std::string>()->default_value("uniform"), "fragment distribution: uniform|halves|erosion|monomers")
-      ("calibration", po::value<std::string>(), "calibration.json from `agglo calibrate` (default: the paper's fits)");
+      ("calibration", po::value<std::string>()->default_value("paper"),
+       "the model's constants: paper (the paper's fits), campaign (agglo calibrate over the committed DNS-DEM campaign "
+       "runs; laws it could not fit keep the paper's values, listed in summary.json) or the path of a calibration.json "
+       "from `agglo calibrate`");
   po::options_description run("Run");
   run.add_options()
       ("n0", po::value<double>(),
@@ -220,8 +223,7 @@ void read_model(const CommandLine& cl, const UnitSystem& u, m::PredictionInputs&
   in.shear_breakage = require_one_of(cl, "shear-breakage", {"on", "off"}) == "on";
   in.effective_shear_rate = optional_positive(cl, "effective-shear-rate", u.rate);
   in.fragments = require_one_of(cl, "fragments", m::fragment_keywords());
-  if (has(cl, "calibration"))
-    in.calibration = m::Calibration::read(require_input_file("calibration", get<std::string>(cl, "calibration")));
+  in.calibration = m::Calibration::select(get<std::string>(cl, "calibration"));
 
 }
 
@@ -464,6 +466,27 @@ nlohmann::json predict_summary(const CommandLine& cl, const UnitSystem& u, const
   return summary;
 }
 
+// ", agglo VERSION (GIT), DATE" of a calibration's provenance, as far as it holds them.
+std::string provenance_text(const nlohmann::json& p) {
+  std::string t;
+  if (p.contains("version") && p["version"].is_string()) t += ", agglo " + p["version"].get<std::string>();
+  if (p.contains("git") && p["git"].is_string()) t += " (" + p["git"].get<std::string>() + ")";
+  if (p.contains("created_utc") && p["created_utc"].is_string()) t += ", " + p["created_utc"].get<std::string>();
+  return t;
+}
+
+// Every block a calibration leaves to the paper, with calibrate's reason where the file gives one.
+std::vector<std::string> fallback_lines(const m::Calibration& c) {
+  std::vector<std::string> lines;
+  for (const auto& block : c.defaulted) {
+    std::string line = block + " (no reason given in the file)";
+    for (const auto& why : c.left_to_paper)
+      if (why.rfind(block + ":", 0) == 0) line = why;
+    lines.push_back(line);
+  }
+  return lines;
+}
+
 // The summary table on stdout.
 void print_summary(const UnitSystem& u, const PredictResult& r, double initial_singlets, double lost_fraction,
                    const std::filesystem::path& out_dir) {
@@ -498,6 +521,10 @@ void print_summary(const UnitSystem& u, const PredictResult& r, double initial_s
   row("M1 + lost conservation error", format_number(stats.mass_error, 3));
   row("fraction of primaries grown past N", format_number(lost_fraction, 3));
   row("steps (rejected), wall time", std::to_string(stats.accepted_steps) + " (" + std::to_string(stats.rejected_steps) + "), " + format_number(r.wall, 3) + " s");
+  row("calibration", in.calibration.name + (in.calibration.runs.empty() ? "" : "  (" + std::to_string(in.calibration.runs.size()) +
+                                              " DNS-DEM runs" + provenance_text(in.calibration.provenance) + ")"));
+  if (in.calibration.name != "paper")
+    for (const auto& d : fallback_lines(in.calibration)) std::cout << "    the paper's value kept for " << d << "\n";
   for (const auto& w : setup.warnings) std::cout << "  warning: " << w << "\n";
   std::cout << "  output: " << out_dir.string() << "/{size_distribution.csv, moments.csv, rates.csv, breakage_rates.csv, summary.json}\n";
 }

@@ -56,3 +56,62 @@ TEST(Calibration, BadFilesNameThemselves) {
   }
   EXPECT_THROW(Calibration::from_json(nlohmann::json{{"format", "other"}}, "x"), std::invalid_argument);
 }
+
+TEST(Calibration, SelectTakesTheBuiltInsAndPaths) {
+  EXPECT_EQ(Calibration::builtin_names(), (std::vector<std::string>{"paper", "campaign"}));
+  const auto paper = Calibration::select("paper");
+  EXPECT_EQ(paper.name, "paper");
+  EXPECT_EQ(paper.slope.coefficient, 2.1);
+  EXPECT_TRUE(paper.runs.empty());
+  EXPECT_EQ(Calibration::select("campaign").name, "campaign");
+  const std::string path = ::testing::TempDir() + "/select_calibration.json";
+  {
+    std::ofstream out(path);
+    out << R"json({"format": "agglo-calibration", "format_version": 1, "doublet_breakage": {"prefactor": 40, "exponent": 0.2},
+               "left_to_paper": ["transfer_function: psi(v_n) was fitted at 1 adhesion number(s)"]})json";
+  }
+  const auto file = Calibration::select(path);
+  EXPECT_EQ(file.name, path);
+  EXPECT_EQ(file.doublet_breakage.prefactor, 40.0);
+  ASSERT_EQ(file.left_to_paper.size(), 1u);
+  EXPECT_EQ(file.to_json()["left_to_paper"][0], file.left_to_paper[0]);
+  EXPECT_EQ(file.to_json()["defaulted"].size(), 5u);
+}
+
+TEST(Calibration, SelectRefusesAnUnknownKeywordNamingWhatIsAllowed) {
+  try {
+    Calibration::select("campain");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("--calibration = campain"), std::string::npos) << what;
+    EXPECT_NE(what.find("paper, campaign or the path of a calibration.json"), std::string::npos) << what;
+  }
+  // A path that does not exist is a missing file, not an unknown keyword.
+  try {
+    Calibration::select("missing/calibration.json");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("no such file"), std::string::npos) << e.what();
+  }
+}
+
+// The embedded campaign calibration is the committed validation/campaign/calibration.json, with
+// its provenance, and says which laws keep the paper's values and why.
+TEST(Calibration, CampaignIsTheCommittedFileWithItsProvenance) {
+  const auto campaign = Calibration::campaign();
+  const auto file = Calibration::read(std::string(AGGLO_SOURCE_DIR) + "/validation/campaign/calibration.json");
+  auto values = [](const Calibration& c) {
+    auto j = c.to_json();
+    for (const char* k : {"name", "source"}) j.erase(k);
+    return j;
+  };
+  EXPECT_EQ(values(campaign), values(file)) << "the build embeds an older validation/campaign/calibration.json: re-run cmake";
+  EXPECT_FALSE(campaign.runs.empty());
+  for (const char* key : {"command", "version", "git", "created_utc"}) EXPECT_TRUE(campaign.provenance.contains(key)) << key;
+  for (const auto& block : campaign.defaulted) {
+    bool reason = false;
+    for (const auto& why : campaign.left_to_paper) reason = reason || why.rfind(block + ":", 0) == 0;
+    EXPECT_TRUE(reason) << block << " is left to the paper without a reason";
+  }
+}

@@ -233,3 +233,33 @@ TEST(CalibrateCli, IncompleteRepeatedAndUnfinishedFoldersAreRefused) {
       << allowed.output;
   EXPECT_TRUE(std::filesystem::exists(out));
 }
+
+// validation/campaign/calibration.json (the built-in `--calibration campaign`) is what the command
+// of validation/campaign/README.md gives on the committed runs: fitted values, uncertainties and
+// the laws left to the paper (run paths, notes and the provenance depend on where it is run).
+TEST(CalibrateCli, CampaignCalibrationIsRegeneratedFromTheRuns) {
+  const std::filesystem::path source = AGGLO_SOURCE_DIR;
+  const auto committed = read_json(source / "validation/campaign/calibration.json");
+  std::vector<std::string> args{"calibrate", "--skip-sparse", "--quiet"};
+  for (const auto& run : committed["runs"]) args.push_back((source / run.get<std::string>()).string());
+  const auto dir = fresh_directory("calibrate_campaign");
+  std::filesystem::create_directories(dir);
+  args.insert(args.end(), {"--out", (dir / "calibration.json").string()});
+  const auto r = agglo::test::run_agglo_arguments(args);
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto fresh = read_json(dir / "calibration.json");
+  for (const char* key : {"transfer_function", "doublet_breakage", "size_breakage", "sticking_probability", "collision_kernel",
+                          "mean_impact_velocity", "uncertainty", "fitted", "left_to_paper", "format_version"}) {
+    EXPECT_EQ(fresh.contains(key), committed.contains(key)) << key;
+    if (fresh.contains(key) && committed.contains(key)) {
+      EXPECT_EQ(fresh[key].dump(), committed[key].dump()) << key;
+    }
+  }
+  // Every run folder of validation/campaign/runs/ is in it.
+  std::size_t folders = 0;
+  for (const auto& e : std::filesystem::directory_iterator(source / "validation/campaign/runs"))
+    folders += e.is_directory() ? 1 : 0;
+  EXPECT_EQ(committed["runs"].size(), folders) << "a run was added: regenerate validation/campaign/calibration.json";
+  EXPECT_EQ(fresh["provenance"]["command"].get<std::string>().rfind("agglo calibrate --skip-sparse", 0), 0u);
+  std::filesystem::remove_all(dir);
+}

@@ -207,6 +207,51 @@ TEST(PredictCli, InitialFileAndAlternativeSolversAgree) {
   std::filesystem::remove_all(dir);
 }
 
+// --calibration: the paper's fits by default, the built-in campaign calibration, or a file; the
+// laws a calibration leaves to the paper are named in summary.json and on stdout.
+TEST(PredictCli, CalibrationChoices) {
+  const auto dir = fresh_directory("predict_calibration");
+  auto run = [&](const std::string& name, std::vector<std::string> extra) {
+    std::vector<std::string> args{"predict", "--t-end", "5", "--out", (dir / name).string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const auto r = agglo::test::run_agglo_arguments(args);
+    EXPECT_EQ(r.status, 0) << r.output;
+    return std::make_pair(read_json(dir / name / "summary.json"), r.output);
+  };
+  const auto [by_default, out_default] = run("default", {});
+  const auto [paper, out_paper] = run("paper", {"--calibration", "paper"});
+  EXPECT_EQ(by_default["calibration"]["name"], "paper");
+  EXPECT_EQ(paper["final"]["m0"], by_default["final"]["m0"]);
+  const auto [campaign, out_campaign] = run("campaign", {"--calibration", "campaign"});
+  EXPECT_EQ(campaign["calibration"]["name"], "campaign");
+  EXPECT_FALSE(campaign["calibration"]["runs"].empty());
+  EXPECT_TRUE(campaign["calibration"]["provenance"].contains("created_utc"));
+  for (const auto& block : campaign["calibration"]["defaulted"]) {
+    bool listed = false;
+    for (const auto& why : campaign["calibration"]["left_to_paper"])
+      listed = listed || why.get<std::string>().rfind(block.get<std::string>() + ":", 0) == 0;
+    EXPECT_TRUE(listed) << block;
+    EXPECT_NE(out_campaign.find("the paper's value kept for " + block.get<std::string>()), std::string::npos) << out_campaign;
+  }
+  const std::string file = (dir / "cal.json").string();
+  std::ofstream(file) << R"({"format": "agglo-calibration", "format_version": 1, "collision_kernel":
+                              {"stokes": [1, 10], "gamma11_over_gamma0": [5.55, 5.55]}})";
+  const auto [from_file, out_file] = run("file", {"--calibration", file});
+  EXPECT_EQ(from_file["calibration"]["name"], file);
+  EXPECT_NEAR(from_file["derived"]["kernel_ratio_gamma11_over_gamma0"].get<double>(), 5.55, 1e-12);
+  EXPECT_NEAR(paper["derived"]["kernel_ratio_gamma11_over_gamma0"].get<double>(), 11.1, 1e-12);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(PredictCli, UnknownCalibrationKeywordExitsWith2) {
+  const auto dir = fresh_directory("predict_calibration_bad");
+  const auto r = run_agglo("predict", "--calibration", "campain", "--out", dir.string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("--calibration = campain"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("allowed: paper, campaign or the path of a calibration.json"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "summary.json"));
+}
+
 struct BadOption {
   std::vector<std::string> args;
   std::string must_mention;
