@@ -31,6 +31,7 @@
 #include "validation/checks/check_table.hpp"
 #include "validation/checks/contact_checks.hpp"
 #include "validation/checks/pipeline_checks.hpp"
+#include "validation/checks/prediction_checks.hpp"
 #include "validation/checks/report.hpp"
 #include "validation/checks/run_checks.hpp"
 #include "validation/checks/solver_checks.hpp"
@@ -121,6 +122,21 @@ fs::path run_case(const CampaignRun& run, const fs::path& runs_dir, const Launch
   return dir;
 }
 
+// A report table on stdout, numbers with four digits.
+void print_table(const ReportTable& t) {
+  std::cout << "\n" << t.heading << "\n";
+  for (const auto& c : t.columns) std::cout << c << " | ";
+  std::cout << "\n";
+  for (const auto& row : t.rows) {
+    for (const auto& cell : row) {
+      if (cell.is_number()) std::cout << std::setprecision(4) << cell.get<double>() << " | ";
+      else if (cell.is_string()) std::cout << cell.get<std::string>() << " | ";
+      else std::cout << "- | ";
+    }
+    std::cout << "\n";
+  }
+}
+
 po::options_description validate_options() {
   po::options_description options("agglo validate options");
   options.add_options()
@@ -139,7 +155,11 @@ po::options_description validate_options() {
        "of an installed copy (default: found from the program's location)")
       ("min-breakages", po::value<double>()->default_value(20.0), "as agglo calibrate --min-breakages")
       ("min-size-breakages", po::value<double>()->default_value(20.0), "as agglo calibrate --min-size-breakages")
-      ("threads", po::value<int>()->default_value(2), "threads of the DNS-DEM runs");
+      ("threads", po::value<int>()->default_value(2), "threads of the DNS-DEM runs")
+      ("calibration", po::value<std::string>()->default_value("campaign"),
+       "calibration of the calibrate -> predict cross-check, as agglo predict --calibration: paper, campaign or a calibration.json")
+      ("leave-one-out", po::bool_switch()->default_value(false),
+       "also predict each run with a calibration fitted on all the other runs (out of sample)");
   add_overwrite_option(options);
   return options;
 }
@@ -166,6 +186,7 @@ int run_validate(const std::vector<std::string>& args) {
   const bool quick_flag = get<bool>(*cl, "quick"), full = get<bool>(*cl, "full");
   if (quick_flag && full) throw UsageError("--quick and --full both given: choose one");
   const int threads = static_cast<int>(require_positive(*cl, "threads"));
+  const model::Calibration cross_calibration = model::Calibration::select(get<std::string>(*cl, "calibration"));
   const auto source = find_source_dir(get<std::string>(*cl, "source-dir"));
   std::cout << "[validate] validation data: " << source.string() << "\n";
   std::vector<std::string> given_runs;
@@ -236,7 +257,7 @@ int run_validate(const std::vector<std::string>& args) {
   context.runs = run_paths;
   if (run_paths.empty()) {
     for (const char* name : {"Psi from P_C and psi (eq_Psi) vs measured", "eq_col_bdl2 doublet breakage rate vs measured",
-                             "population balance N(A,t), N_B(t) vs DNS-DEM", "f_br(2) ∝ r_p^2 and ∝ n(1) (fig_rpnpscaling)",
+                             "population balance N(A,t), N_B(t) vs DNS-DEM", "calibrate -> predict N(1..3), N_B vs DNS-DEM", "f_br(2) ∝ r_p^2 and ∝ n(1) (fig_rpnpscaling)",
                              "fitted constants vs the paper's"})
       table.not_run("model vs DNS-DEM", name, no_runs_reason, "docs/validate.md");
   } else {
@@ -246,6 +267,19 @@ int run_validate(const std::vector<std::string>& args) {
     co.min_size_breakages = require_non_negative(*cl, "min-size-breakages");
     RunChecksOutput result;
     guarded(table, "model vs DNS-DEM", "run checks", [&] { result = check_runs(table, runs, co); });
+    CrossCheckOutput cross;
+    guarded(table, "model vs DNS-DEM", "calibrate -> predict", [&] {
+      CrossCheckOptions cross_options;
+      cross_options.leave_one_out = get<bool>(*cl, "leave-one-out");
+      cross_options.calibration = co;
+      cross = check_calibrate_predict(table, runs, cross_calibration, cross_options);
+    });
+    if (!cross.table["rows"].is_null() && !cross.table["rows"].empty()) {
+      context.tables.push_back({cross.table["heading"], cross.table["columns"], cross.table["rows"]});
+      print_table(context.tables.back());
+    }
+    if (!result.figure_data.is_null()) result.figure_data["calibrate_predict"] = cross.figure_data;
+    context.extra["calibrate_predict_calibration"] = cross_calibration.to_json();
     context.extra["calibration_from_runs"] = result.calibration;
     context.extra["notes"] = result.notes;
     if (!result.calibration.is_null()) write_json_atomically(out / "calibration.json", result.calibration);

@@ -91,6 +91,17 @@ void write_html(std::ostream& out, const std::filesystem::path& dir, const Check
         << "</td><td colspan=\"3\">not run: " << html_escape(s.reason) << "</td><td>" << html_escape(s.source)
         << "</td><td>not run</td></tr>\n";
   out << "</table>\n";
+  for (const auto& t : context.tables) {
+    out << "<h2>" << html_escape(t.heading) << "</h2>\n<table><tr>";
+    for (const auto& c : t.columns) out << "<th>" << html_escape(c) << "</th>";
+    out << "</tr>\n";
+    for (const auto& row : t.rows) {
+      out << "<tr>";
+      for (const auto& cell : row) out << "<td>" << (cell.is_number() ? num(cell.get<double>()) : html_escape(cell.is_string() ? cell.get<std::string>() : cell.dump())) << "</td>";
+      out << "</tr>\n";
+    }
+    out << "</table>\n";
+  }
   if (!context.figures.empty()) {
     out << "<h2>Figures</h2>\n";
     for (const auto& f : context.figures) {
@@ -116,6 +127,8 @@ void write_validation_report(const std::filesystem::path& dir, const CheckTable&
   summary["runs"] = context.runs;
   summary["figures"] = nlohmann::json::array();
   for (const auto& f : context.figures) summary["figures"].push_back({{"file", f.file}, {"caption", f.caption}});
+  summary["tables"] = nlohmann::json::array();
+  for (const auto& t : context.tables) summary["tables"].push_back({{"heading", t.heading}, {"columns", t.columns}, {"rows", t.rows}});
   summary["details"] = context.extra;
   summary["run"] = run_record;
   flow::write_text_atomically(dir / "summary.json", summary.dump(2) + "\n");

@@ -17,12 +17,21 @@ struct ValidationFigure {
   std::string caption;  // what it shows and which paper figure it mirrors
 };
 
+// A table of the report beside the checks (e.g. the calibrate -> predict cross-check): a heading,
+// column names and rows of numbers or strings.
+struct ReportTable {
+  std::string heading;
+  std::vector<std::string> columns;
+  nlohmann::json rows = nlohmann::json::array();  // arrays of numbers or strings, one per row
+};
+
 struct ReportContext {
   std::string title = "agglo validation report";
   std::string mode;                 // quick | full | runs
   std::vector<std::string> runs;    // run folders used
   nlohmann::json extra;             // calibration and other details shown at the end
   std::vector<ValidationFigure> figures;
+  std::vector<ReportTable> tables;  // after the checks in report.html, "tables" in summary.json
 };
 
 // report.html (self-contained: figures embedded as base64 PNG) and summary.json in dir.

@@ -361,6 +361,30 @@ def main():
         save(fig, out, "fig_prediction.png", "Population-balance prediction (lines) against the DNS-DEM (points): "
              "singlets, doublets and cumulative breakages.", made)
 
+    # calibrate -> predict: agglo predict with one calibration at each run's point (one panel per run)
+    cross = data.get("calibrate_predict", [])
+    if cross:
+        fig, axes = plt.subplots(1, len(cross), figsize=(4.4 * len(cross), 3.8), squeeze=False)
+        for ax, p, letter in zip(axes[0], cross, "abcdefghijklmnopqrstuvwxyz"):
+            for key, lab, col in (("N1", "N(1)", "C0"), ("N2", "N(2)", "C1"), ("N3", "N(3)", "C2"), ("NB", "N_B", "C3")):
+                ax.plot(p["t"][::5], p[key + "_dns"][::5], "o", ms=2.5, mfc="none", color=col, label=lab + " DNS-DEM")
+                ax.plot(p["t"], p[key + "_model"], "-", color=col, label=lab + " predicted")
+                if key + "_loo" in p:
+                    ax.plot(p["t"], p[key + "_loo"], ":", color=col, label=lab + " left out of the fit")
+            ax.set_yscale("log")
+            ax.set_ylim(bottom=1)
+            ax.set_xlabel(T_UNIT)
+            ax.set_ylabel("number in the box")
+            fit = "in the fit (calibration check)" if p["in_fit"] else "not in the fit"
+            ax.set_title(f"{p['name']}: St {p['stokes']:.3g}, Ad {p['adhesion']:.3g}\n{p['calibration']} calibration, {fit}",
+                         fontsize=8)
+            panel(ax, letter)
+        axes[0][0].legend(fontsize=6, ncol=2)
+        save(fig, out, "fig_calibrate_predict.png", "calibrate -> predict: agglo predict with the "
+             f"{cross[0]['calibration']} calibration at each run's St, Ad, n0 and flow (lines; dotted: calibrated "
+             "without that run) against the DNS-DEM (points): N(1), N(2), N(3) and the collision-induced N_B. "
+             "A run in the calibration's fit is a calibration check, not an independent validation.", made)
+
     with open(os.path.join(out, "figures.json"), "w") as f:
         json.dump(made, f, indent=1)
     print(f"made {len(made)} figures in {out}")
