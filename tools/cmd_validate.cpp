@@ -157,7 +157,8 @@ po::options_description validate_options() {
       ("min-size-breakages", po::value<double>()->default_value(20.0), "as agglo calibrate --min-size-breakages")
       ("threads", po::value<int>()->default_value(2), "threads of the DNS-DEM runs")
       ("calibration", po::value<std::string>()->default_value("campaign"),
-       "calibration of the calibrate -> predict cross-check, as agglo predict --calibration: paper, campaign or a calibration.json")
+       "calibration of the calibrate -> predict cross-check (docs/validate.md), as agglo predict --calibration: paper, "
+       "campaign or the path of a calibration.json")
       ("leave-one-out", po::bool_switch()->default_value(false),
        "also predict each run with a calibration fitted on all the other runs (out of sample)");
   add_overwrite_option(options);
@@ -257,7 +258,8 @@ int run_validate(const std::vector<std::string>& args) {
   context.runs = run_paths;
   if (run_paths.empty()) {
     for (const char* name : {"Psi from P_C and psi (eq_Psi) vs measured", "eq_col_bdl2 doublet breakage rate vs measured",
-                             "population balance N(A,t), N_B(t) vs DNS-DEM", "calibrate -> predict N(1..3), N_B vs DNS-DEM", "f_br(2) ∝ r_p^2 and ∝ n(1) (fig_rpnpscaling)",
+                             "population balance N(A,t), N_B(t) vs DNS-DEM", "calibrate -> predict N(1..3), N_B vs DNS-DEM",
+                             "f_br(2) ∝ r_p^2 and ∝ n(1) (fig_rpnpscaling)",
                              "fitted constants vs the paper's"})
       table.not_run("model vs DNS-DEM", name, no_runs_reason, "docs/validate.md");
   } else {

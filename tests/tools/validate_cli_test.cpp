@@ -113,11 +113,19 @@ TEST(ValidateCli, RunFoldersGiveFiguresAndModelChecks) {
   EXPECT_TRUE(psi_check);
   EXPECT_TRUE(bdl2_failed);
   EXPECT_TRUE(prediction);
+  // calibrate -> predict with the built-in campaign calibration: neither synthetic run is in its fit.
+  ASSERT_EQ(s["tables"].size(), 1u);
+  EXPECT_FALSE(s["tables"][0]["rows"].empty());
+  EXPECT_EQ(s["tables"][0]["rows"].size() % 4, 0u);  // N(1), N(2), N(3), N_B at each time
+  for (const auto& row : s["tables"][0]["rows"]) {
+    EXPECT_EQ(row[1], "run not in its fit") << row.dump();
+    EXPECT_EQ(row[2], "campaign") << row.dump();
+  }
   EXPECT_TRUE(std::filesystem::exists(out / "calibration.json"));
   EXPECT_TRUE(std::filesystem::exists(out / "figure_data.json"));
   if (std::filesystem::exists("/usr/bin/python3")) {  // matplotlib is a set-up requirement (.ci/bootstrap)
     for (const char* f : {"fig_nevent1.png", "fig_nevent2.png", "fig_pdf_vn.png", "fig_transformation.png", "fig_psi.png",
-                          "fig_fbrcompare.png", "fig_sizeeffect.png", "fig_vortex.png"})
+                          "fig_fbrcompare.png", "fig_sizeeffect.png", "fig_vortex.png", "fig_calibrate_predict.png"})
       EXPECT_TRUE(std::filesystem::exists(out / f)) << f << "\n" << read_text(out / "figures.log");
     EXPECT_NE(read_text(out / "report.html").find("data:image/png;base64,"), std::string::npos);
   }
@@ -129,6 +137,9 @@ TEST(ValidateCli, BadOptionsExitTwo) {
   auto r = run_agglo("validate", "--quick");
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.output.find("--out is required"), std::string::npos) << r.output;
+  r = run_agglo("validate", "--quick", "--calibration", "campain", "--out", dir.string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("--calibration = campain"), std::string::npos) << r.output;
   r = run_agglo("validate", "--quick", "--full", "--out", dir.string());
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.output.find("--quick and --full"), std::string::npos) << r.output;
