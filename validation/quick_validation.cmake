@@ -3,6 +3,7 @@
 # of those still fails. A new failure fails the test, and so does a known disagreement that has
 # begun to pass (the list must then be brought up to date): the list is strict, never a way to hide
 # a result. Usage: cmake -DAGGLO=... -DOUT=... -DKNOWN=... -P quick_validation.cmake
+cmake_minimum_required(VERSION 3.20)
 foreach(var AGGLO OUT KNOWN)
   if(NOT DEFINED ${var})
     message(FATAL_ERROR "quick_validation.cmake: -D${var}=... is required")
