@@ -78,4 +78,21 @@ void PeriodicInterpolator::apply(const Stencil& s, const double* const* fields, 
   }
 }
 
+void PeriodicInterpolator::spread(const Stencil& s, const double* values, int count, double* const* fields) const {
+  const std::size_t n = static_cast<std::size_t>(n_);
+  for (int a = 0; a < points_; ++a) {
+    const std::size_t ia = static_cast<std::size_t>(s.index[0][a]) * n;
+    const double wa = s.weight[0][a];
+    for (int b = 0; b < points_; ++b) {
+      const std::size_t row = (ia + static_cast<std::size_t>(s.index[1][b])) * n;
+      const double wab = wa * s.weight[1][b];
+      for (int g = 0; g < points_; ++g) {
+        const std::size_t idx = row + static_cast<std::size_t>(s.index[2][g]);
+        const double w = wab * s.weight[2][g];
+        for (int c = 0; c < count; ++c) fields[c][idx] += w * values[c];
+      }
+    }
+  }
+}
+
 }  // namespace agglo::flow

@@ -7,6 +7,12 @@
 // Node (i, j, k) sits at (i, j, k)·Δx; positions may lie anywhere (periodic images are folded in).
 // The weights of one point are computed once and applied to any number of fields, so sampling 15
 // components at a particle costs one weight evaluation.
+// spread() is the transpose of apply(): it adds w·value to every node of a stencil, so that
+// Σ_nodes f·spread(v) = v·apply(f) for any field f. It takes any tensor-product stencil of points()
+// nodes per direction with the node layout of stencil() (the two-way delta of dem/coupling.hpp is
+// one, with the cell counts 1, 2, 2, 1 as weights).
+// A Stencil's x indices may be rewritten to the local planes of a halo array (flow/halo.hpp): both
+// functions only need rows of N values and planes of N² rows.
 #include <Eigen/Core>
 
 #include <array>
@@ -33,6 +39,8 @@ class PeriodicInterpolator {
   double apply(const Stencil& s, const double* field) const;
   // The same for several fields at once (one pass over the stencil).
   void apply(const Stencil& s, const double* const* fields, int count, double* out) const;
+  // fields[c][node] += w(node)·values[c] for every stencil node, nodes in the order apply() visits.
+  void spread(const Stencil& s, const double* values, int count, double* const* fields) const;
 
   int points() const { return points_; }
   int n() const { return n_; }

@@ -60,23 +60,33 @@ agglo_module_tests(validation agglo_validation LABEL checks)
 if(AGGLO_MPI)
   # CI runs as root; ranks that wait yield the core (3 ranks share 2 cores).
   set(mpi_root_env "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_mpi_yield_when_idle=1")
-  add_executable(flow_mpi_tests flow/mpi/flow_ranks_test.cpp)
+  add_executable(flow_mpi_tests flow/mpi/flow_ranks_test.cpp flow/mpi/mpi_test_main.cpp)
   target_link_libraries(flow_mpi_tests PRIVATE agglo_flow GTest::gtest agglo_warnings)
+  # The coupling operators on the slabs (flow/halo.hpp) against dem's serial back-reaction.
+  add_executable(flow_mpi_halo_tests flow/mpi/halo_test.cpp flow/mpi/mpi_test_main.cpp)
+  target_link_libraries(flow_mpi_halo_tests PRIVATE agglo_dem agglo_flow GTest::gtest agglo_warnings)
   foreach(ranks 1 2 3)
-    add_test(NAME flow_mpi_ranks_${ranks}
-             COMMAND ${AGGLO_MPIEXEC} --oversubscribe -np ${ranks} $<TARGET_FILE:flow_mpi_tests>)
     set(cores ${ranks})
     if(cores GREATER 2)
       set(cores 2)
     endif()
-    set_tests_properties(flow_mpi_ranks_${ranks} PROPERTIES LABELS mpi TIMEOUT 300 PROCESSORS ${cores}
-                         ENVIRONMENT "${mpi_root_env}")
+    foreach(suite ranks halo)
+      set(executable flow_mpi_tests)
+      if(suite STREQUAL "halo")
+        set(executable flow_mpi_halo_tests)
+      endif()
+      add_test(NAME flow_mpi_${suite}_${ranks}
+               COMMAND ${AGGLO_MPIEXEC} --oversubscribe -np ${ranks} $<TARGET_FILE:${executable}>)
+      set_tests_properties(flow_mpi_${suite}_${ranks} PROPERTIES LABELS mpi TIMEOUT 300 PROCESSORS ${cores}
+                           ENVIRONMENT "${mpi_root_env}")
+    endforeach()
   endforeach()
   add_executable(flow_mpi_cli_tests flow/mpi/flow_mpi_cli_test.cpp)
   target_link_libraries(flow_mpi_cli_tests PRIVATE agglo_flow GTest::gtest GTest::gtest_main agglo_warnings)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
     target_compile_options(flow_mpi_cli_tests PRIVATE -Wno-restrict)
     target_compile_options(flow_mpi_tests PRIVATE -Wno-restrict)
+    target_compile_options(flow_mpi_halo_tests PRIVATE -Wno-restrict)
   endif()
   target_compile_definitions(flow_mpi_cli_tests PRIVATE AGGLO_BINARY="$<TARGET_FILE:agglo>"
                              AGGLO_MPIEXEC="${AGGLO_MPIEXEC}")

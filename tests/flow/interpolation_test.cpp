@@ -82,6 +82,33 @@ TEST(PeriodicInterpolator, SixPointLagrangeConvergesAtSixthOrder) {
   EXPECT_GT(std::log2(e32 / e64), 5.7) << e32 << " " << e64;
 }
 
+TEST(PeriodicInterpolator, SpreadIsTheTransposeOfApplyAndConservesTheValue) {
+  // Σ_nodes f·spread(v) = v·apply(f) for every point, and Σ_nodes spread(v) = v (the Lagrange weights
+  // sum to one), for both stencils and points anywhere (periodic images folded in).
+  for (int points : {4, 6}) {
+    const int n = 10;
+    const PeriodicInterpolator interpolator(n, kTwoPi, points);
+    std::mt19937_64 rng(points);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    std::vector<double> f(static_cast<std::size_t>(n) * n * n);
+    for (double& v : f) v = u(rng);
+    for (const auto& x : random_points(50, 3)) {
+      const auto st = interpolator.stencil(x);
+      std::vector<double> spread(f.size(), 0.0);
+      double* out = spread.data();
+      const double value = u(rng);
+      interpolator.spread(st, &value, 1, &out);
+      double grid = 0.0, total = 0.0;
+      for (std::size_t m = 0; m < f.size(); ++m) {
+        grid += f[m] * spread[m];
+        total += spread[m];
+      }
+      EXPECT_NEAR(grid, value * interpolator.apply(st, f.data()), 1e-13) << points << " points";
+      EXPECT_NEAR(total, value, 1e-13) << points << " points";
+    }
+  }
+}
+
 TEST(PeriodicInterpolator, RejectsUnsupportedStencils) {
   EXPECT_THROW(PeriodicInterpolator(16, kTwoPi, 5), std::invalid_argument);
   EXPECT_THROW(PeriodicInterpolator(4, kTwoPi, 6), std::invalid_argument);

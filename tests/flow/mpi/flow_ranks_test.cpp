@@ -4,7 +4,6 @@
 // decomposition changes only the order of the sums over modes (partial sums per rank, combined
 // in rank order), so the two agree to round-off, and on one rank bit for bit.
 #include <gtest/gtest.h>
-#include <mpi.h>
 
 #include <algorithm>
 #include <cmath>
@@ -129,17 +128,3 @@ TEST(FlowOnRanks, StateGathersAndRestoresAcrossRankCounts) {
 
 }  // namespace
 }  // namespace agglo::flow
-
-// GoogleTest's main inside one MPI job: every rank runs every test.
-int main(int argc, char** argv) {
-  agglo::flow::mpi::Session session(argc, argv);
-  ::testing::InitGoogleTest(&argc, argv);
-  if (!agglo::flow::mpi::is_root()) {
-    auto& listeners = ::testing::UnitTest::GetInstance()->listeners();
-    delete listeners.Release(listeners.default_result_printer());  // one report, the root's
-  }
-  const int failed = RUN_ALL_TESTS();
-  int any = failed;
-  if (agglo::flow::mpi::active()) MPI_Allreduce(&failed, &any, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
-  return any;
-}
