@@ -12,9 +12,10 @@ namespace agglo::flow {
 
 SlabHalo::SlabHalo(const SlabDecomposition& layout, int points)
     : layout_(layout), points_(points), below_(points / 2 - 1), above_(points / 2) {
-  if (points != 2 && points != 4 && points != 6) {
+  if (points != 4 && points != 6) {
     std::ostringstream m;
-    m << "halo stencil points = " << points << " is not allowed: 2, 4 or 6 nodes per direction";
+    m << "halo stencil points = " << points << " is not allowed: 4 or 6 nodes per direction (the stencils of "
+      << "flow/interpolation.hpp)";
     throw std::invalid_argument(m.str());
   }
   const int count = layout_.x_count();

@@ -36,7 +36,7 @@ namespace agglo::flow {
 
 class SlabHalo {
  public:
-  // The halo a stencil of `points` nodes per direction needs (2, 4 or 6). Throws
+  // The halo a stencil of `points` nodes per direction needs (4 or 6). Throws
   // std::invalid_argument naming `points` otherwise.
   SlabHalo(const SlabDecomposition& layout, int points);
 
