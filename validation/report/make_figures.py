@@ -364,8 +364,15 @@ def main():
     # calibrate -> predict: agglo predict with one calibration at each run's point (one panel per run)
     cross = data.get("calibrate_predict", [])
     if cross:
-        fig, axes = plt.subplots(1, len(cross), figsize=(4.4 * len(cross), 3.8), squeeze=False)
-        for ax, p, letter in zip(axes[0], cross, "abcdefghijklmnopqrstuvwxyz"):
+        # A grid of at most four panels a row, so that the whole campaign (32 runs) stays readable.
+        columns = min(4, len(cross))
+        rows = (len(cross) + columns - 1) // columns
+        fig, axes = plt.subplots(rows, columns, figsize=(4.4 * columns, 3.8 * rows), squeeze=False)
+        flat = [ax for row in axes for ax in row]
+        for ax in flat[len(cross):]:
+            ax.set_visible(False)
+        letters = [chr(ord("a") + i % 26) * (1 + i // 26) for i in range(len(cross))]  # a..z, aa..zz
+        for ax, p, letter in zip(flat, cross, letters):
             for key, lab, col in (("N1", "N(1)", "C0"), ("N2", "N(2)", "C1"), ("N3", "N(3)", "C2"), ("NB", "N_B", "C3")):
                 ax.plot(p["t"][::5], p[key + "_dns"][::5], "o", ms=2.5, mfc="none", color=col, label=lab + " DNS-DEM")
                 ax.plot(p["t"], p[key + "_model"], "-", color=col, label=lab + " predicted")
@@ -379,7 +386,7 @@ def main():
             ax.set_title(f"{p['name']}: St {p['stokes']:.3g}, Ad {p['adhesion']:.3g}\n{p['calibration']} calibration, {fit}",
                          fontsize=8)
             panel(ax, letter)
-        axes[0][0].legend(fontsize=6, ncol=2)
+        flat[0].legend(fontsize=6, ncol=2)
         save(fig, out, "fig_calibrate_predict.png", "calibrate -> predict: agglo predict with the "
              f"{cross[0]['calibration']} calibration at each run's St, Ad, n0 and flow (lines; dotted: calibrated "
              "without that run) against the DNS-DEM (points): N(1), N(2), N(3) and the collision-induced N_B. "
