@@ -2,9 +2,11 @@
 // distribution n(A,t) with collision-induced breakage (docs/design.md §4, §5).
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -223,7 +225,13 @@ void read_model(const CommandLine& cl, const UnitSystem& u, m::PredictionInputs&
   in.shear_breakage = require_one_of(cl, "shear-breakage", {"on", "off"}) == "on";
   in.effective_shear_rate = optional_positive(cl, "effective-shear-rate", u.rate);
   in.fragments = require_one_of(cl, "fragments", m::fragment_keywords());
-  in.calibration = m::Calibration::select(get<std::string>(cl, "calibration"));
+  const auto calibration = get<std::string>(cl, "calibration");
+  const auto& builtin = m::Calibration::builtin_names();
+  std::error_code no_file;
+  if (std::find(builtin.begin(), builtin.end(), calibration) == builtin.end() &&
+      std::filesystem::exists(calibration, no_file))
+    require_input_file("calibration", calibration);  // a regular file of bounded size, not a device or folder
+  in.calibration = m::Calibration::select(calibration);
 
 }
 
