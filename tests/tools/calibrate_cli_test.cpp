@@ -4,6 +4,7 @@
 // file must be readable by `agglo predict --calibration`; bad input exits 2 naming the problem.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -234,6 +235,28 @@ TEST(CalibrateCli, IncompleteRepeatedAndUnfinishedFoldersAreRefused) {
   EXPECT_TRUE(std::filesystem::exists(out));
 }
 
+// True when `a` and `b` have the same structure, strings and flags, and numbers equal to 1e-9
+// relative: builds that differ in optimisation (-march=native FMA, the sanitizer build's -O1) fit
+// the same values to the last few bits only.
+static bool same_json(const nlohmann::json& a, const nlohmann::json& b) {
+  if (a.is_number() && b.is_number()) {
+    const double x = a.get<double>(), y = b.get<double>();
+    return std::abs(x - y) <= 1e-9 * std::max({std::abs(x), std::abs(y), 1e-300});
+  }
+  if (a.type() != b.type() || a.size() != b.size()) return false;
+  if (a.is_object()) {
+    for (auto it = a.begin(); it != a.end(); ++it)
+      if (!b.contains(it.key()) || !same_json(it.value(), b[it.key()])) return false;
+    return true;
+  }
+  if (a.is_array()) {
+    for (std::size_t i = 0; i < a.size(); ++i)
+      if (!same_json(a[i], b[i])) return false;
+    return true;
+  }
+  return a == b;
+}
+
 // validation/campaign/calibration.json (the built-in `--calibration campaign`) is what the command
 // of validation/campaign/README.md gives on the committed runs: fitted values, uncertainties and
 // the laws left to the paper (run paths, notes and the provenance depend on where it is run).
@@ -252,7 +275,7 @@ TEST(CalibrateCli, CampaignCalibrationIsRegeneratedFromTheRuns) {
                           "mean_impact_velocity", "uncertainty", "fitted", "left_to_paper", "format_version"}) {
     EXPECT_EQ(fresh.contains(key), committed.contains(key)) << key;
     if (fresh.contains(key) && committed.contains(key)) {
-      EXPECT_EQ(fresh[key].dump(), committed[key].dump()) << key;
+      EXPECT_TRUE(same_json(fresh[key], committed[key])) << key << "\n" << fresh[key].dump() << "\n" << committed[key].dump();
     }
   }
   // Every run folder of validation/campaign/runs/ is in it.
