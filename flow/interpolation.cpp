@@ -60,39 +60,36 @@ double PeriodicInterpolator::apply(const Stencil& s, const double* field) const 
   return out;
 }
 
-void PeriodicInterpolator::apply(const Stencil& s, const double* const* fields, int count, double* out) const {
-  for (int c = 0; c < count; ++c) out[c] = 0.0;
-  const std::size_t n = static_cast<std::size_t>(n_);
-  for (int a = 0; a < points_; ++a) {
+namespace {
+// Calls visit(w, idx) for every node of the tensor stencil `s` (points^3 nodes of an n^3 row-major
+// grid) with its weight w = w_x w_y w_z and flat index: the one loop that interpolation and its
+// transpose, spreading, share (so both visit the nodes in the same order).
+template <class Visit>
+void for_each_node(const PeriodicInterpolator::Stencil& s, int points, int n_int, Visit&& visit) {
+  const std::size_t n = static_cast<std::size_t>(n_int);
+  for (int a = 0; a < points; ++a) {
     const std::size_t ia = static_cast<std::size_t>(s.index[0][a]) * n;
     const double wa = s.weight[0][a];
-    for (int b = 0; b < points_; ++b) {
+    for (int b = 0; b < points; ++b) {
       const std::size_t row = (ia + static_cast<std::size_t>(s.index[1][b])) * n;
       const double wab = wa * s.weight[1][b];
-      for (int g = 0; g < points_; ++g) {
-        const std::size_t idx = row + static_cast<std::size_t>(s.index[2][g]);
-        const double w = wab * s.weight[2][g];
-        for (int c = 0; c < count; ++c) out[c] += w * fields[c][idx];
-      }
+      for (int g = 0; g < points; ++g) visit(wab * s.weight[2][g], row + static_cast<std::size_t>(s.index[2][g]));
     }
   }
 }
+}  // namespace
+
+void PeriodicInterpolator::apply(const Stencil& s, const double* const* fields, int count, double* out) const {
+  for (int c = 0; c < count; ++c) out[c] = 0.0;
+  for_each_node(s, points_, n_, [&](double w, std::size_t idx) {
+    for (int c = 0; c < count; ++c) out[c] += w * fields[c][idx];
+  });
+}
 
 void PeriodicInterpolator::spread(const Stencil& s, const double* values, int count, double* const* fields) const {
-  const std::size_t n = static_cast<std::size_t>(n_);
-  for (int a = 0; a < points_; ++a) {
-    const std::size_t ia = static_cast<std::size_t>(s.index[0][a]) * n;
-    const double wa = s.weight[0][a];
-    for (int b = 0; b < points_; ++b) {
-      const std::size_t row = (ia + static_cast<std::size_t>(s.index[1][b])) * n;
-      const double wab = wa * s.weight[1][b];
-      for (int g = 0; g < points_; ++g) {
-        const std::size_t idx = row + static_cast<std::size_t>(s.index[2][g]);
-        const double w = wab * s.weight[2][g];
-        for (int c = 0; c < count; ++c) fields[c][idx] += w * values[c];
-      }
-    }
-  }
+  for_each_node(s, points_, n_, [&](double w, std::size_t idx) {
+    for (int c = 0; c < count; ++c) fields[c][idx] += w * values[c];
+  });
 }
 
 }  // namespace agglo::flow
