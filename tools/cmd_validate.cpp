@@ -179,6 +179,78 @@ std::vector<model::RunFolder> read_given_runs(const std::vector<std::string>& gi
   return runs;
 }
 
+// The DNS-DEM cases of validate (--quick: dnsdem-small; --full: the campaign manifest) run, or
+// resumed, into OUT/runs; the folders of those that completed. A case that cannot run is a failed
+// check; `no_runs_reason` says why none is there.
+std::vector<std::string> run_dnsdem_cases(const CommandLine& cl, const fs::path& source, const fs::path& out, bool full,
+                                          int threads, CheckTable& table, std::string& no_runs_reason) {
+  std::vector<std::string> run_paths;
+  std::vector<CampaignRun> cases;
+  const auto case_dir = source / "validation" / "cases";
+  if (full) {
+    const auto manifest = source / "validation" / "campaign" / "campaign.txt";
+    if (fs::exists(manifest)) cases = read_campaign_manifest(manifest);
+    else no_runs_reason = "validation/campaign/campaign.txt (the campaign manifest) not found";
+  } else {
+    if (fs::exists(case_dir / "dnsdem-small.ini")) cases.push_back(CampaignRun{"dnsdem-small", case_dir / "dnsdem-small.ini", {}, 0});
+    else no_runs_reason = "validation/cases/dnsdem-small.ini (the CI DNS-DEM case of agglo dnsdem) does not exist yet";
+  }
+  const std::string field = get<std::string>(cl, "flow-field");
+  if (!field.empty() && !fs::is_regular_file(field))
+    reject("flow-field", field, "must be a flow-state file written by `agglo flow`");
+  const LaunchOptions launch{this_program(), full && !field.empty() ? fs::absolute(field) : fs::path(), threads};
+  const auto runs_dir = out / "runs";
+  fs::create_directories(runs_dir);
+  std::string why;
+  for (const auto& c : cases) {
+    const auto dir = run_case(c, runs_dir, launch, why);
+    if (dir.empty()) {
+      std::cout << "[validate] ERROR: " << why << "\n";
+      table.add("model vs DNS-DEM", "DNS-DEM case " + c.name + " completes", NAN, 0.0, 0.0, why);
+    } else {
+      run_paths.push_back(dir.string());
+    }
+  }
+  if (!cases.empty() && run_paths.empty()) no_runs_reason = "no DNS-DEM case completed";
+  return run_paths;
+}
+
+// The figures of the report: validation/report/make_figures.py on OUT/figure_data.json (unless
+// --no-figures or the script is not found), their files and captions into the report context.
+void make_figures(const CommandLine& cl, const fs::path& source, const fs::path& out, ReportContext& context) {
+  const auto script = source.empty() ? fs::path() : source / "validation" / "report" / "make_figures.py";
+  if (get<bool>(cl, "no-figures")) {
+    context.extra["figures"] = "not made (--no-figures)";
+    return;
+  }
+  if (script.empty() || !fs::exists(script)) {
+    context.extra["figures"] = "not made: validation/report/make_figures.py not found";
+    return;
+  }
+  const std::string command = quote(get<std::string>(cl, "python")) + " " + quote(script.string()) + " " +
+                              quote((out / "figure_data.json").string()) + " " + quote(out.string()) + " > " +
+                              quote((out / "figures.log").string()) + " 2>&1";
+  const int status = std::system(command.c_str());
+  if (status != 0) context.extra["figures"] = "make_figures.py failed (see figures.log)";
+  std::ifstream in(out / "figures.json");
+  if (in) {
+    nlohmann::json list;
+    in >> list;
+    for (const auto& f : list) context.figures.push_back({f.at("file").get<std::string>(), f.at("caption").get<std::string>()});
+  }
+}
+
+// Every check's line, then the totals.
+void print_results(const CheckTable& table, const fs::path& out) {
+  std::cout << "\n" << std::left << std::setw(8) << "result" << "check\n";
+  for (const auto& c : table.checks())
+    std::cout << std::setw(8) << (c.pass ? "pass" : "FAIL") << c.name << ": " << std::setprecision(5) << c.measured
+              << " (reference " << c.reference << ", tolerance " << c.tolerance << ")\n";
+  for (const auto& s : table.skipped()) std::cout << std::setw(8) << "not run" << s.name << ": " << s.reason << "\n";
+  std::cout << "\n" << table.checks().size() - table.failures() << " passed, " << table.failures() << " failed, "
+            << table.skipped().size() << " not run; report: " << (out / "report.html").string() << "\n";
+}
+
 int run_validate(const std::vector<std::string>& args) {
   const auto options = validate_options();
   const auto cl = parse_command_line("validate", "--out DIR [--quick | --full] [--runs RUN_DIR...]", args, options);
@@ -226,33 +298,7 @@ int run_validate(const std::vector<std::string>& args) {
     } else if (source.empty()) {
       no_runs_reason = "the agglo source folder (validation/cases) was not found; give --source-dir";
     } else {
-      std::vector<CampaignRun> cases;
-      const auto case_dir = source / "validation" / "cases";
-      if (full) {
-        const auto manifest = source / "validation" / "campaign" / "campaign.txt";
-        if (fs::exists(manifest)) cases = read_campaign_manifest(manifest);
-        else no_runs_reason = "validation/campaign/campaign.txt (the campaign manifest) not found";
-      } else {
-        if (fs::exists(case_dir / "dnsdem-small.ini")) cases.push_back(CampaignRun{"dnsdem-small", case_dir / "dnsdem-small.ini", {}, 0});
-        else no_runs_reason = "validation/cases/dnsdem-small.ini (the CI DNS-DEM case of agglo dnsdem) does not exist yet";
-      }
-      const std::string field = get<std::string>(*cl, "flow-field");
-      if (!field.empty() && !fs::is_regular_file(field))
-        reject("flow-field", field, "must be a flow-state file written by `agglo flow`");
-      const LaunchOptions launch{this_program(), full && !field.empty() ? fs::absolute(field) : fs::path(), threads};
-      const auto runs_dir = out / "runs";
-      fs::create_directories(runs_dir);
-      std::string why;
-      for (const auto& c : cases) {
-        const auto dir = run_case(c, runs_dir, launch, why);
-        if (dir.empty()) {
-          std::cout << "[validate] ERROR: " << why << "\n";
-          table.add("model vs DNS-DEM", "DNS-DEM case " + c.name + " completes", NAN, 0.0, 0.0, why);
-        } else {
-          run_paths.push_back(dir.string());
-        }
-      }
-      if (!cases.empty() && run_paths.empty()) no_runs_reason = "no DNS-DEM case completed";
+      run_paths = run_dnsdem_cases(*cl, source, out, full, threads, table, no_runs_reason);
     }
   }
   context.runs = run_paths;
@@ -287,35 +333,12 @@ int run_validate(const std::vector<std::string>& args) {
     if (!result.calibration.is_null()) write_json_atomically(out / "calibration.json", result.calibration);
     if (!result.figure_data.is_null()) {
       write_json_atomically(out / "figure_data.json", result.figure_data);
-      const auto script = source.empty() ? fs::path() : source / "validation" / "report" / "make_figures.py";
-      if (get<bool>(*cl, "no-figures")) {
-        context.extra["figures"] = "not made (--no-figures)";
-      } else if (script.empty() || !fs::exists(script)) {
-        context.extra["figures"] = "not made: validation/report/make_figures.py not found";
-      } else {
-        const std::string command = quote(get<std::string>(*cl, "python")) + " " + quote(script.string()) + " " +
-                                    quote((out / "figure_data.json").string()) + " " + quote(out.string()) + " > " +
-                                    quote((out / "figures.log").string()) + " 2>&1";
-        const int status = std::system(command.c_str());
-        if (status != 0) context.extra["figures"] = "make_figures.py failed (see figures.log)";
-        std::ifstream in(out / "figures.json");
-        if (in) {
-          nlohmann::json list;
-          in >> list;
-          for (const auto& f : list) context.figures.push_back({f.at("file").get<std::string>(), f.at("caption").get<std::string>()});
-        }
-      }
+      make_figures(*cl, source, out, context);
     }
   }
 
   write_validation_report(out, table, context, run_record("validate", *cl, std::nullopt));
-  std::cout << "\n" << std::left << std::setw(8) << "result" << "check\n";
-  for (const auto& c : table.checks())
-    std::cout << std::setw(8) << (c.pass ? "pass" : "FAIL") << c.name << ": " << std::setprecision(5) << c.measured
-              << " (reference " << c.reference << ", tolerance " << c.tolerance << ")\n";
-  for (const auto& s : table.skipped()) std::cout << std::setw(8) << "not run" << s.name << ": " << s.reason << "\n";
-  std::cout << "\n" << table.checks().size() - table.failures() << " passed, " << table.failures() << " failed, "
-            << table.skipped().size() << " not run; report: " << (out / "report.html").string() << "\n";
+  print_results(table, out);
   return table.failures() > 0 ? 1 : 0;
 }
 
