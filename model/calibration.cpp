@@ -68,6 +68,13 @@ std::vector<double> numbers(const nlohmann::json& block, const char* key, const 
   }
   return out;
 }
+CollisionRadiusLaw collision_radius_block(const nlohmann::json& b, const std::string& where) {
+  CollisionRadiusLaw law;
+  law.fractal_dimension = number(b, "fractal_dimension", law.fractal_dimension, where);
+  law.fractal_prefactor = number(b, "fractal_prefactor", law.fractal_prefactor, where);
+  law.validate();
+  return law;
+}
 }  // namespace
 
 Calibration Calibration::from_json(const nlohmann::json& j, const std::string& origin) {
@@ -147,6 +154,8 @@ Calibration Calibration::from_json(const nlohmann::json& j, const std::string& o
     } else {
       c.defaulted.push_back("mean_impact_velocity");
     }
+    if (j.contains("collision_radius")) c.collision_radius = collision_radius_block(j.at("collision_radius"), origin + ": collision_radius");
+    else c.defaulted.push_back("collision_radius");
     if (j.contains("uncertainty")) c.uncertainty = j.at("uncertainty");
   } catch (const nlohmann::json::exception& e) {
     throw std::invalid_argument(origin + ": malformed calibration (" + e.what() + ")");
@@ -198,6 +207,10 @@ nlohmann::json Calibration::to_json() const {
        {{"stokes", mean_impact_velocity.stokes()},
         {"vbar_over_urms", mean_impact_velocity.values()},
         {"value_at_zero", mean_impact_velocity.value_at_zero()}}},
+      {"collision_radius",
+       {{"fractal_dimension", collision_radius.fractal_dimension},
+        {"fractal_prefactor", collision_radius.fractal_prefactor},
+        {"singlet_doublet_ratio", singlet_doublet_ratio(collision_radius.fractal_dimension, collision_radius.fractal_prefactor)}}},
       {"uncertainty", uncertainty},
   };
 }

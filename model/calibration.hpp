@@ -13,6 +13,8 @@
 //   "sticking_probability": {"anchors": [[1.5, 0.05], [7.3, 0.4], [35, 0.95]]},
 //   "collision_kernel":  {"stokes": [...], "gamma11_over_gamma0": [...], "value_at_zero": 1},
 //   "mean_impact_velocity": {"stokes": [...], "vbar_over_urms": [...], "value_at_zero": ...},
+//   "collision_radius":  {"fractal_dimension": 1.8, "fractal_prefactor": 1.3,
+//                         "singlet_doublet_ratio": S_12 it was fitted from (optional, not read)},
 //   "uncertainty": { same keys, 1-sigma values, optional },
 //   "left_to_paper": ["block: why calibrate could not fit it", ...],     (optional)
 //   "provenance": {"command": ..., "version": ..., "git": ..., "created_utc": ...}  (optional)
@@ -45,6 +47,7 @@ struct Calibration {
   StickingProbability sticking = StickingProbability::paper_default();
   StokesTable kernel_ratio = paper_kernel_ratio_table();
   StokesTable mean_impact_velocity = paper_mean_impact_velocity_table();
+  CollisionRadiusLaw collision_radius;
   std::string source = "built-in: Chen & Li (JFM), eq_psi_fitting, eq_slopad_fitting, v_C1 = 7.4e-4 Ad^2, "
                        "eq_fbr_vs_adn, eq_fbr_vs_A, Gamma(1,1)/Gamma_0 table of Sec. 3.2";
   std::string name = "paper";          // "paper", "campaign" or the file it was read from

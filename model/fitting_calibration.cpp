@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <numeric>
 #include <set>
@@ -12,6 +13,7 @@
 #include "model/breakage_fraction.hpp"
 #include "model/calibration.hpp"
 #include "model/impact_velocity.hpp"
+#include "model/paper_constants.hpp"
 #include "model/turbulent_collision.hpp"
 
 namespace agglo::model {
@@ -220,6 +222,43 @@ void measure_size_breakage(const RunFolder& run, const CalibrationOptions& optio
 
 }  // namespace
 
+double nominal_stokes(const RunMeasurement& r) {
+  return std::isfinite(r.configured_stokes) && r.configured_stokes > 0.0 ? r.configured_stokes : r.stokes;
+}
+
+double nominal_adhesion(const RunMeasurement& r) {
+  return std::isfinite(r.configured_adhesion) && r.configured_adhesion > 0.0 ? r.configured_adhesion : r.adhesion;
+}
+
+bool same_point(const RunMeasurement& a, const RunMeasurement& b) {
+  return std::abs(nominal_stokes(a) / nominal_stokes(b) - 1.0) < 0.01 &&
+         std::abs(nominal_adhesion(a) / nominal_adhesion(b) - 1.0) < 0.01;
+}
+
+bool at_reference_radius(const RunMeasurement& r) {
+  return std::abs(r.radius / paper::reference_radius - 1.0) < 0.01;
+}
+
+namespace {
+
+// S_12 = Gamma(1,2)/Gamma(1,1) from the collision counts of the pdf window per pair of agglomerates.
+void measure_singlet_doublet_ratio(const RunFolder& run, RunMeasurement& m) {
+  const auto* ss = run.collision_histogram("singlet-singlet");
+  const auto* sd = run.collision_histogram("singlet-doublet");
+  if (!ss || !sd || !run.agglomerates) return;
+  const double t0 = run.info.pdf_window[0], t1 = run.info.pdf_window[1];
+  m.singlet_singlet_collisions = ss->normalisation_count();
+  m.singlet_doublet_collisions = sd->normalisation_count();
+  const double p11 = mean_pairs_in_window(*run.agglomerates, 1, 1, t0, t1);
+  const double p12 = mean_pairs_in_window(*run.agglomerates, 1, 2, t0, t1);
+  if (!(m.singlet_singlet_collisions > 0.0 && m.singlet_doublet_collisions > 0.0 && p11 > 0.0 && p12 > 0.0)) return;
+  const double ratio = (m.singlet_doublet_collisions / p12) / (m.singlet_singlet_collisions / p11);
+  m.singlet_doublet_ratio =
+      Estimate{ratio, ratio * std::sqrt(1.0 / m.singlet_doublet_collisions + 1.0 / m.singlet_singlet_collisions)};
+}
+
+}  // namespace
+
 RunMeasurement measure_run(const RunFolder& run, const CalibrationOptions& options, std::vector<std::string>& notes) {
   const auto& info = run.info;
   RunMeasurement m;
@@ -227,6 +266,7 @@ RunMeasurement measure_run(const RunFolder& run, const CalibrationOptions& optio
   m.name = run.name();
   m.stokes = info.stokes;
   m.configured_stokes = info.configured_stokes;
+  m.configured_adhesion = info.configured_adhesion;
   m.adhesion = info.adhesion;
   m.impact_adhesion = info.impact_adhesion;
   m.radius = info.radius;
@@ -235,6 +275,7 @@ RunMeasurement measure_run(const RunFolder& run, const CalibrationOptions& optio
   m.shear_rate = info.shear_rate;
   m.u_rms = info.u_rms;
   measure_collision_statistics(run, m);
+  measure_singlet_doublet_ratio(run, m);
   measure_doublet_breakage(run, options, notes, m);
   measure_size_breakage(run, options, notes, m);
   return m;
@@ -576,18 +617,48 @@ CalibrationBlock fit_sticking_block(CalibrationReport& rep) {
   return b;
 }
 
-// A table over the Stokes number (mean_impact_velocity: vbar_n/u'; collision_kernel:
-// Gamma(1,1)/Gamma_0): the weighted mean of the runs' `member` per St, into `out`.
-CalibrationBlock fit_stokes_table_block(const CalibrationReport& rep, std::optional<Estimate> RunMeasurement::*member,
-                                        const std::string& name, const std::string& key, double value_at_zero,
-                                        std::vector<StokesPoint>& out) {
-  std::vector<const RunMeasurement*> rs;
+// collision_radius: k_f of R(i) = r_p (i/k_f)^(1/D_f) from the runs' weighted mean S_12 (D_f held at
+// the paper's), k_f = 2 (2 sqrt(S_12) - 1)^(-D_f), sigma_k = |dk/dS_12| sigma_S.
+CalibrationBlock fit_collision_radius_block(CalibrationReport& rep) {
+  const std::string name = "collision_radius";
+  std::vector<double> v, s;
   for (const auto& r : rep.runs)
-    if ((r.*member).has_value()) rs.push_back(&r);
-  // A run's St as configured where it has one, else as measured: runs at one configured St are one point.
-  auto stokes_key = [](const RunMeasurement* r) {
-    return std::isfinite(r->configured_stokes) && r->configured_stokes > 0.0 ? r->configured_stokes : r->stokes;
-  };
+    if (r.singlet_doublet_ratio && r.singlet_doublet_ratio->sigma > 0.0) {
+      v.push_back(r.singlet_doublet_ratio->value);
+      s.push_back(r.singlet_doublet_ratio->sigma);
+    }
+  if (v.empty())
+    return left_out(name, "no run counted singlet-singlet and singlet-doublet collisions in its pdf window (S_12 needs both "
+                          "and agglomerates.csv)");
+  const auto s12 = weighted_mean(v, s);
+  rep.singlet_doublet_ratio = s12;
+  if (!(s12.value > 1.0))
+    return left_out(name, "the runs' S_12 = " + format(s12.value) + " is not > 1 (a doublet would collide less than a singlet)");
+  const double df = paper::fractal_dimension;
+  const double kf = prefactor_for_singlet_doublet_ratio(s12.value, df);
+  const double root = std::sqrt(s12.value);
+  const double dk = 2.0 * df * std::pow(2.0 * root - 1.0, -df - 1.0) / root;
+  return {name,
+          {{"fractal_dimension", df}, {"fractal_prefactor", kf}, {"singlet_doublet_ratio", s12.value}},
+          {{"fractal_prefactor", dk * s12.sigma}, {"singlet_doublet_ratio", s12.sigma}},
+          {}};
+}
+
+// A table over the Stokes number (mean_impact_velocity: vbar_n/u'; collision_kernel:
+// Gamma(1,1)/Gamma_0): the weighted mean of the `eligible` runs' `member` per nominal St, into `out`.
+CalibrationBlock fit_stokes_table_block(CalibrationReport& rep, std::optional<Estimate> RunMeasurement::*member,
+                                        const std::string& name, const std::string& key, double value_at_zero,
+                                        std::vector<StokesPoint>& out,
+                                        const std::function<bool(const RunMeasurement&)>& eligible,
+                                        const std::string& why_not_eligible) {
+  std::vector<const RunMeasurement*> rs;
+  for (const auto& r : rep.runs) {
+    if (!(r.*member).has_value()) continue;
+    if (eligible(r)) rs.push_back(&r);
+    else rep.notes.push_back(name + ": run " + r.path + " left out (" + why_not_eligible + ")");
+  }
+  // Runs at one configured St are one point.
+  auto stokes_key = [](const RunMeasurement* r) { return nominal_stokes(*r); };
   std::sort(rs.begin(), rs.end(), [&](auto a, auto b) { return stokes_key(a) < stokes_key(b); });
   for (std::size_t i = 0; i < rs.size();) {
     std::size_t j = i;
@@ -633,6 +704,11 @@ nlohmann::json run_measurements_json(const std::vector<RunMeasurement>& runs) {
     }
     if (r.vbar_over_urms) j["vbar_over_urms"] = estimate_json(*r.vbar_over_urms);
     if (r.kernel_ratio) j["gamma11_over_gamma0"] = estimate_json(*r.kernel_ratio);
+    if (r.singlet_doublet_ratio) {
+      j["singlet_doublet_ratio"] = estimate_json(*r.singlet_doublet_ratio);
+      j["N_C_singlet_singlet"] = r.singlet_singlet_collisions;
+      j["N_C_singlet_doublet"] = r.singlet_doublet_collisions;
+    }
     per_run.push_back(j);
   }
   return per_run;
@@ -689,9 +765,13 @@ CalibrationReport calibrate_runs(const std::vector<RunFolder>& runs, const Calib
   add(fit_size_breakage_block(rep));
   add(fit_sticking_block(rep));
   add(fit_stokes_table_block(rep, &RunMeasurement::vbar_over_urms, "mean_impact_velocity", "vbar_over_urms",
-                             paper_mean_impact_velocity_table().value_at_zero(), rep.mean_impact_velocity));
+                             paper_mean_impact_velocity_table().value_at_zero(), rep.mean_impact_velocity,
+                             [](const RunMeasurement&) { return true; }, ""));
   add(fit_stokes_table_block(rep, &RunMeasurement::kernel_ratio, "collision_kernel", "gamma11_over_gamma0", 1.0,
-                             rep.kernel_ratio));
+                             rep.kernel_ratio, at_reference_radius,
+                             "r_p differs from the paper's r_{p,0} = " + format(paper::reference_radius) +
+                                 ", at which the Gamma(1,1)/Gamma_0 table is measured"));
+  add(fit_collision_radius_block(rep));
 
   cal["measurements"] = {{"runs", run_measurements_json(rep.runs)},
                          {"transfer_function", transfer_function_measurements_json(rep.transfer_functions)}};

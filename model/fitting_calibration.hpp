@@ -16,6 +16,9 @@
 //    breakage_by_size.csv with N_breakages > min_size_breakages (the paper's "> 20"),
 //    var(f_br) = f_br^2 / N_breakages; G = 1/tau_k.
 //  * p_S = N_S/N_C (run totals) with its binomial count; vbar_n/u' and Gamma(1,1)/Gamma_0 from run.json.
+//  * S_12 = Gamma(1,2)/Gamma(1,1) = [N_C(1,2)/P(1,2)] / [N_C(1,1)/P(1,1)], the collision counts of the
+//    pdf window per pair of agglomerates (P(1,2) = <N(1) N(2)>, P(1,1) = <N(1)(N(1) - 1)/2>, time
+//    averages of agglomerates.csv over the window), sigma = S_12 (1/N_C(1,2) + 1/N_C(1,1))^(1/2).
 // Across runs:
 //  * (v_C2 - v_C1)^-1 = -a ln(Ad/Ad_0): weighted straight line in ln Ad (eq_slopad_fitting);
 //  * v_C1 = b Ad^2: weighted fit through the origin against Ad^2;
@@ -25,9 +28,15 @@
 //    pool-adjacent-violators algorithm (count-weighted), written as the anchors of
 //    model/sticking.hpp, p = (N_S + 1/2)/(N_C + 1); a logistic fit logit p = alpha + beta ln Ad_n gives
 //    the regime boundaries (p_S = 0.05 and 0.95, the paper's 1.5 and 35) with 1-sigma;
+//  * the collision radius (collision_radius): R_c(1) = r_p, R_c(i) = r_p (i/k_c)^(1/D_f) with the
+//    fractal dimension D_f held and k_c from the weighted mean S_12 of the runs through
+//    S_12 = ((r_p + R_c(2))/(2 r_p))^2 (Gamma(i,j) ∝ R_ij^2, model/turbulent_collision.hpp): the
+//    size dependence of the kernel calibrated on its first step, singlet-doublet;
 //  * vbar_n/u'(St) and Gamma(1,1)/Gamma_0(St): weighted means per Stokes number, as tables; runs
 //    configured at one St are one point (at their mean measured St), whatever their measured St
 //    (the flow's epsilon differs a little from run to run), so runs at one configured St fit no table.
+//    Gamma(1,1)/Gamma_0 takes only the runs at the paper's r_p (at_reference_radius): at fixed St
+//    the ratio changes with r_p, and the table is used at every r_p as the paper's is.
 // Each law needs data from at least two different Ad (Ad_n, St); a block that cannot be fitted is
 // left out of the file (model/calibration.hpp then keeps the paper's value and lists it in
 // `defaulted`), and the report says why. Uncertainties: 1-sigma, inflated by sqrt(chi^2/dof) when
@@ -79,7 +88,8 @@ struct TransferFunctionMeasurement {
 struct RunMeasurement {
   std::string path, name;
   double stokes = 0.0, adhesion = 0.0, impact_adhesion = 0.0, radius = 0.0, particle_count = 0.0;
-  double configured_stokes = 0.0;  // St as the run was configured (NaN if it gave rho_p instead)
+  double configured_stokes = 0.0;    // St as the run was configured (NaN if it gave rho_p instead)
+  double configured_adhesion = 0.0;  // Ad as the run was configured (NaN if it gave gamma instead)
   double kolmogorov_time = 0.0, shear_rate = 0.0, u_rms = 0.0;
   // doublet breakage over the pdf window
   std::optional<double> doublet_breakages, mean_doublets, singlet_density;
@@ -96,6 +106,9 @@ struct RunMeasurement {
   // velocities and kernel
   std::optional<Estimate> vbar_over_urms;
   std::optional<Estimate> kernel_ratio;
+  // S_12 = Gamma(1,2)/Gamma(1,1) (eq_col_bdl2) from the pdf window's collision counts per pair
+  double singlet_singlet_collisions = 0.0, singlet_doublet_collisions = 0.0;
+  std::optional<Estimate> singlet_doublet_ratio;
 };
 
 struct StokesPoint {
@@ -116,11 +129,23 @@ struct CalibrationReport {
   std::vector<double> sticking_anchor_sigma;
   std::optional<LogisticLaw> sticking_law;
   std::vector<StokesPoint> mean_impact_velocity, kernel_ratio;
+  std::optional<Estimate> singlet_doublet_ratio;  // S_12 over the runs (weighted mean)
   std::vector<std::string> fitted;     // blocks written
   std::vector<std::string> defaulted;  // blocks left to the paper, with the reason
   std::vector<std::string> notes;      // runs left out, fits not converged, ...
   nlohmann::json calibration;          // the calibration.json content
 };
+
+// The St and Ad a run goes by: as configured where run.json has them (a campaign run's name), else
+// as measured (the measured flow's epsilon differs by a few per cent from run to run, so runs
+// configured alike measure slightly different St and Ad).
+double nominal_stokes(const RunMeasurement& r);
+double nominal_adhesion(const RunMeasurement& r);
+// Whether two runs are at one point of the parameter space (nominal St and Ad within 1 %).
+bool same_point(const RunMeasurement& a, const RunMeasurement& b);
+// Whether a run's particles have the paper's radius r_{p,0} (within 1 %): Gamma(1,1)/Gamma_0
+// changes with r_p at fixed St (r_p/eta changes), and the paper's table is at r_{p,0}.
+bool at_reference_radius(const RunMeasurement& r);
 
 RunMeasurement measure_run(const RunFolder& run, const CalibrationOptions& options, std::vector<std::string>& notes);
 std::vector<TransferFunctionMeasurement> measure_transfer_functions(const std::vector<RunFolder>& runs,

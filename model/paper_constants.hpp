@@ -17,6 +17,11 @@ inline constexpr double dissipation = 0.0105;  // epsilon, U0^3/L0 (1.05e4 m^2/s
 inline constexpr double u_rms = 0.28;          // u', U0 (2.8 m/s)
 inline constexpr double eddy_turnover_time = 7.4;  // T_e, T0 (7.4e-4 s)
 
+// ---- the particles (Sec. 2.3) ---------------------------------------------------------------
+// r_p = 10 um = 0.01 L0: the radius of every case except fig_rpnpscaling's, whose r_{p,0} it is.
+// Gamma(1,1)/Gamma_0 below is measured at this radius.
+inline constexpr double reference_radius = 0.01;  // r_{p,0}, L0
+
 // ---- statistics windows (Sec. 3.2, fig_pdf_vn; Sec. 3.3, fig_sizeeffect), T0 ----------------
 inline constexpr std::array<double, 2> pdf_window{15.0, 25.0};   // P_C(v_n), P_B(v_n)
 inline constexpr std::array<double, 2> size_window{30.0, 40.0};  // N(A), f_br(A)
@@ -53,7 +58,7 @@ inline constexpr double transient_adhesion = 7.3;           // Ad_n
 inline constexpr double transient_sticking_fraction = 0.4;  // p_S there
 
 // ---- collision kernel (Sec. 3.2, below eq_gamma) -------------------------------------------
-// Gamma(1,1)/Gamma_0(1,1) measured at the paper's Stokes numbers (dimensionless).
+// Gamma(1,1)/Gamma_0(1,1) measured at the paper's Stokes numbers (dimensionless), r_p = r_{p,0}.
 inline constexpr std::array<double, 4> kernel_ratio_stokes{1.4, 2.9, 5.8, 12.0};
 inline constexpr std::array<double, 4> kernel_ratio{7.0, 10.2, 11.1, 11.0};
 

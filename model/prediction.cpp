@@ -51,10 +51,15 @@ void validate_inputs(const PredictionInputs& in) {
   in.flow.validate();
   in.particles.validate();
   if (in.max_size < 2) throw std::invalid_argument("max_size = " + std::to_string(in.max_size) + " is not allowed: must be >= 2");
-  if (!(in.fractal_dimension > 0.0 && in.fractal_dimension <= 3.0))
-    throw std::invalid_argument("fractal dimension = " + number(in.fractal_dimension) + " is not allowed: must lie in (0, 3]");
-  if (!(in.fractal_prefactor > 0.0))
-    throw std::invalid_argument("fractal prefactor = " + number(in.fractal_prefactor) + " is not allowed: must be > 0");
+}
+
+// The calibration's collision radius with the inputs' overrides.
+CollisionRadiusLaw collision_radius_law(const PredictionInputs& in) {
+  CollisionRadiusLaw law = in.calibration.collision_radius;
+  if (in.fractal_dimension) law.fractal_dimension = *in.fractal_dimension;
+  if (in.fractal_prefactor) law.fractal_prefactor = *in.fractal_prefactor;
+  law.validate();
+  return law;
 }
 
 // tau_k, G, St and Ad of the flow and the particles.
@@ -106,8 +111,9 @@ void build_kernel(const PredictionInputs& in, PredictionSetup& s) {
   s.zero_inertia_kernel = zero_inertia_kernel(p.radius, in.flow);
   KernelParameters kp;
   kp.max_size = n_max;
-  kp.radius = [r = p.radius, df = in.fractal_dimension, kf = in.fractal_prefactor](std::size_t i) {
-    return gyration_radius(i, r, df, kf);
+  s.collision_radius = collision_radius_law(in);
+  kp.radius = [r = p.radius, law = s.collision_radius](std::size_t i) {
+    return law.radius(i, r);
   };  // computed on first use: the cost follows the occupied sizes
   if (kernel_includes(in.kernel, "turbulent")) kp.turbulent_prefactor = s.kernel_ratio * s.zero_inertia_kernel / (4.0 * p.radius * p.radius);
   for (const char* verification : {"constant", "additive", "product"}) {

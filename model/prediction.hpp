@@ -22,8 +22,10 @@ struct PredictionInputs {
   // saffman-turner | sedimentation | constant | additive | product.
   std::string kernel = "turbulent";
   double kernel_scale = 1.0;         // K of the verification kernels (L0^3/T0)
-  double fractal_dimension = 1.8;    // D_f of R_g(i) = r_p (i/k_f)^(1/D_f)
-  double fractal_prefactor = 1.3;    // k_f
+  // The collision radius R(i) = r_p (i/k_f)^(1/D_f) of the size-dependent kernels: the
+  // calibration's (CollisionRadiusLaw, model/turbulent_collision.hpp) unless given here.
+  std::optional<double> fractal_dimension;  // D_f
+  std::optional<double> fractal_prefactor;  // k_f
   // Inputs of the standard kernels (dimensionless; the flow's nu, epsilon, rho_f and the
   // particles' r_p, rho_p are used too).
   double temperature = 300.0;                  // T (K) of the brownian kernel
@@ -62,6 +64,7 @@ struct PredictionSetup {
   double kernel_ratio = 0;                     // Gamma(1,1)/Gamma_0
   double zero_inertia_kernel = 0;              // Gamma_0(1,1)
   double singlet_kernel = 0;                   // Gamma(1,1) of the kernel in use
+  CollisionRadiusLaw collision_radius;         // R(i) of the kernel, as used
   double singlet_doublet_ratio = 0;            // S_12 = Gamma(1,2)/Gamma(1,1)
   double sticking_probability = 0;
   std::string sticking_source;

@@ -468,4 +468,17 @@ double mean_number_in_window(const std::vector<SizeSample>& samples, long size, 
   return times.empty() ? 0.0 : sum / static_cast<double>(times.size());
 }
 
+double mean_pairs_in_window(const std::vector<SizeSample>& samples, long a, long b, double t0, double t1) {
+  std::map<double, std::pair<double, double>> at;  // t -> (N(a), N(b))
+  for (const auto& s : samples) {
+    if (s.t < t0 || s.t > t1) continue;
+    auto& n = at[s.t];
+    if (s.size == a) n.first += s.number;
+    if (s.size == b) n.second += s.number;
+  }
+  double sum = 0.0;
+  for (const auto& [t, n] : at) sum += a == b ? 0.5 * n.first * (n.first - 1.0) : n.first * n.second;
+  return at.empty() ? 0.0 : sum / static_cast<double>(at.size());
+}
+
 }  // namespace agglo::model

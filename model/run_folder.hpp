@@ -143,5 +143,9 @@ std::vector<FlowStatisticsRow> read_flow_stats_csv(const std::string& file);
 // 0 there); 0 if no sample falls in the window. `samples_used` receives the number of sample times.
 double mean_number_in_window(const std::vector<SizeSample>& samples, long size, double t0, double t1,
                              std::size_t* samples_used = nullptr);
+// Time average over the same samples of the number of distinct pairs of an agglomerate of size a
+// and one of size b: N(a) N(b) for a != b, N(a) (N(a) - 1)/2 for a = b (the denominator of a
+// collision kernel measured from counts: N_C(a,b) = Gamma(a,b) pairs(a,b) T / V).
+double mean_pairs_in_window(const std::vector<SizeSample>& samples, long a, long b, double t0, double t1);
 
 }  // namespace agglo::model

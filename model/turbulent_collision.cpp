@@ -4,6 +4,7 @@
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
+#include <string>
 
 #include "model/paper_constants.hpp"
 
@@ -23,6 +24,34 @@ double gyration_radius(std::size_t size, double radius, double df, double kf) {
   }
   if (size == 1) return radius;
   return radius * std::pow(static_cast<double>(size) / kf, 1.0 / df);
+}
+
+void CollisionRadiusLaw::validate() const {
+  if (!(fractal_dimension > 0.0 && fractal_dimension <= 3.0)) {
+    std::ostringstream m;
+    m << "fractal dimension = " << fractal_dimension << " is not allowed: must lie in (0, 3]";
+    throw std::invalid_argument(m.str());
+  }
+  if (!(fractal_prefactor > 0.0)) {
+    std::ostringstream m;
+    m << "fractal prefactor = " << fractal_prefactor << " is not allowed: must be > 0";
+    throw std::invalid_argument(m.str());
+  }
+}
+
+double singlet_doublet_ratio(double df, double kf) {
+  const double r2 = gyration_radius(2, 1.0, df, kf);
+  return 0.25 * (1.0 + r2) * (1.0 + r2);
+}
+
+double prefactor_for_singlet_doublet_ratio(double s12, double df) {
+  if (!(s12 > 1.0) || !std::isfinite(s12)) {
+    std::ostringstream m;
+    m << "S_12 = " << s12 << " is not allowed: must be > 1 (a doublet larger than a singlet)";
+    throw std::invalid_argument(m.str());
+  }
+  CollisionRadiusLaw{df, 1.0}.validate();
+  return 2.0 * std::pow(2.0 * std::sqrt(s12) - 1.0, -df);
 }
 
 StokesTable::StokesTable(std::vector<double> stokes, std::vector<double> values, double value_at_zero)

@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "model/paper_constants.hpp"
 #include "model/units.hpp"
 
 namespace agglo::model {
@@ -33,6 +34,26 @@ double zero_inertia_kernel(double radius, const FlowConditions& flow);
 
 // Gyration radius of an agglomerate of `size` primary particles.
 double gyration_radius(std::size_t size, double radius, double fractal_dimension, double fractal_prefactor);
+
+// The collision radius of an agglomerate in the kernel, R(1) = r_p, R(i) = r_p (i/k_f)^(1/D_f)
+// (gyration_radius). The paper's R_ij = R_g(i) + R_g(j) with agglo's D_f = 1.8, k_f = 1.3 is the
+// default; `agglo calibrate` fits k_f from the measured S_12 (model/fitting_calibration.hpp).
+struct CollisionRadiusLaw {
+  double fractal_dimension = paper::fractal_dimension;  // D_f, dimensionless, in (0, 3]
+  double fractal_prefactor = paper::fractal_prefactor;  // k_f, dimensionless, > 0
+  double radius(std::size_t size, double primary_radius) const {
+    return gyration_radius(size, primary_radius, fractal_dimension, fractal_prefactor);
+  }
+  void validate() const;  // std::invalid_argument naming the bad field
+};
+
+// S_12 = Gamma(1,2)/Gamma(1,1) of Gamma(i,j) ∝ R_ij^2, R_ij = R(i) + R(j) (eq_gamma with <|w_r|> g
+// independent of size): S_12 = ((1 + (2/k_f)^(1/D_f))/2)^2, dimensionless. 1.29 for D_f = 1.8,
+// k_f = 1.3.
+double singlet_doublet_ratio(double fractal_dimension, double fractal_prefactor);
+// Its inverse in k_f at fixed D_f: the prefactor whose doublet radius R(2) = r_p (2 sqrt(S_12) - 1)
+// gives S_12, k_f = 2 (2 sqrt(S_12) - 1)^(-D_f). S_12 must be > 1 (R(2) > r_p).
+double prefactor_for_singlet_doublet_ratio(double singlet_doublet_ratio, double fractal_dimension);
 
 // A table y(St) interpolated linearly in ln St, constant above the last point, and linear in St
 // from (0, value_at_zero) to the first point below it.

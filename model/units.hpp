@@ -55,7 +55,7 @@ double mean_shear_rate(const FlowConditions& flow);
 
 // Primary-particle properties, dimensionless.
 struct ParticleProperties {
-  double radius = 0.01;          // r_p
+  double radius = paper::reference_radius;  // r_p
   double density = 80.9;         // rho_p
   double surface_energy = 0.41;  // gamma
   void validate() const;

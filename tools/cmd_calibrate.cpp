@@ -141,6 +141,8 @@ int run_calibrate(const std::vector<std::string>& args) {
       print_estimate(out, "rebound regime below Ad_n", report.sticking_law->inverse(0.05), "1.5");
       print_estimate(out, "sticking regime above Ad_n", report.sticking_law->inverse(0.95), "35");
     }
+    if (report.singlet_doublet_ratio)
+      print_estimate(out, "S_12 = Gamma(1,2)/Gamma(1,1)", *report.singlet_doublet_ratio, "not given; R_g: 1.29");
     for (const auto& p : report.kernel_ratio)
       out << "  Gamma(1,1)/Gamma_0 at St = " << p.stokes << ": " << p.value.value << " +- " << p.value.sigma << "\n";
     for (const auto& p : report.mean_impact_velocity)

@@ -16,6 +16,7 @@
 
 #include "model/breakage_registry.hpp"
 #include "model/calibration.hpp"
+#include "model/paper_constants.hpp"
 #include "model/impact_velocity.hpp"
 #include "model/population_balance.hpp"
 #include "model/prediction.hpp"
@@ -73,8 +74,10 @@ po::options_description predict_options() {
       ("surface-energy", po::value<double>(), "surface energy gamma [M0/T0^2 = 0.1 J/m^2 | J/m^2]")
       ("stokes", po::value<double>(), "Stokes number St = tau_p/tau_k (default 5.8 if no --density)")
       ("adhesion", po::value<double>(), "adhesion number Ad = gamma/(rho_p u'^2 r_p) (default 6.4 if no --surface-energy)")
-      ("fractal-dimension", po::value<double>()->default_value(1.8), "D_f of R_g(i) = r_p (i/k_f)^(1/D_f)")
-      ("fractal-prefactor", po::value<double>()->default_value(1.3), "k_f of R_g(i) = r_p (i/k_f)^(1/D_f)");
+      ("fractal-dimension", po::value<double>(), "D_f of the collision radius R(i) = r_p (i/k_f)^(1/D_f), in [1, 3] "
+                                                 "(default: the calibration's; the paper's 1.8)")
+      ("fractal-prefactor", po::value<double>(), "k_f of R(i) = r_p (i/k_f)^(1/D_f), > 0 (default: the calibration's; "
+                                                 "the paper's 1.3, R(2) = 1.27 r_p)");
   po::options_description model("Model");
   model.add_options()
       ("kernel", po::value<std::string>()->default_value("turbulent"),
@@ -160,7 +163,7 @@ void read_material(const CommandLine& cl, const UnitSystem& u, m::PredictionInpu
   in.flow.dissipation = positive_or_default(cl, "dissipation", u.dissipation, paper_flow.dissipation);
   in.flow.u_rms = positive_or_default(cl, "u-rms", u.velocity, paper_flow.u_rms);
   in.flow.fluid_density = positive_or_default(cl, "fluid-density", u.density, paper_flow.fluid_density);
-  in.particles.radius = positive_or_default(cl, "radius", u.length, 0.01);
+  in.particles.radius = positive_or_default(cl, "radius", u.length, m::paper::reference_radius);
   if (has(cl, "density") && has(cl, "stokes")) throw UsageError("--density and --stokes both given: give one of them");
   if (has(cl, "surface-energy") && has(cl, "adhesion")) throw UsageError("--surface-energy and --adhesion both given: give one of them");
   in.particles.density = has(cl, "density") ? positive_converted(cl, "density", u.density)
@@ -174,9 +177,8 @@ void read_material(const CommandLine& cl, const UnitSystem& u, m::PredictionInpu
                                                                      in.particles.radius, in.particles.density, in.flow);
   require_finite_property(in.particles.surface_energy, true, "a surface energy gamma", "Ad rho_p u'^2 r_p", cl,
                           {"surface-energy", "adhesion", "density", "stokes", "radius", "u-rms", "viscosity", "dissipation"});
-  in.fractal_dimension = require_in_range(cl, "fractal-dimension", 1.0, 3.0);
-  in.fractal_prefactor = require_positive(cl, "fractal-prefactor");
-
+  if (has(cl, "fractal-dimension")) in.fractal_dimension = require_in_range(cl, "fractal-dimension", 1.0, 3.0);
+  if (has(cl, "fractal-prefactor")) in.fractal_prefactor = require_positive(cl, "fractal-prefactor");
 }
 
 // The model inputs: kernel, impact velocities, sticking and breakage, fragments, calibration.
@@ -441,6 +443,10 @@ nlohmann::json predict_summary(const CommandLine& cl, const UnitSystem& u, const
       {"gamma0_11", setup.zero_inertia_kernel},
       {"gamma_11", setup.singlet_kernel},
       {"s12", setup.singlet_doublet_ratio},
+      {"collision_radius",
+       {{"fractal_dimension", setup.collision_radius.fractal_dimension},
+        {"fractal_prefactor", setup.collision_radius.fractal_prefactor},
+        {"doublet_radius_over_rp", setup.collision_radius.radius(2, 1.0)}}},
       {"sticking_probability", setup.sticking_probability},
       {"sticking_probability_source", setup.sticking_source},
       {"breakage_fraction", setup.breakage_fraction},

@@ -17,6 +17,8 @@ TEST(Calibration, BuiltInIsThePaper) {
   EXPECT_EQ(c.size_breakage.zeta_prefactor, 0.012);
   EXPECT_EQ(c.size_breakage.zeta_exponent, -0.81);
   EXPECT_EQ(c.kernel_ratio(5.8), 11.1);
+  EXPECT_EQ(c.collision_radius.fractal_dimension, 1.8);
+  EXPECT_EQ(c.collision_radius.fractal_prefactor, 1.3);
 }
 
 TEST(Calibration, JsonRoundTrip) {
@@ -24,6 +26,7 @@ TEST(Calibration, JsonRoundTrip) {
   c.slope.coefficient = 1.9;
   c.doublet_breakage.exponent = 0.15;
   c.sticking = StickingProbability({{2.0, 0.1}, {30.0, 0.9}});
+  c.collision_radius.fractal_prefactor = 0.8;
   const auto j = c.to_json();
   const auto back = Calibration::from_json(j, "test");
   EXPECT_EQ(back.slope.coefficient, 1.9);
@@ -31,6 +34,8 @@ TEST(Calibration, JsonRoundTrip) {
   EXPECT_NEAR(back.sticking(2.0), 0.1, 1e-12);
   EXPECT_TRUE(back.defaulted.empty());
   EXPECT_EQ(back.kernel_ratio(2.9), 10.2);
+  EXPECT_EQ(back.collision_radius.fractal_prefactor, 0.8);
+  EXPECT_EQ(back.collision_radius.fractal_dimension, 1.8);
 }
 
 TEST(Calibration, PartialFileKeepsDefaultsAndSaysSo) {
@@ -38,7 +43,7 @@ TEST(Calibration, PartialFileKeepsDefaultsAndSaysSo) {
   const auto c = Calibration::from_json(j, "partial.json");
   EXPECT_EQ(c.doublet_breakage.prefactor, 50.0);
   EXPECT_EQ(c.doublet_breakage.exponent, 0.12);
-  EXPECT_EQ(c.defaulted.size(), 5u);
+  EXPECT_EQ(c.defaulted.size(), 6u);
 }
 
 TEST(Calibration, BadFilesNameThemselves) {
@@ -75,7 +80,7 @@ TEST(Calibration, SelectTakesTheBuiltInsAndPaths) {
   EXPECT_EQ(file.doublet_breakage.prefactor, 40.0);
   ASSERT_EQ(file.left_to_paper.size(), 1u);
   EXPECT_EQ(file.to_json()["left_to_paper"][0], file.left_to_paper[0]);
-  EXPECT_EQ(file.to_json()["defaulted"].size(), 5u);
+  EXPECT_EQ(file.to_json()["defaulted"].size(), 6u);
 }
 
 TEST(Calibration, SelectRefusesAnUnknownKeywordNamingWhatIsAllowed) {

@@ -71,6 +71,18 @@ TEST(RunFolder, TimeAverageOfSizes) {
   EXPECT_EQ(mean_number_in_window(*run.agglomerates, 2, 50, 60), 0.0);
 }
 
+// Pairs per sample, by hand from the folder's agglomerates.csv: (1,2) 100*5, 90*8, 80*6 and (1,1)
+// 100*99/2, 90*89/2, 80*79/2 — averaged per sample, not the product of the averages (1320/3 *
+// 270/3 = 7920 would be (1,2) over [10, 30]); (2,3) at t = 10 has no size 3 (0 pairs).
+TEST(RunFolder, TimeAverageOfPairs) {
+  const auto run = read_run_folder(kFolder);
+  EXPECT_NEAR(mean_pairs_in_window(*run.agglomerates, 1, 2, 10, 30), (500.0 + 720.0 + 480.0) / 3.0, 1e-12);
+  EXPECT_NEAR(mean_pairs_in_window(*run.agglomerates, 1, 1, 10, 30), (4950.0 + 4005.0 + 3160.0) / 3.0, 1e-12);
+  EXPECT_NEAR(mean_pairs_in_window(*run.agglomerates, 2, 3, 10, 30), (0.0 + 8.0 + 12.0) / 3.0, 1e-12);
+  EXPECT_NEAR(mean_pairs_in_window(*run.agglomerates, 1, 2, 15, 25), 720.0, 1e-12);
+  EXPECT_EQ(mean_pairs_in_window(*run.agglomerates, 1, 2, 50, 60), 0.0);
+}
+
 TEST(RunFolder, MeasurementsForCalibration) {
   const auto run = read_run_folder(kFolder);
   CalibrationOptions o;

@@ -105,3 +105,26 @@ TEST(TurbulentCollision, GyrationRadius) {
   EXPECT_THROW(gyration_radius(0, 0.01, 1.8, 1.3), std::invalid_argument);
   EXPECT_THROW(gyration_radius(3, 0.01, -1.0, 1.3), std::invalid_argument);
 }
+
+// S_12 = ((R(1) + R(2))/(2 r_p))^2 of the kernel Gamma ∝ R_ij^2. Independent numbers: the paper's
+// collision spheres with D_f = 1.8, k_f = 1.3 (R(2) = (2/1.3)^(1/1.8) r_p = 1.2706 r_p) give 1.2886;
+// compact spheres of the same volume (D_f = 3, k_f = 1: R(2) = 2^(1/3) r_p) 1.2768; the touching
+// pair's own extent, R(2) = 2 r_p (D_f = 1, k_f = 1), gives 9/4.
+TEST(TurbulentCollision, SingletDoubletRatioOfTheCollisionRadius) {
+  EXPECT_NEAR(singlet_doublet_ratio(1.8, 1.3), 0.25 * std::pow(1.0 + std::pow(2.0 / 1.3, 1.0 / 1.8), 2.0), 1e-14);
+  EXPECT_NEAR(singlet_doublet_ratio(1.8, 1.3), 1.2886, 1e-4);
+  EXPECT_NEAR(singlet_doublet_ratio(3.0, 1.0), 0.25 * std::pow(1.0 + std::cbrt(2.0), 2.0), 1e-14);
+  EXPECT_DOUBLE_EQ(singlet_doublet_ratio(1.0, 1.0), 2.25);
+  // The inverse gives back the prefactor, and its S_12 is the one asked for.
+  for (double s12 : {1.1, 1.29, 1.74, 2.25, 3.0}) {
+    const double kf = prefactor_for_singlet_doublet_ratio(s12, 1.8);
+    EXPECT_NEAR(singlet_doublet_ratio(1.8, kf), s12, 1e-12 * s12) << s12;
+  }
+  EXPECT_NEAR(prefactor_for_singlet_doublet_ratio(2.25, 1.0), 1.0, 1e-14);
+  EXPECT_THROW(prefactor_for_singlet_doublet_ratio(1.0, 1.8), std::invalid_argument);
+  EXPECT_THROW(prefactor_for_singlet_doublet_ratio(0.8, 1.8), std::invalid_argument);
+  EXPECT_THROW(prefactor_for_singlet_doublet_ratio(1.5, 0.0), std::invalid_argument);
+  EXPECT_THROW((CollisionRadiusLaw{3.5, 1.3}.validate()), std::invalid_argument);
+  EXPECT_THROW((CollisionRadiusLaw{1.8, 0.0}.validate()), std::invalid_argument);
+  EXPECT_NO_THROW(CollisionRadiusLaw{}.validate());
+}

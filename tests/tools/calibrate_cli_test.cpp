@@ -20,7 +20,10 @@ using agglo::test::read_json;
 namespace {
 
 
-// Five runs at the paper's Ad range (all < 13, where eq_slopad_fitting holds), three Stokes numbers.
+// Five runs at the paper's Ad range (all < 13, where eq_slopad_fitting holds), three Stokes numbers,
+// singlets colliding with doublets at S_12 = Gamma(1,2)/Gamma(1,1) = 1.8 (not the paper's 1.29).
+constexpr double kTruthS12 = 1.8;
+
 struct Campaign {
   std::filesystem::path root;
   std::vector<std::string> runs;
@@ -41,6 +44,7 @@ const Campaign& campaign() {
       spec.adhesion = ad[i];
       spec.stokes = st[i];
       spec.singlet_doublet_collisions = 30000;
+      spec.truth.collision_radius.fractal_prefactor = agglo::model::prefactor_for_singlet_doublet_ratio(kTruthS12, 1.8);
       spec.seed = 100 + static_cast<unsigned>(i);
       const auto dir = k.root / ("run_" + std::to_string(i));
       agglo::validation::write_synthetic_run(dir, spec);
@@ -80,7 +84,7 @@ TEST(CalibrateCli, RecoversThePaperLawsFromSyntheticRuns) {
   EXPECT_TRUE(cal.contains("version"));
   EXPECT_EQ(cal["runs"].size(), 5u);
   for (const char* block : {"transfer_function", "doublet_breakage", "size_breakage", "sticking_probability",
-                            "collision_kernel", "mean_impact_velocity"})
+                            "collision_kernel", "mean_impact_velocity", "collision_radius"})
     EXPECT_TRUE(cal.contains(block)) << block << "\n" << r.output;
 
   expect_recovered(cal, "transfer_function", "slope_coefficient", 2.1, 0.2);
@@ -91,6 +95,11 @@ TEST(CalibrateCli, RecoversThePaperLawsFromSyntheticRuns) {
   expect_recovered(cal, "size_breakage", "zeta_prefactor", 0.012, 0.2);
   expect_recovered(cal, "size_breakage", "zeta_exponent", -0.81, 0.2);
   EXPECT_NEAR(value(cal, "size_breakage", "intercept"), 0.0, 3.0 * sigma(cal, "size_breakage", "intercept") + 1e-12);
+  // S_12 from the collision counts per pair, and the collision radius that gives it (D_f held).
+  expect_recovered(cal, "collision_radius", "singlet_doublet_ratio", kTruthS12, 0.02);
+  expect_recovered(cal, "collision_radius", "fractal_prefactor", agglo::model::prefactor_for_singlet_doublet_ratio(kTruthS12, 1.8),
+                   0.05);
+  EXPECT_EQ(value(cal, "collision_radius", "fractal_dimension"), 1.8);
 
   // p_S anchors: each measured point on the truth's p_S(Ad_n) within 3 sigma.
   const auto truth = agglo::model::StickingProbability::paper_default();
@@ -133,6 +142,10 @@ TEST(CalibrateCli, RoundTripThroughPredict) {
     EXPECT_DOUBLE_EQ(used["transfer_function"][key].get<double>(), cal["transfer_function"][key].get<double>()) << key;
   EXPECT_DOUBLE_EQ(used["doublet_breakage"]["prefactor"].get<double>(), cal["doublet_breakage"]["prefactor"].get<double>());
   EXPECT_DOUBLE_EQ(used["size_breakage"]["zeta_exponent"].get<double>(), cal["size_breakage"]["zeta_exponent"].get<double>());
+  // The calibrated collision radius reaches the kernel: predict's Gamma(1,2)/Gamma(1,1) is the S_12
+  // calibrate measured from the runs' collision counts.
+  EXPECT_NEAR(s["derived"]["s12"].get<double>(), cal["collision_radius"]["singlet_doublet_ratio"].get<double>(), 1e-9);
+  EXPECT_NEAR(s["derived"]["s12"].get<double>(), kTruthS12, 0.03);
 }
 
 TEST(CalibrateCli, OneRunLeavesTheAdLawsToThePaper) {

@@ -154,12 +154,13 @@ TEST(ConstantChecks, RegimeBoundariesNeedRunsThatBracketThem) {
 TEST(ConstantChecks, KernelRatioAtThePapersStokesNumbers) {
   m::CalibrationReport rep;
   rep.runs.resize(2);
+  for (auto& r : rep.runs) r.radius = 0.01;
   rep.runs[0].stokes = 5.9;  // within 5 % of 5.8
   rep.runs[0].kernel_ratio = m::Estimate{11.0, 0.1};
   rep.runs[1].stokes = 3.5;  // no paper value there
   rep.runs[1].kernel_ratio = m::Estimate{30.0, 0.1};
   CheckTable table;
-  check_kernel_ratios(table, {}, rep);
+  check_kernel_ratios(table, rep);
   ASSERT_EQ(table.checks().size(), 1u);
   EXPECT_EQ(table.checks()[0].name, "Gamma(1,1)/Gamma_0 at St = 5.8 (1 run)");
   EXPECT_EQ(table.checks()[0].reference, 11.1);
@@ -173,24 +174,23 @@ TEST(ConstantChecks, KernelRatioAtThePapersStokesNumbers) {
   for (auto [value, pass] : {std::pair{11.1 + 0.5 * t, true}, std::pair{11.1 + 2.0 * t, false}, std::pair{20.0, false}}) {
     rep.runs[0].kernel_ratio = m::Estimate{value, 0.1};
     CheckTable again;
-    check_kernel_ratios(again, {}, rep);
+    check_kernel_ratios(again, rep);
     EXPECT_EQ(again.checks()[0].pass, pass) << value;
   }
 }
 
 // A run configured at St = 5.8 whose flow measured St = 5.32 (8 % off, outside the 5 % match) is
-// found by its configured St; without the configured St (0: not in run.json) it is not.
+// found by its configured St; without the configured St (NaN: not in run.json) it is not.
 TEST(ConstantChecks, KernelRatioFindsARunByItsConfiguredStokesNumber) {
   m::CalibrationReport rep;
   rep.runs.resize(1);
   rep.runs[0].path = "runs/St5.8-N40000";
+  rep.runs[0].radius = 0.01;
   rep.runs[0].stokes = 5.32;
+  rep.runs[0].configured_stokes = 5.8;
   rep.runs[0].kernel_ratio = m::Estimate{11.0, 0.2};
-  std::vector<m::RunFolder> folders(1);
-  folders[0].path = "runs/St5.8-N40000";
-  folders[0].info.configured_stokes = 5.8;
   CheckTable table;
-  check_kernel_ratios(table, folders, rep);
+  check_kernel_ratios(table, rep);
   ASSERT_EQ(table.checks().size(), 1u);
   EXPECT_EQ(table.checks()[0].name, "Gamma(1,1)/Gamma_0 at St = 5.8 (1 run)");
   // The allowance for the measured St: 11.1 - table(5.32) = 0.9 ln(5.8/5.32)/ln 2.
@@ -198,11 +198,41 @@ TEST(ConstantChecks, KernelRatioFindsARunByItsConfiguredStokesNumber) {
   EXPECT_NEAR(table.checks()[0].tolerance, 3.0 * std::sqrt(2.0) * 0.2 + 0.05 + shift, 1e-9);
   EXPECT_TRUE(table.checks()[0].pass);
 
-  folders[0].info.configured_stokes = 0.0;
+  rep.runs[0].configured_stokes = NAN;
   CheckTable measured_only;
-  check_kernel_ratios(measured_only, folders, rep);
+  check_kernel_ratios(measured_only, rep);
   EXPECT_TRUE(measured_only.checks().empty());
   EXPECT_EQ(measured_only.skipped().size(), 4u);
+}
+
+// The paper's ratios are at r_p = 0.01: a run at St 2.9 with r_p = 0.0125 (a fig_rpnpscaling run,
+// whose ratio differs) is not pooled with the run at the paper's r_p, and alone is not compared.
+TEST(ConstantChecks, KernelRatioTakesOnlyRunsAtThePapersRadius) {
+  m::CalibrationReport rep;
+  rep.runs.resize(2);
+  for (auto& r : rep.runs) {
+    r.stokes = 2.8;
+    r.configured_stokes = 2.9;
+  }
+  rep.runs[0].radius = 0.01;
+  rep.runs[0].kernel_ratio = m::Estimate{10.0, 0.3};
+  rep.runs[1].radius = 0.0125;
+  rep.runs[1].kernel_ratio = m::Estimate{14.0, 0.3};  // pooled with the first: 12.0, outside the tolerance
+  CheckTable table;
+  check_kernel_ratios(table, rep);
+  ASSERT_EQ(table.checks().size(), 1u);
+  EXPECT_EQ(table.checks()[0].name, "Gamma(1,1)/Gamma_0 at St = 2.9 (1 run)");
+  EXPECT_EQ(table.checks()[0].measured, 10.0);
+  EXPECT_TRUE(table.checks()[0].pass);
+
+  rep.runs.erase(rep.runs.begin());
+  CheckTable other_radius_only;
+  check_kernel_ratios(other_radius_only, rep);
+  EXPECT_TRUE(other_radius_only.checks().empty());
+  bool said = false;
+  for (const auto& s : other_radius_only.skipped())
+    if (s.reason.find("1 at other r_p") != std::string::npos) said = true;
+  EXPECT_TRUE(said);
 }
 
 TEST(ConstantChecks, PaperLawsForTheReportScripts) {

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "model/run_folder.hpp"
@@ -149,17 +150,48 @@ TEST(RunChecks, DoubletBreakageRateAFactorTwoOffFails) {
   fs::remove_all(dir);
 }
 
+// eq_col_bdl2 takes S_12 out of sample: alone, a run is checked with the paper's collision spheres
+// (1.2886); beside a run whose collision counts give S_12 = 2.0, with that S_12 (so its model
+// f_br(2) grows by 2.0/1.2886), never with its own (which would make the check an identity).
+TEST(RunChecks, DoubletBreakageRateTakesTheOtherRunsSingletDoubletRatio) {
+  SyntheticRunSpec spec;
+  spec.singlet_doublet_collisions = 4000;
+  spec.seed = 31;
+  const auto dir_a = scratch("s12_a"), dir_b = scratch("s12_b");
+  const auto a = synthetic(dir_a, spec);
+  spec.truth.collision_radius.fractal_prefactor = model::prefactor_for_singlet_doublet_ratio(2.0, 1.8);
+  spec.seed = 32;
+  const auto b = synthetic(dir_b, spec);
+  const std::string name = "f_br(2) = n(1) S_12 Psi Gamma(1,1) (eq_col_bdl2)";  // the first: run a's
+  CheckTable alone, beside;
+  check_runs(alone, {a}, {});
+  check_runs(beside, {a, b}, {});
+  const auto* c1 = check_named(alone, name);
+  const auto* c2 = check_named(beside, name);
+  ASSERT_NE(c1, nullptr);
+  ASSERT_NE(c2, nullptr);
+  EXPECT_NEAR(c2->measured / c1->measured, 2.0 / model::singlet_doublet_ratio(1.8, 1.3), 1e-3);
+  EXPECT_NE(c1->source.find("paper's collision spheres"), std::string::npos) << c1->source;
+  EXPECT_NE(c2->source.find("measured at the 1 other run"), std::string::npos) << c2->source;
+  EXPECT_GT(c2->tolerance / c2->measured, c1->tolerance / c1->measured);  // S_12's own sigma enters
+  fs::remove_all(dir_a);
+  fs::remove_all(dir_b);
+}
+
 // fig_rpnpscaling: runs drawn from eq_fbr_vs_adn at fixed St and Ad have f_br(2) ∝ r_p^3 n(1) (its
-// normalisation r_p^3 n(1)/tau_k): the n(1) exponent 1 passes, the r_p exponent comes out 3 and
-// fails against the paper's 2 (3 sigma of the fit, no floor).
+// normalisation r_p^3 n(1)/tau_k): the n(1) exponent 1 (runs at r_p = 0.01 with N = 20 000 and
+// 10 000) passes, the r_p exponent (three radii at N = 20 000) comes out 3 and fails against the
+// paper's 2 (3 sigma of the fit, no floor).
 TEST(RunChecks, ScalingExponentsAgainstTheirFitSigma) {
   std::vector<model::RunFolder> runs;
   std::vector<fs::path> dirs;
   int i = 0;
-  for (auto [radius, density] : {std::pair{0.0075, 80.6}, std::pair{0.01, 80.6}, std::pair{0.0125, 80.6}, std::pair{0.01, 40.3}}) {
+  for (auto [radius, density, count] : {std::tuple{0.0075, 80.6, 2e4}, std::tuple{0.01, 80.6, 2e4}, std::tuple{0.0125, 80.6, 2e4},
+                                        std::tuple{0.01, 40.3, 1e4}}) {
     SyntheticRunSpec spec;
     spec.radius = radius;
     spec.singlet_density = density;
+    spec.particle_count = count;
     spec.singlet_doublet_collisions = 4000;
     spec.seed = 20 + static_cast<unsigned>(i);
     dirs.push_back(scratch("scaling" + std::to_string(i++)));
@@ -176,6 +208,13 @@ TEST(RunChecks, ScalingExponentsAgainstTheirFitSigma) {
   const auto* n1 = check_named(table, "exponent of f_br(2) vs n(1)");
   ASSERT_NE(n1, nullptr);
   EXPECT_TRUE(n1->pass) << n1->measured << " +- " << n1->tolerance;
+
+  // The same runs all at different N: no two share N, so no r_p scaling; the n(1) one remains.
+  for (std::size_t k = 0; k < 3; ++k) runs[k].info.particle_count = 2e4 + 1000.0 * static_cast<double>(k);
+  CheckTable unpaired;
+  check_runs(unpaired, runs, options);
+  EXPECT_EQ(check_named(unpaired, "exponent of f_br(2) vs r_p"), nullptr);
+  EXPECT_NE(check_named(unpaired, "exponent of f_br(2) vs n(1)"), nullptr);
   for (const auto& d : dirs) fs::remove_all(d);
 }
 

@@ -12,6 +12,7 @@
 
 #include "model/run_folder.hpp"
 #include "model/run_folder_format.hpp"
+#include "model/turbulent_collision.hpp"
 
 namespace agglo::validation {
 namespace {
@@ -79,11 +80,13 @@ TEST(SyntheticRun, CensusInFullPrecision) {
   // Outside the size window the census holds the singlets and the doublets that make up the
   // particle count of run.json (to the rounding of the count); with the default 20 000
   // collisions there are over a million singlets, more digits than a default stream prints (for
-  // the first folder of the pipeline check, St 2.9, Ad 0.64, 6 digits would be off by 1.8).
+  // the first folder of the pipeline check, St 2.9, Ad 0.64, 6 digits would be off by 1.8). A
+  // collision radius with S_12 = 9.5 makes Nbar(1) = 2 S_12 Nbar(2) + 1 = 20 Nbar(2).
   const auto dir = scratch("census");
   SyntheticRunSpec spec;
   spec.stokes = 2.9;
   spec.adhesion = 0.64;
+  spec.truth.collision_radius.fractal_prefactor = model::prefactor_for_singlet_doublet_ratio(9.5, 1.8);
   spec.seed = 1000;
   write_synthetic_run(dir, spec);
   const auto run = model::read_run_folder(dir.string());

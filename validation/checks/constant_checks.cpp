@@ -84,21 +84,23 @@ void check_regime_boundaries(CheckTable& table, const m::CalibrationReport& rep)
 }
 
 // Gamma(1,1)/Gamma_0 by the St a run was configured with (the measured flow's St differs by a few
-// per cent: 5.32 for a configured 5.8), else by the measured St; runs at one St pooled (weighted).
+// per cent: 5.32 for a configured 5.8), else by the measured St; runs at one St and the paper's r_p
+// pooled (weighted): the paper measures the ratio at r_{p,0}, and at fixed St it changes with r_p.
 // The tolerance allows, beyond the counting sigma, the change of the paper's ratio between the runs'
 // measured St and the paper's St (the paper's table, linear in ln St).
-void check_kernel_ratios(CheckTable& table, const std::vector<m::RunFolder>& runs, const m::CalibrationReport& rep) {
+void check_kernel_ratios(CheckTable& table, const m::CalibrationReport& rep) {
   const auto paper_table = m::paper_kernel_ratio_table();
   for (std::size_t k = 0; k < paper::kernel_ratio_stokes.size(); ++k) {
     const double paper_st = paper::kernel_ratio_stokes[k], paper_ratio = paper::kernel_ratio[k];
     double sum = 0.0, weights = 0.0, st_shift = 0.0;
-    std::size_t count = 0;
+    std::size_t count = 0, other_radius = 0;
     for (const auto& r : rep.runs) {
-      double configured = NAN;
-      for (const auto& f : runs)
-        if (f.path == r.path) configured = f.info.configured_stokes;
-      const double st = std::isfinite(configured) && configured > 0.0 ? configured : r.stokes;  // 0: not in run.json
-      if (!r.kernel_ratio || !(std::abs(st / paper_st - 1.0) < 0.05) || !(r.kernel_ratio->sigma > 0.0)) continue;
+      if (!r.kernel_ratio || !(std::abs(m::nominal_stokes(r) / paper_st - 1.0) < 0.05) || !(r.kernel_ratio->sigma > 0.0))
+        continue;
+      if (!m::at_reference_radius(r)) {
+        ++other_radius;
+        continue;
+      }
       const double w = 1.0 / (r.kernel_ratio->sigma * r.kernel_ratio->sigma);
       sum += w * r.kernel_ratio->value;
       weights += w;
@@ -115,7 +117,11 @@ void check_kernel_ratios(CheckTable& table, const std::vector<m::RunFolder>& run
       add_with(table, kConstants, name + " (" + std::to_string(count) + " run" + (count > 1 ? "s" : "") + ")", value, paper_ratio,
                t, "paper Sec. 3.2");
     } else {
-      table.not_run(kConstants, name, "no run at this Stokes number (configured or measured)", "paper Sec. 3.2");
+      table.not_run(kConstants, name,
+                    other_radius > 0 ? "no run at this Stokes number with the paper's r_p = " + fmt(paper::reference_radius) +
+                                           " (" + std::to_string(other_radius) + " at other r_p)"
+                                     : "no run at this Stokes number (configured or measured)",
+                    "paper Sec. 3.2");
     }
   }
 }

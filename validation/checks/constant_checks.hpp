@@ -24,9 +24,9 @@ namespace agglo::validation {
 
 void check_fitted_constants(CheckTable& table, const model::CalibrationReport& report);
 void check_regime_boundaries(CheckTable& table, const model::CalibrationReport& report);
-// By the St a run was configured with (run.json), else its measured St; runs at one St pooled.
-void check_kernel_ratios(CheckTable& table, const std::vector<model::RunFolder>& runs,
-                         const model::CalibrationReport& report);
+// By the St a run was configured with (run.json), else its measured St; runs at one St and the
+// paper's r_p pooled.
+void check_kernel_ratios(CheckTable& table, const model::CalibrationReport& report);
 
 // figure_data.json "laws": the paper's constants (read by validation/report/*.py) and the fitted ones.
 nlohmann::json paper_laws_json();

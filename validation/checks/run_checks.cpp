@@ -233,12 +233,29 @@ nlohmann::json check_breakage_fraction(CheckTable& table, const m::TransferFunct
 
 // ---- eq_col_bdl2 per run ------------------------------------------------------------------
 
+// S_12 for eq_col_bdl2 at run `self`: measured at the other runs (weighted mean, out of sample:
+// the run's own S_12 would make the check an identity), else the paper's collision spheres
+// R_ij = R_g(i) + R_g(j) (model/turbulent_collision.hpp); `basis` says which.
+m::Estimate singlet_doublet_ratio_for(const m::CalibrationReport& rep, std::size_t self, std::string& basis) {
+  std::vector<double> v, s;
+  for (std::size_t k = 0; k < rep.runs.size(); ++k)
+    if (k != self && rep.runs[k].singlet_doublet_ratio && rep.runs[k].singlet_doublet_ratio->sigma > 0.0) {
+      v.push_back(rep.runs[k].singlet_doublet_ratio->value);
+      s.push_back(rep.runs[k].singlet_doublet_ratio->sigma);
+    }
+  if (!v.empty()) {
+    const auto e = m::weighted_mean(v, s);
+    basis = "S_12 = " + fmt(e.value) + " +- " + fmt(e.sigma) + " measured at the " + std::to_string(v.size()) +
+            " other run(s) (Gamma(1,2)/Gamma(1,1) from their collision counts; out of sample)";
+    return e;
+  }
+  const double s12 = m::singlet_doublet_ratio(m::paper::fractal_dimension, m::paper::fractal_prefactor);
+  basis = "S_12 = " + fmt(s12) + " of the paper's collision spheres (R_g(2) = r_p (2/" + fmt(m::paper::fractal_prefactor) +
+          ")^(1/" + fmt(m::paper::fractal_dimension) + "); no other run measured S_12)";
+  return {s12, 0.0};
+}
+
 void check_doublet_breakage_rates(CheckTable& table, const std::vector<m::RunFolder>& runs, const m::CalibrationReport& rep) {
-  namespace paper = m::paper;
-  const double s12 = std::pow((m::gyration_radius(1, 1.0, paper::fractal_dimension, paper::fractal_prefactor) +
-                               m::gyration_radius(2, 1.0, paper::fractal_dimension, paper::fractal_prefactor)) /
-                                  2.0,
-                              2.0);
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const auto& r = rep.runs[i];
     const auto& info = runs[i].info;
@@ -252,19 +269,21 @@ void check_doublet_breakage_rates(CheckTable& table, const std::vector<m::RunFol
       table.not_run(kModel, name, "run.json has no measured Gamma(1,1) or no singlet-doublet histograms", "eq_col_bdl2");
       continue;
     }
+    std::string basis;
+    const auto s12 = singlet_doublet_ratio_for(rep, i, basis);
     // The numerator of Psi and the measured f_br(2) are the same breakages (singlet-doublet,
     // pdf window), so they cancel in model/measured = Gamma(1,2) n(1) Nbar(2) (t1 - t0) / N_C(1,2):
-    // the check's statistics are those of N_C(1,2) (Poisson) and of Gamma(1,1) (Poisson in N_C(1,1)).
-    const double model = *r.singlet_density * s12 * psi->value * info.gamma11_measured;
+    // the check's statistics are those of N_C(1,2) (Poisson), of Gamma(1,1) (Poisson in N_C(1,1))
+    // and of the S_12 it takes.
+    const double model = *r.singlet_density * s12.value * psi->value * info.gamma11_measured;
     const double n_sd = runs[i].collision_histogram("singlet-doublet")->normalisation_count();
     const double kernel_rel = r.kernel_ratio && r.kernel_ratio->value > 0.0 ? r.kernel_ratio->sigma / r.kernel_ratio->value : 0.0;
-    const Tolerance t{model * std::sqrt(1.0 / n_sd + kernel_rel * kernel_rel), 0.0, 0.0,
-                      "sigma = model sqrt(1/N_C(1,2) + (sigma/Gamma(1,1))^2) with N_C(1,2) = " + fmt(n_sd) +
+    const double s12_rel = s12.sigma / s12.value;
+    const Tolerance t{model * std::sqrt(1.0 / n_sd + kernel_rel * kernel_rel + s12_rel * s12_rel), 0.0, 0.0,
+                      "sigma = model sqrt(1/N_C(1,2) + (sigma/Gamma(1,1))^2 + (sigma/S_12)^2) with N_C(1,2) = " + fmt(n_sd) +
                           " (N_B cancels between Psi and the measured f_br(2)); no systematic: eq_col_bdl2 counts the same "
                           "singlet-doublet events as the measurement"};
-    add_with(table, kModel, name, model, r.doublet_rate->value, t,
-             "eq_col_bdl2 with S_12 = " + fmt(s12) + " (R_g(2) = r_p (2/" + fmt(paper::fractal_prefactor) + ")^(1/" +
-                 fmt(paper::fractal_dimension) + ")) (fig_fbrcompare a)");
+    add_with(table, kModel, name, model, r.doublet_rate->value, t, "eq_col_bdl2 with " + basis + " (fig_fbrcompare a)");
   }
 }
 
@@ -280,7 +299,8 @@ void scaling_check(CheckTable& table, const std::vector<const m::RunMeasurement*
   }
   const auto fit = m::fit_line(x, y, w, m::ErrorScaling::inflate, name.c_str());
   const auto s = fit.slope_estimate();
-  table.add(kModel, name + " at St " + fmt(group.front()->stokes) + ", Ad " + fmt(group.front()->adhesion) + " (" +
+  table.add(kModel, name + " at St " + fmt(m::nominal_stokes(*group.front())) + ", Ad " +
+                        fmt(m::nominal_adhesion(*group.front())) + " (" +
                         std::to_string(group.size()) + " runs)",
             s.value, expected, 3.0 * s.sigma,
             "paper fig_rpnpscaling; weighted log-log fit by doublet breakages; tolerance 3 sigma (sigma = the fit's standard "
@@ -288,39 +308,51 @@ void scaling_check(CheckTable& table, const std::vector<const m::RunMeasurement*
             "stated without uncertainty: no reference sigma, no systematic");
 }
 
-// f_br(2) ∝ r_p^2 and ∝ n(1) from runs at the same St and Ad that vary one of them.
+// The runs in classes of `alike` (an equivalence: same point, same N, same r_p).
+template <class Alike>
+std::vector<std::vector<const m::RunMeasurement*>> classes_of(const std::vector<const m::RunMeasurement*>& runs, Alike alike) {
+  std::vector<std::vector<const m::RunMeasurement*>> out;
+  for (const auto* r : runs) {
+    auto it = std::find_if(out.begin(), out.end(), [&](const auto& c) { return alike(*c.front(), *r); });
+    if (it == out.end()) out.push_back({r});
+    else it->push_back(r);
+  }
+  return out;
+}
+
+bool within_percent(double a, double b) { return std::abs(a / b - 1.0) < 0.01; }
+
+// f_br(2) ∝ r_p^2 and ∝ n(1) (fig_rpnpscaling) from runs at one point (nominal St and Ad, St and Ad
+// held as r_p changes) that vary one of them: r_p at the same particle count N (the paper's
+// f_br(r_p)/f_br(r_p,0), with whatever n(1) each run has), and N at the same r_p (n(1) follows).
 void check_scalings(CheckTable& table, const m::CalibrationReport& rep) {
-  std::map<std::pair<long, long>, std::vector<const m::RunMeasurement*>> groups;
+  std::vector<const m::RunMeasurement*> measured;
   for (const auto& r : rep.runs)
-    if (r.doublet_rate) groups[{std::lround(std::log(r.stokes) * 50.0), std::lround(std::log(r.adhesion) * 50.0)}].push_back(&r);
+    if (r.doublet_rate && r.singlet_density) measured.push_back(&r);
   bool radius_done = false, density_done = false;
-  for (const auto& [key, g] : groups) {
-    std::map<long, std::vector<const m::RunMeasurement*>> by_density, by_radius;
-    for (const auto* r : g) {
-      by_radius[std::lround(std::log(*r->singlet_density) * 50.0)].push_back(r);
-      by_density[std::lround(std::log(r->radius) * 50.0)].push_back(r);
-    }
-    for (const auto& [k, same_n] : by_radius) {
-      std::set<long> radii;
-      for (const auto* r : same_n) radii.insert(std::lround(std::log(r->radius) * 50.0));
-      if (radii.size() >= 2) {
+  for (const auto& point : classes_of(measured, m::same_point)) {
+    for (const auto& same_n : classes_of(point, [](const auto& a, const auto& b) {
+           return within_percent(a.particle_count, b.particle_count);
+         }))
+      if (classes_of(same_n, [](const auto& a, const auto& b) { return within_percent(a.radius, b.radius); }).size() >= 2) {
         scaling_check(table, same_n, true, "exponent of f_br(2) vs r_p", 2.0);
         radius_done = true;
       }
-    }
-    for (const auto& [k, same_r] : by_density) {
-      std::set<long> densities;
-      for (const auto* r : same_r) densities.insert(std::lround(std::log(*r->singlet_density) * 50.0));
-      if (densities.size() >= 2) {
+    for (const auto& same_r : classes_of(point, [](const auto& a, const auto& b) { return within_percent(a.radius, b.radius); }))
+      if (classes_of(same_r, [](const auto& a, const auto& b) {
+            return within_percent(a.particle_count, b.particle_count);
+          }).size() >= 2 &&
+          classes_of(same_r, [](const auto& a, const auto& b) {
+            return within_percent(*a.singlet_density, *b.singlet_density);
+          }).size() >= 2) {
         scaling_check(table, same_r, false, "exponent of f_br(2) vs n(1)", 1.0);
         density_done = true;
       }
-    }
   }
   if (!radius_done)
-    table.not_run(kModel, "f_br(2) ∝ r_p^2", "no two runs at the same St, Ad and n(1) with different r_p", "fig_rpnpscaling a");
+    table.not_run(kModel, "f_br(2) ∝ r_p^2", "no two runs at the same St, Ad and N with different r_p", "fig_rpnpscaling a");
   if (!density_done)
-    table.not_run(kModel, "f_br(2) ∝ n(1)", "no two runs at the same St, Ad and r_p with different n(1)", "fig_rpnpscaling b");
+    table.not_run(kModel, "f_br(2) ∝ n(1)", "no two runs at the same St, Ad and r_p with different N", "fig_rpnpscaling b");
 }
 
 }  // namespace
@@ -347,7 +379,7 @@ RunChecksOutput check_runs(CheckTable& table, const std::vector<m::RunFolder>& r
   check_scalings(table, rep);
   check_fitted_constants(table, rep);
   check_regime_boundaries(table, rep);
-  check_kernel_ratios(table, runs, rep);
+  check_kernel_ratios(table, rep);
   fig["laws"] = {{"paper", paper_laws_json()}, {"fitted", fitted_laws_json(rep)}};
   return out;
 }

@@ -126,13 +126,15 @@ double expected_doublet_breakages(const Truth& truth, std::size_t collisions) {
 }
 
 // Doublets in the pdf window: the number that makes the expected breakages give f_br(2); the
-// singlets and the box volume follow.
+// singlets (as many singlet-singlet as singlet-doublet collisions are drawn: N_C(1,2)/(N(1) N(2)) =
+// S_12 N_C(1,1)/(N(1)(N(1) - 1)/2) gives N(1) = 2 S_12 N(2) + 1) and the box volume follow.
 void set_populations(const SyntheticRunSpec& spec, const Truth& truth, Drawn& d) {
   const double dt_pdf = spec.pdf_window[1] - spec.pdf_window[0];
   const double expected = expected_doublet_breakages(truth, spec.singlet_doublet_collisions);
   d.fbr2 = spec.truth.doublet_breakage.rate(truth.adn_nominal, spec.radius, spec.singlet_density, truth.tau_k);
   d.doublets = expected / (d.fbr2 * dt_pdf);
-  d.singlets = 20.0 * d.doublets;
+  const auto& radius = spec.truth.collision_radius;
+  d.singlets = 2.0 * model::singlet_doublet_ratio(radius.fractal_dimension, radius.fractal_prefactor) * d.doublets + 1.0;
   d.volume = d.singlets / spec.singlet_density;
 }
 
@@ -294,7 +296,7 @@ void write_run_json(const fs::path& dir, const SyntheticRunSpec& spec, const Tru
       {"program", "agglo"}, {"version", kVersion}, {"git", kGitDescribe}, {"seed", spec.seed},
       {"started_utc", "synthetic"},
       {"configuration", {{"synthetic", true}, {"generator", "agglo::validation::write_synthetic_run"}}},
-      {"particles", {{"count", std::round(d.singlets + 2.0 * d.doublets)}, {"radius", spec.radius}, {"density", truth.rho},
+      {"particles", {{"count", spec.particle_count > 0.0 ? spec.particle_count : std::round(d.singlets + 2.0 * d.doublets)}, {"radius", spec.radius}, {"density", truth.rho},
                      {"surface_energy", truth.gamma}, {"young_modulus", nullptr}, {"poisson_ratio", nullptr},
                      {"restitution", nullptr}, {"friction_coefficient", 0.3}, {"critical_rolling_angle", 0.01},
                      {"lubrication", true}}},

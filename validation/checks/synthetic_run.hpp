@@ -10,7 +10,9 @@
 //  * as many singlet-singlet collisions in the pdf window and again as many outside it; every
 //    collision sticks with probability p_S(Ad_n) of the truth (else it rebounds);
 //  * the doublet number Nbar(2) is set so that the singlet-doublet breakages give the truth's
-//    f_br(2) (eq_fbr_vs_adn) at singlet density n(1); the box volume follows from n(1);
+//    f_br(2) (eq_fbr_vs_adn) at singlet density n(1); the singlet number Nbar(1) = 2 S_12 Nbar(2) + 1
+//    so that the collision counts per pair give the truth's S_12 = Gamma(1,2)/Gamma(1,1) (its
+//    collision radius, model/turbulent_collision.hpp); the box volume follows from n(1);
 //  * in the size window, sizes A = 2..max_size with Nbar(A) = Nbar(2) q^(A-2) and Poisson numbers of
 //    breakages with mean G (zeta(Ad_n) A + chi) Nbar(A) (t1 - t0) (eq_fbr_vs_A);
 //  * run.json with St, Ad, Ad_n (from the drawn v_n), vbar_n, tau_k, Gamma(1,1)/Gamma_0 (truth table).
@@ -30,6 +32,9 @@ struct SyntheticRunSpec {
   double radius = 0.01;
   double viscosity = model::paper::viscosity, dissipation = model::paper::dissipation, u_rms = model::paper::u_rms;
   double singlet_density = 80.6;  // n(1) (the paper's 20 000 particles in (2 pi)^3)
+  // run.json's particles.count, the N a run is configured with (0: singlets + 2 doublets drawn; the
+  // box volume follows the drawn populations, so N does not fix n(1) here)
+  double particle_count = 0.0;
   std::size_t singlet_doublet_collisions = 20000;  // in the pdf window
   std::array<double, 2> pdf_window = model::paper::pdf_window, size_window = model::paper::size_window;
   double t_end = model::paper::size_window[1];

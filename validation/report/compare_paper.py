@@ -78,8 +78,8 @@ def main():
 
     lines += ["## Per run: events, kernel, impact velocity", "",
               row(["run", "St (measured)", "Ad", "Ad_n", "N_S/N_C", "N_R/N_C", "N_B/N_C", "Γ(1,1)/Γ_0 agglo",
-                   "paper", "", "v̄_n/u′"]),
-              row(["---"] * 11)]
+                   "paper", "", "v̄_n/u′", "S_12 = Γ(1,2)/Γ(1,1)"]),
+              row(["---"] * 12)]
     for r in runs:
         name = os.path.basename(r["run"].rstrip("/"))
         nc = r.get("N_C", 0) or float("nan")
@@ -87,13 +87,17 @@ def main():
         ps = paper_st(r["stokes"]) if r.get("stokes") else None
         pg = PAPER_GAMMA.get(ps) if ps else None
         v = r.get("vbar_over_urms", {})
+        s12 = r.get("singlet_doublet_ratio", {})
         lines.append(row([name, fmt(r["stokes"]), fmt(r["adhesion"]), fmt(r["impact_adhesion"]), fmt(r["N_S"] / nc),
                           fmt(r["N_R"] / nc), fmt(r["N_B"] / nc),
                           f"{fmt(g.get('value'))} ± {fmt(g.get('sigma'), 2)}" if g else "—", fmt(pg),
-                          verdict(g.get("value"), g.get("sigma"), pg), f"{fmt(v.get('value'))} ± {fmt(v.get('sigma'), 2)}" if v else "—"]))
+                          verdict(g.get("value"), g.get("sigma"), pg), f"{fmt(v.get('value'))} ± {fmt(v.get('sigma'), 2)}" if v else "—",
+                          f"{fmt(s12.get('value'))} ± {fmt(s12.get('sigma'), 2)}" if s12 else "—"]))
     lines += ["", f"Regimes (fig_nevent2): rebound N_R/N_C > 0.95 below Ad_n = {PAPER['rebound_regime_adhesion']:g}, "
               f"sticking N_S/N_C > 0.95 above {PAPER['sticking_regime_adhesion']:g}; "
-              f"fig_nevent1 (b): N_S/N_C ≈ {PAPER['transient_sticking_fraction']:g} at Ad_n = {PAPER['transient_adhesion']:g}.",
+              f"fig_nevent1 (b): N_S/N_C ≈ {PAPER['transient_sticking_fraction']:g} at Ad_n = {PAPER['transient_adhesion']:g}. "
+              "S_12 (eq_col_bdl2): the paper gives no value; its collision spheres R_g(i) + R_g(j) with agglo's "
+              "D_f = 1.8, k_f = 1.3 give 1.29.",
               ""]
 
     lines += ["## Per run: breakage", "",
@@ -138,7 +142,8 @@ def main():
         n = c["name"]
         if any(k in n for k in ("slope coefficient", "slope reference", "onset prefactor", "f_br(2) prefactor",
                                 "f_br(2) exponent", "zeta prefactor", "zeta exponent", "boundary Ad_n",
-                                "Gamma(1,1)/Gamma_0 at", "∝ r_p", "∝ n(1)")) and "calibration recovers" not in n:
+                                "Gamma(1,1)/Gamma_0 at", "∝ r_p", "∝ n(1)", "exponent of f_br(2)", "eq_col_bdl2")) \
+                and "calibration recovers" not in n:
             lines.append(row([n, fmt(c["measured"], 4), fmt(c["reference"], 4), fmt(c["tolerance"], 3),
                               "pass" if c["pass"] else "FAIL"]))
     not_run = summary.get("not_run", [])
