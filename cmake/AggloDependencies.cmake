@@ -4,7 +4,6 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(GSL REQUIRED)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(nlohmann_json 3.10 REQUIRED)
-find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(ZLIB REQUIRED)  # gzip-compressed event logs (model/compressed_text.hpp) and the CRC-32 of sealed HDF5 files (flow/sealed_hdf5.hpp)
 
 # Debian's libfftw3-dev ships pkg-config files but no CMake package.
@@ -39,10 +38,27 @@ if(AGGLO_MPI)
   target_compile_definitions(agglo_fftw INTERFACE AGGLO_HAVE_MPI=1 OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
 endif()
 
+# HDF5: the serial library (libhdf5-dev) for the serial program; with AGGLO_MPI the whole program
+# links the parallel one (libhdf5-openmpi-dev, h5pcc), whose MPI-IO driver writes the checkpoints of
+# P ranks (flow/parallel_hdf5.hpp). Everything else opens its files with the default driver, which
+# the parallel library keeps.
+if(AGGLO_MPI)
+  set(HDF5_PREFER_PARALLEL TRUE)
+endif()
+find_package(HDF5 REQUIRED COMPONENTS C)
+if(AGGLO_MPI AND NOT HDF5_IS_PARALLEL)
+  message(FATAL_ERROR "AGGLO_MPI needs the parallel HDF5 library (Debian: libhdf5-openmpi-dev), found the serial "
+                      "one only (${HDF5_C_LIBRARIES}); install it (a build folder configured before keeps the "
+                      "serial h5cc in its cache: configure it afresh) or configure with -DAGGLO_MPI=OFF")
+endif()
 add_library(agglo_hdf5 INTERFACE)
 target_include_directories(agglo_hdf5 SYSTEM INTERFACE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(agglo_hdf5 INTERFACE ${HDF5_C_LIBRARIES})
 target_compile_definitions(agglo_hdf5 INTERFACE ${HDF5_DEFINITIONS})
+if(AGGLO_MPI)
+  target_link_libraries(agglo_hdf5 INTERFACE MPI::MPI_C)  # the parallel hdf5.h includes mpi.h
+  target_compile_definitions(agglo_hdf5 INTERFACE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+endif()
 
 if(AGGLO_BUILD_TESTS)
   find_package(GTest REQUIRED)
