@@ -1,6 +1,8 @@
 #include "flow/field_io.hpp"
 #include "flow/hdf5_handle.hpp"
+#include "flow/mpi_runtime.hpp"
 #include "flow/sealed_hdf5.hpp"
+#include "flow/slab_hdf5.hpp"
 
 #include <hdf5.h>
 
@@ -92,7 +94,9 @@ void write_dataset(hid_t group, const char* name, const double* data, const std:
 }
 
 // Reads a [N][N][N/2+1][2] dataset of `size` complex values; the size is checked before allocating.
-void read_spectral(hid_t group, const char* name, SpectralArray& data, std::size_t size) {
+// With `slab`, each rank reads its slab alone (flow/slab_hdf5.hpp).
+void read_spectral(hid_t group, const char* name, SpectralArray& data, std::size_t size,
+                   const std::optional<SlabDecomposition>& slab) {
   Handle d(checked(H5Dopen2(group, name, H5P_DEFAULT), std::string("dataset ") + name), H5Dclose);
   Handle space(checked(H5Dget_space(d), "H5Dget_space"), H5Sclose);
   const hssize_t count = H5Sget_simple_extent_npoints(space);
@@ -100,19 +104,36 @@ void read_spectral(hid_t group, const char* name, SpectralArray& data, std::size
     throw std::runtime_error(std::string("dataset ") + name + " has the wrong size");
   hdf5::check_stored_type(d, H5T_IEEE_F64LE, std::string("dataset ") + name);
   hdf5::check_fits_in_file(d, 2 * size, sizeof(double), std::string("dataset ") + name);
+  if (slab) {
+    data.assign(slab->spectral_size(), Complex(0.0, 0.0));
+    read_spectral_slab(d, *slab, reinterpret_cast<double*>(data.data()));
+    return;
+  }
   data.assign(size, Complex(0.0, 0.0));
   check(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, reinterpret_cast<double*>(data.data())), name);
+}
+
+// The state's spectral array `name`: the whole array, or each rank's slab of it.
+void write_spectral(hid_t group, const char* name, const FlowState& s, const SpectralArray& data) {
+  const double* values = reinterpret_cast<const double*>(data.data());
+  if (s.slab && s.slab->distributed()) {
+    write_spectral_slab(group, name, *s.slab, values);
+    return;
+  }
+  write_dataset(group, name, values,
+                {static_cast<hsize_t>(s.n), static_cast<hsize_t>(s.n), static_cast<hsize_t>(s.n / 2 + 1), 2});
 }
 
 // The run record of `agglo flow` beside the state: a 1-D char dataset /flow_run (absent: none).
 constexpr const char* kRunDataset = "flow_run";
 
-void write_text(hid_t file, const char* name, const std::string& text) {
+// `writer`: whether this rank writes the values (in a file of several ranks, one does).
+void write_text(hid_t file, const char* name, const std::string& text, bool writer = true) {
   const hsize_t size = text.size();
   Handle space(checked(H5Screate_simple(1, &size, nullptr), "H5Screate_simple"), H5Sclose);
   Handle d(checked(H5Dcreate2(file, name, H5T_NATIVE_CHAR, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), name),
            H5Dclose);
-  if (size > 0) check(H5Dwrite(d, H5T_NATIVE_CHAR, H5S_ALL, H5S_ALL, H5P_DEFAULT, text.data()), name);
+  if (size > 0 && writer) check(H5Dwrite(d, H5T_NATIVE_CHAR, H5S_ALL, H5S_ALL, H5P_DEFAULT, text.data()), name);
   d.close(std::string("closing ") + name);
 }
 
@@ -157,23 +178,30 @@ void write_flow_group(hid_t file, const FlowState& s) {
   attr_uint64(g, "seed", s.seed);
   attr_string(g, "initial_condition", s.initial_condition);
   attr_string(g, "fftw_wisdom", s.fftw_wisdom);
-  const std::vector<hsize_t> dims{static_cast<hsize_t>(s.n), static_cast<hsize_t>(s.n),
-                                  static_cast<hsize_t>(s.n / 2 + 1), 2};
   for (int c = 0; c < 3; ++c) {
-    const std::string name = std::string("velocity_hat_") + kComponents[c];
-    write_dataset(g, name.c_str(), reinterpret_cast<const double*>(s.velocity_hat[c].data()), dims);
-    if (s.has_history) {
-      const std::string h = std::string("history_") + kComponents[c];
-      write_dataset(g, h.c_str(), reinterpret_cast<const double*>(s.history[c].data()), dims);
-    }
+    write_spectral(g, (std::string("velocity_hat_") + kComponents[c]).c_str(), s, s.velocity_hat[c]);
+    if (s.has_history) write_spectral(g, (std::string("history_") + kComponents[c]).c_str(), s, s.history[c]);
   }
   g.close("closing group /flow");
 }
 
 void write_flow_state(const std::filesystem::path& path, const FlowState& s, const FlowFileRun& run) {
-  write_sealed_hdf5(path, run.fingerprint, [&](hid_t file) {
+  if (!(s.slab && s.slab->distributed())) {
+    write_sealed_hdf5(path, run.fingerprint, [&](hid_t file) {
+      write_flow_group(file, s);
+      if (!run.record.empty()) write_text(file, kRunDataset, run.record);
+    });
+    return;
+  }
+  // Every rank writes its slab; what is written once is rank 0's (the ranks' run records differ
+  // in their clocks).
+  const SlabDecomposition& ranks = *s.slab;
+  FlowFileRun once = run;
+  ranks.broadcast(once.record);
+  ranks.broadcast(once.fingerprint);
+  write_sealed_hdf5(path, once.fingerprint, ranks, [&](hid_t file) {
     write_flow_group(file, s);
-    if (!run.record.empty()) write_text(file, kRunDataset, run.record);
+    if (!once.record.empty()) write_text(file, kRunDataset, once.record, ranks.root());
   });
 }
 
@@ -201,7 +229,7 @@ bool is_flow_state_file(const std::filesystem::path& path) {
   return ok;
 }
 
-FlowState read_flow_group(hid_t file, const std::filesystem::path& path) {
+FlowState read_flow_group(hid_t file, const std::filesystem::path& path, Ranks ranks) {
   if (H5Lexists(file, "flow", H5P_DEFAULT) <= 0)
     throw std::runtime_error(path.string() + " is not an agglo flow-state file (no HDF5 group /flow)");
   Handle g(checked(H5Gopen2(file, "flow", H5P_DEFAULT), "group /flow"), H5Gclose);
@@ -234,20 +262,22 @@ FlowState read_flow_group(hid_t file, const std::filesystem::path& path) {
   s.seed = read_uint64(g, "seed");
   s.initial_condition = read_string(g, "initial_condition");
   s.fftw_wisdom = read_string(g, "fftw_wisdom");
+  if (ranks == Ranks::world && mpi::world_size() > 1) s.slab.emplace(s.n, Ranks::world);  // refuses a bad rank count
   const std::size_t size = static_cast<std::size_t>(s.n) * s.n * (s.n / 2 + 1);
   for (int c = 0; c < 3; ++c) {
-    read_spectral(g, (std::string("velocity_hat_") + kComponents[c]).c_str(), s.velocity_hat[c], size);
-    if (s.has_history) read_spectral(g, (std::string("history_") + kComponents[c]).c_str(), s.history[c], size);
+    read_spectral(g, (std::string("velocity_hat_") + kComponents[c]).c_str(), s.velocity_hat[c], size, s.slab);
+    if (s.has_history)
+      read_spectral(g, (std::string("history_") + kComponents[c]).c_str(), s.history[c], size, s.slab);
   }
   return s;
 }
 
-FlowState read_flow_state(const std::filesystem::path& path, FlowFileRun* run) {
+FlowState read_flow_state(const std::filesystem::path& path, FlowFileRun* run, Ranks ranks) {
   if (!std::filesystem::is_regular_file(path)) throw std::runtime_error("no such flow-state file: " + path.string());
   FileSeal seal;
-  Handle file = open_verified(path, &seal);
+  Handle file = open_verified(path, &seal, ranks);
   QuietErrors quiet;
-  FlowState s = read_flow_group(file, path);
+  FlowState s = read_flow_group(file, path, ranks);
   if (run != nullptr) {
     run->record = read_text(file, kRunDataset);
     run->fingerprint = seal.fingerprint;
@@ -305,29 +335,35 @@ void write_snapshot(const std::filesystem::path& base, NavierStokesSolver& solve
                           {"w", &solver.velocity(2)},        {"omega_x", &solver.vorticity(0)},
                           {"omega_y", &solver.vorticity(1)}, {"omega_z", &solver.vorticity(2)}};
   if (q != nullptr) items.push_back({"Q", q});
-  // The fields of every rank gathered onto the root, which alone writes (one rank: a copy).
   const SlabDecomposition& layout = grid.layout();
-  std::vector<std::vector<double>> whole;
-  for (const auto& item : items) whole.push_back(layout.gather_real(item.field->data()));
-  layout.on_root([&] {
+  auto attributes = [&](hid_t file) {
+    attr_double(file, "time", solver.time());
+    attr_int64(file, "n", n);
+    attr_double(file, "dx", grid.dx());
+  };
+  if (layout.distributed()) {
+    // Every rank writes its x planes (flow/slab_hdf5.hpp).
+    write_sealed_hdf5(h5, "", layout, [&](hid_t file) {
+      attributes(file);
+      for (const auto& item : items) write_physical_slab(file, item.name, layout, item.field->data());
+    });
+  } else {
     write_sealed_hdf5(h5, "", [&](hid_t file) {
-      attr_double(file, "time", solver.time());
-      attr_int64(file, "n", n);
-      attr_double(file, "dx", grid.dx());
+      attributes(file);
       std::vector<double> transposed(static_cast<std::size_t>(n) * n * n);
       const std::vector<hsize_t> dims{static_cast<hsize_t>(n), static_cast<hsize_t>(n), static_cast<hsize_t>(n)};
-      for (std::size_t f = 0; f < items.size(); ++f) {
+      for (const auto& item : items) {
+        const double* field = item.field->data();
         for (int i = 0; i < n; ++i)
           for (int j = 0; j < n; ++j)
             for (int k = 0; k < n; ++k)
               transposed[(static_cast<std::size_t>(k) * n + j) * n + i] =
-                  whole[f][(static_cast<std::size_t>(i) * n + j) * n + k];
-        write_dataset(file, items[f].name, transposed.data(), dims);
+                  field[(static_cast<std::size_t>(i) * n + j) * n + k];
+        write_dataset(file, item.name, transposed.data(), dims);
       }
     });
-    write_xdmf(xdmf, h5.filename().string(), n, grid.dx(), solver.time(), items);
-  });
+  }
+  layout.on_root([&] { write_xdmf(xdmf, h5.filename().string(), n, grid.dx(), solver.time(), items); });
 }
-
 
 }  // namespace agglo::flow

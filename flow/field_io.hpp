@@ -40,19 +40,25 @@ struct FlowFileRun {
   bool sealed = false;      // false: written before files were sealed (not verified)
 };
 
+// A state holding the slabs of several ranks (FlowState::slab) is written by every rank into the
+// one file (collective; flow/slab_hdf5.hpp), in the layout above, with rank 0's run record.
 void write_flow_state(const std::filesystem::path& path, const FlowState& state, const FlowFileRun& run = {});
 // Verifies the seal, then reads. Throws DamagedFile (flow/sealed_hdf5.hpp) for a damaged file,
 // std::runtime_error if the file is missing, unreadable or not a flow-state file.
-FlowState read_flow_state(const std::filesystem::path& path, FlowFileRun* run = nullptr);
+// Ranks::world on several MPI ranks (collective): rank 0 verifies the seal for every rank, each rank
+// reads its own slab alone (the state's `slab`, the decomposition of its grid over the ranks;
+// std::invalid_argument for a rank count that grid does not allow).
+FlowState read_flow_state(const std::filesystem::path& path, FlowFileRun* run = nullptr, Ranks ranks = Ranks::one);
 bool is_flow_state_file(const std::filesystem::path& path);
 
 // The /flow group inside a file another writer owns (the DNS-DEM checkpoint); `path` names the
 // file in messages.
 void write_flow_group(hid_t file, const FlowState& state);
-FlowState read_flow_group(hid_t file, const std::filesystem::path& path);
+FlowState read_flow_group(hid_t file, const std::filesystem::path& path, Ranks ranks = Ranks::one);
 
 // Writes NAME.h5 and NAME.xdmf (path without extension). Updates the solver's physical fields.
-// Collective on several ranks: the fields are gathered onto rank 0, which alone writes.
+// Collective on several ranks: every rank writes its x planes into NAME.h5 (flow/slab_hdf5.hpp),
+// rank 0 writes NAME.xdmf.
 void write_snapshot(const std::filesystem::path& path_without_extension, NavierStokesSolver& solver,
                     const RealArray* q_field = nullptr);
 

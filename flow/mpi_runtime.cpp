@@ -62,6 +62,39 @@ int world_rank() {
 void abort_job(int code) {
   if (world_size() > 1) MPI_Abort(MPI_COMM_WORLD, code);
 }
+
+void broadcast(std::string& text, int from) {
+  if (world_size() == 1) return;
+  unsigned long long size = text.size();
+  MPI_Bcast(&size, 1, MPI_UNSIGNED_LONG_LONG, from, MPI_COMM_WORLD);
+  text.resize(size);
+  if (size > 0) MPI_Bcast(text.data(), static_cast<int>(size), MPI_CHAR, from, MPI_COMM_WORLD);
+}
+
+void broadcast(int& value, int from) {
+  if (world_size() > 1) MPI_Bcast(&value, 1, MPI_INT, from, MPI_COMM_WORLD);
+}
+
+int min_over_ranks(int value) {
+  if (world_size() == 1) return value;
+  int out = value;
+  MPI_Allreduce(&value, &out, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+  return out;
+}
+
+std::string first_error(const std::string& local) {
+  const int ranks = world_size();
+  const int first = min_over_ranks(local.empty() ? ranks : world_rank());
+  if (first == ranks) return {};
+  std::string message = local;
+  broadcast(message, first);
+  return message;
+}
+
+void* world_comm() {
+  static MPI_Comm world = MPI_COMM_WORLD;
+  return &world;
+}
 #else
 bool built() { return false; }
 Session::Session(int&, char**&) {
@@ -74,6 +107,11 @@ bool active() { return false; }
 int world_size() { return 1; }
 int world_rank() { return 0; }
 void abort_job(int) {}
+void broadcast(std::string&, int) {}
+void broadcast(int&, int) {}
+int min_over_ranks(int value) { return value; }
+std::string first_error(const std::string& local) { return local; }
+void* world_comm() { return nullptr; }
 #endif
 
 }  // namespace agglo::flow::mpi

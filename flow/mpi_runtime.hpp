@@ -7,6 +7,8 @@
 // solver in-process behave exactly as in a build without MPI. Thread level: MPI_THREAD_FUNNELED —
 // only the main thread calls MPI; FFTW's and the DEM's worker threads never do.
 // Without AGGLO_HAVE_MPI every function reports one rank, rank 0.
+#include <string>
+
 namespace agglo::flow::mpi {
 
 // Whether this build has MPI (AGGLO_MPI).
@@ -26,6 +28,18 @@ bool active();       // MPI is initialised and not finalised
 int world_size();    // ranks of MPI_COMM_WORLD (1 when not active)
 int world_rank();    // this rank (0 when not active)
 inline bool is_root() { return world_rank() == 0; }
+
+// Collectives over MPI_COMM_WORLD for what precedes a decomposition (a file read before its grid
+// is known); on one rank they return the value itself. `from`: the rank whose value every rank
+// receives.
+void broadcast(std::string& text, int from = 0);
+void broadcast(int& value, int from = 0);
+int min_over_ranks(int value);
+// The message of the lowest rank whose `local` message is not empty, on every rank; empty if every
+// rank's is. So that a failure one rank saw in a collective step is reported, and acted on, by all.
+std::string first_error(const std::string& local);
+// The MPI_COMM_WORLD handle, as an MPI_Comm* (only when active()).
+void* world_comm();
 
 // Ends every rank of the job with `code` (MPI_Abort) when more than one rank runs; otherwise
 // returns. For an error only this rank saw, which would leave the others waiting for it.

@@ -28,13 +28,6 @@ RealVector make_real_vector(const SpectralGrid& g) { return {g.make_real(), g.ma
 
 constexpr Complex kI(0.0, 1.0);
 
-// A distributed spectral array in the serial layout, on the root (empty elsewhere).
-SpectralArray whole_spectral(const SlabDecomposition& layout, const SpectralArray& local) {
-  const std::vector<double> whole = layout.gather_spectral(reinterpret_cast<const double*>(local.data()), 2);
-  SpectralArray out(whole.size() / 2);
-  std::copy(whole.begin(), whole.end(), reinterpret_cast<double*>(out.data()));
-  return out;
-}
 }  // namespace
 
 NavierStokesSolver::NavierStokesSolver(const GridOptions& grid, const SolverParameters& parameters,
@@ -261,18 +254,15 @@ FlowState NavierStokesSolver::state() const {
   s.body_force_work = body_force_work_;
   s.previous_forcing_power = previous_forcing_power_;
   s.previous_body_force_power = previous_body_force_power_;
-  if (!grid_.layout().distributed()) {
-    s.velocity_hat = velocity_hat_;
-    if (has_history_) s.history = history_;
-  } else {
-    for (int c = 0; c < 3; ++c) {
-      s.velocity_hat[c] = whole_spectral(grid_.layout(), velocity_hat_[c]);
-      if (has_history_) s.history[c] = whole_spectral(grid_.layout(), history_[c]);
-    }
-  }
+  s.velocity_hat = velocity_hat_;
+  if (has_history_) s.history = history_;
   s.seed = seed;
   s.initial_condition = initial_condition;
   s.fftw_wisdom = SpectralGrid::wisdom_text();
+  if (grid_.layout().distributed()) {
+    s.slab = grid_.layout();
+    grid_.layout().broadcast(s.fftw_wisdom);  // rank 0's, which holds the gathered wisdom of the ranks
+  }
   return s;
 }
 
@@ -280,7 +270,11 @@ void NavierStokesSolver::restore(const FlowState& s) {
   if (s.n != n() || s.dealiasing != grid_.dealiasing())
     throw std::invalid_argument("restore: the state is for a " + std::to_string(s.n) + "^3 " + to_string(s.dealiasing) +
                                 " grid, the solver has " + std::to_string(n()) + "^3 " + to_string(grid_.dealiasing()));
-  const std::size_t whole = static_cast<std::size_t>(n()) * n() * grid_.half();
+  const bool slab = s.slab && s.slab->distributed();
+  if (slab && (s.slab->ranks() != grid_.layout().ranks() || s.slab->rank() != grid_.layout().rank()))
+    throw std::invalid_argument("restore: the state is a slab of " + std::to_string(s.slab->ranks()) +
+                                " ranks, the solver runs on " + std::to_string(grid_.layout().ranks()));
+  const std::size_t whole = slab ? grid_.spectral_size() : static_cast<std::size_t>(n()) * n() * grid_.half();
   for (const auto& c : s.velocity_hat)
     if (c.size() != whole) throw std::invalid_argument("restore: velocity_hat has the wrong size");
   if (s.has_history)
@@ -300,7 +294,7 @@ void NavierStokesSolver::restore(const FlowState& s) {
   previous_forcing_power_ = s.previous_forcing_power;
   previous_body_force_power_ = s.previous_body_force_power;
   // Bit-exact: no cleaning of a state the solver wrote itself.
-  if (!grid_.layout().distributed()) {
+  if (!grid_.layout().distributed() || slab) {
     velocity_hat_ = s.velocity_hat;
     has_history_ = s.has_history;
     if (has_history_) history_ = s.history;

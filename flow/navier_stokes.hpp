@@ -22,6 +22,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -60,8 +61,11 @@ struct FlowState {
   double previous_body_force_power = 0.0;
   SpectralVector velocity_hat;    // û, the one-rank layout of spectral_grid.hpp (the whole grid)
   SpectralVector history;         // G^{n−1} (empty arrays when !has_history)
-  // On several ranks, NavierStokesSolver::state() gathers both arrays onto rank 0 (empty on the
-  // others) and restore() takes each rank's slab from the whole arrays, present on every rank.
+  // Absent: both arrays are the whole grid. Present and distributed: they are this rank's slab of
+  // the state, in the local layout of slab_decomposition.hpp — what NavierStokesSolver::state()
+  // returns on several ranks and read_flow_state(..., Ranks::world) reads (docs/mpi.md). restore()
+  // takes either; a slab must be of its own decomposition.
+  std::optional<SlabDecomposition> slab;
   std::uint64_t seed = 0;         // of the initial condition (informational)
   std::string initial_condition;  // informational
   std::string fftw_wisdom;        // plans of the run that wrote it, so a restart makes the same plans
@@ -96,7 +100,7 @@ class NavierStokesSolver {
   // and clears the AB2 history.
   void set_velocity_hat(SpectralVector velocity_hat);
   void set_velocity(const RealVector& velocity);  // the same from grid values
-  FlowState state() const;               // collective on several ranks (see FlowState)
+  FlowState state() const;               // several ranks: each rank's slab (see FlowState), collective
   void restore(const FlowState& state);  // grid size and dealiasing must match
   std::uint64_t seed = 0;                // of the initial condition, carried into state()
   std::string initial_condition;         // "random", "taylor-green", a file name…

@@ -9,8 +9,18 @@
 #include <cinttypes>
 #include <cstdio>
 #include <cstring>
+#include <optional>
 #include <sstream>
 #include <vector>
+
+#include "flow/mpi_runtime.hpp"
+
+#ifdef AGGLO_HAVE_MPI
+#include <mpi.h>
+#ifndef H5_HAVE_PARALLEL
+#error "AGGLO_MPI needs the parallel HDF5 library (libhdf5-openmpi-dev): cmake/AggloDependencies.cmake"
+#endif
+#endif
 
 namespace agglo::flow {
 
@@ -55,10 +65,14 @@ std::string seal_text(std::uint32_t crc, std::uint64_t length, const std::string
   std::snprintf(line, sizeof line, "crc32 %08" PRIx32 "\nlength %" PRIu64 "\n", crc, length);
   return std::string(kMagic) + line + "fingerprint " + fingerprint + "\n";
 }
-// Seals `path`; messages name `name` (the final name of a temporary file).
-void seal(const std::filesystem::path& path, const std::filesystem::path& name, const std::string& fingerprint) {
+void check_fingerprint(const std::string& fingerprint) {
   if (fingerprint.find('\n') != std::string::npos || fingerprint.size() > 256)
     throw std::invalid_argument("a file fingerprint is one line of at most 256 characters");
+}
+
+// Seals `path`; messages name `name` (the final name of a temporary file).
+void seal(const std::filesystem::path& path, const std::filesystem::path& name, const std::string& fingerprint) {
+  check_fingerprint(fingerprint);
   Descriptor file(::open(path.c_str(), O_RDWR | O_CLOEXEC));
   if (file.fd < 0) throw FileWriteError(file_error_message(name, errno));
   std::uint64_t length = 0;
@@ -136,8 +150,7 @@ FileSeal verify_seal(const std::filesystem::path& path) {
 
 SealedHdf5Writer::SealedHdf5Writer(std::filesystem::path final_path, std::string fingerprint)
     : temporary_(std::move(final_path)), fingerprint_(std::move(fingerprint)), file_(-1, H5Fclose) {
-  if (fingerprint_.find('\n') != std::string::npos || fingerprint_.size() > 256)
-    throw std::invalid_argument("a file fingerprint is one line of at most 256 characters");
+  check_fingerprint(fingerprint_);
   hdf5::Handle create(hdf5::checked(H5Pcreate(H5P_FILE_CREATE), "H5Pcreate"), H5Pclose);
   hdf5::check(H5Pset_userblock(create, kBlock), "H5Pset_userblock");
   hdf5::Handle access(hdf5::checked(H5Pcreate(H5P_FILE_ACCESS), "H5Pcreate"), H5Pclose);
@@ -213,5 +226,123 @@ hdf5::Handle open_verified(const std::filesystem::path& path, FileSeal* seal) {
   return hdf5::Handle(hdf5::checked(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "opening " + path.string()),
                       H5Fclose);
 }
+
+#ifdef AGGLO_HAVE_MPI
+namespace {
+std::string write_error(const std::filesystem::path& path, const std::exception& e) {
+  if (dynamic_cast<const FileWriteError*>(&e) != nullptr) return e.what();
+  return "cannot write " + path.string() + ": " + e.what();
+}
+
+// Every rank's part of a collective step done: returns, or throws the first failing rank's message
+// on every rank (rank 0 FileWriteError, the others RootFailed).
+void agree(const std::string& local_error) {
+  const std::string error = mpi::first_error(local_error);
+  if (error.empty()) return;
+  if (mpi::is_root()) throw FileWriteError(error);
+  throw RootFailed(error, false);
+}
+
+// The property lists of a file every rank opens through the MPI-IO driver.
+hdf5::Handle mpio_access() {
+  hdf5::Handle access(hdf5::checked(H5Pcreate(H5P_FILE_ACCESS), "H5Pcreate"), H5Pclose);
+  hdf5::check(H5Pset_fapl_mpio(access, *static_cast<MPI_Comm*>(mpi::world_comm()), MPI_INFO_NULL),
+              "H5Pset_fapl_mpio");
+  // The metadata cache flushed by one collective write (HDF5 1.10); reads stay independent.
+  hdf5::check(H5Pset_coll_metadata_write(access, true), "H5Pset_coll_metadata_write");
+  return access;
+}
+}  // namespace
+
+void write_sealed_hdf5(const std::filesystem::path& path, const std::string& fingerprint,
+                       const SlabDecomposition& ranks, const std::function<void(hid_t file)>& body) {
+  if (!ranks.distributed()) {
+    write_sealed_hdf5(path, fingerprint, body);
+    return;
+  }
+  check_fingerprint(fingerprint);
+  hdf5::QuietErrors quiet;
+  std::optional<TemporaryPath> temporary;  // rank 0's: removed unless renamed
+  std::string name;
+  std::string error;
+  if (ranks.root()) {
+    temporary.emplace(path);
+    name = temporary->path().string();
+  }
+  ranks.broadcast(name);
+  hdf5::Handle file(-1, H5Fclose);
+  try {
+    hdf5::Handle create(hdf5::checked(H5Pcreate(H5P_FILE_CREATE), "H5Pcreate"), H5Pclose);
+    hdf5::check(H5Pset_userblock(create, kBlock), "H5Pset_userblock");
+    hdf5::Handle access = mpio_access();
+    file.id = hdf5::checked(H5Fcreate(name.c_str(), H5F_ACC_TRUNC, create, access), "creating " + name);
+  } catch (const std::exception& e) {
+    error = write_error(path, e);
+  }
+  agree(error);
+  try {
+    body(file);
+  } catch (const std::exception& e) {
+    error = write_error(path, e);
+  }
+  try {
+    file.close("closing the file");  // collective: every rank closes, failed or not
+  } catch (const std::exception& e) {
+    if (error.empty()) error = write_error(path, e);
+  }
+  agree(error);  // every rank has closed the file
+  ranks.on_root([&] {
+    seal(temporary->path(), path, fingerprint);
+    temporary->commit(/*sync_to_disk=*/true);
+  });
+}
+
+hdf5::Handle open_verified(const std::filesystem::path& path, FileSeal* seal, Ranks ranks) {
+  if (ranks == Ranks::one || mpi::world_size() == 1) return open_verified(path, seal);
+  int outcome = 0;  // 0 verified, 1 damaged, 2 unreadable
+  std::string message;
+  FileSeal s;
+  if (mpi::is_root()) {
+    try {
+      s = verify_seal(path);
+    } catch (const DamagedFile& e) {
+      outcome = 1;
+      message = e.what();
+    } catch (const std::exception& e) {
+      outcome = 2;
+      message = e.what();
+    }
+  }
+  mpi::broadcast(outcome);
+  mpi::broadcast(message);
+  if (outcome == 1) throw DamagedFile(message);
+  if (outcome == 2) throw std::runtime_error(message);
+  int sealed = s.sealed ? 1 : 0;
+  mpi::broadcast(sealed);
+  s.sealed = sealed != 0;
+  mpi::broadcast(s.fingerprint);
+  if (seal != nullptr) *seal = s;
+  hdf5::QuietErrors quiet;
+  hid_t file = -1;
+  try {
+    hdf5::Handle access = mpio_access();
+    file = hdf5::checked(H5Fopen(path.c_str(), H5F_ACC_RDONLY, access), "opening " + path.string());
+  } catch (const std::exception& e) {
+    message = e.what();
+  }
+  hdf5::Handle handle(file, H5Fclose);
+  message = mpi::first_error(message);
+  if (!message.empty()) throw std::runtime_error(message);
+  return handle;
+}
+#else
+void write_sealed_hdf5(const std::filesystem::path& path, const std::string& fingerprint, const SlabDecomposition&,
+                       const std::function<void(hid_t file)>& body) {
+  write_sealed_hdf5(path, fingerprint, body);
+}
+hdf5::Handle open_verified(const std::filesystem::path& path, FileSeal* seal, Ranks) {
+  return open_verified(path, seal);
+}
+#endif
 
 }  // namespace agglo::flow

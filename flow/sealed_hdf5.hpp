@@ -26,6 +26,7 @@
 
 #include "flow/atomic_file.hpp"
 #include "flow/hdf5_handle.hpp"
+#include "flow/slab_decomposition.hpp"
 
 namespace agglo::flow {
 
@@ -82,5 +83,26 @@ void write_sealed_hdf5(const std::filesystem::path& path, const std::string& fin
 
 // Opens an HDF5 file for reading after verify_seal(); throws DamagedFile or std::runtime_error.
 hdf5::Handle open_verified(const std::filesystem::path& path, FileSeal* seal = nullptr);
+
+// ---- the same files on P MPI ranks (docs/mpi.md) ---------------------------------------------
+
+// write_sealed_hdf5 by every rank of `ranks` into one file: on several ranks HDF5 writes the file
+// through its MPI-IO driver (H5Pset_fapl_mpio; `body` runs on every rank, its metadata calls
+// collective as HDF5 requires, its dataset transfers collective, flow/slab_hdf5.hpp). Rank 0 names
+// the temporary file; when every rank has closed it, rank 0 alone seals it — the CRC-32 streamed
+// from the file in 1 MiB blocks, never the whole file in memory — syncs it and renames it over
+// `path`. The user block, seal and rename are those of the serial file, so the file is the same
+// (the datasets, attributes and seal; not necessarily its byte layout). A failure on any rank fails
+// every rank: rank 0 throws FileWriteError "cannot write PATH: <first failing rank's cause>", the
+// others RootFailed with that message, and no file is left behind. Unlike the serial writer, HDF5
+// writes to the disk itself. One rank: write_sealed_hdf5 above.
+void write_sealed_hdf5(const std::filesystem::path& path, const std::string& fingerprint,
+                       const SlabDecomposition& ranks, const std::function<void(hid_t file)>& body);
+
+// open_verified on every rank (Ranks::world on several ranks): rank 0 verifies the seal and every
+// rank receives the outcome — the same DamagedFile or std::runtime_error, with the same message, on
+// every rank — then every rank opens the file through the MPI-IO driver. Ranks::one, or one rank:
+// open_verified above.
+hdf5::Handle open_verified(const std::filesystem::path& path, FileSeal* seal, Ranks ranks);
 
 }  // namespace agglo::flow

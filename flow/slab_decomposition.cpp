@@ -55,10 +55,7 @@ std::vector<double> all_parts(const SlabDecomposition& d, const double* local, i
 }
 }  // namespace
 
-void* SlabDecomposition::mpi_comm() const {
-  static MPI_Comm world = MPI_COMM_WORLD;
-  return &world;
-}
+void* SlabDecomposition::mpi_comm() const { return mpi::world_comm(); }
 
 double SlabDecomposition::sum(double local) const {
   if (!distributed()) return local;
@@ -99,47 +96,7 @@ bool SlabDecomposition::any(bool local) const {
 }
 
 void SlabDecomposition::broadcast(std::string& text) const {
-  if (!distributed()) return;
-  unsigned long long size = text.size();
-  MPI_Bcast(&size, 1, MPI_UNSIGNED_LONG_LONG, 0, comm_of(*this));
-  text.resize(size);
-  if (size > 0) MPI_Bcast(text.data(), static_cast<int>(size), MPI_CHAR, 0, comm_of(*this));
-}
-
-std::vector<double> SlabDecomposition::gather_spectral(const double* local, int components) const {
-  const std::size_t h = static_cast<std::size_t>(half());
-  const std::size_t whole_size = static_cast<std::size_t>(n_) * n_ * h * components;
-  if (!distributed()) return std::vector<double>(local, local + whole_size);
-  const std::size_t part = static_cast<std::size_t>(y_count_) * n_ * h * components;
-  std::vector<double> parts(root() ? part * ranks_ : 0);
-  MPI_Gather(local, static_cast<int>(part), MPI_DOUBLE, parts.data(), static_cast<int>(part), MPI_DOUBLE, 0,
-             comm_of(*this));
-  if (!root()) return {};
-  std::vector<double> whole(whole_size);
-  const std::size_t run = h * components;  // one spectral row
-  for (int r = 0; r < ranks_; ++r)
-    for (int jl = 0; jl < y_count_; ++jl)
-      for (int i = 0; i < n_; ++i) {
-        const int j = r * y_count_ + jl;
-        const double* from = parts.data() + r * part + (static_cast<std::size_t>(jl) * n_ + i) * run;
-        std::copy(from, from + run, whole.data() + (static_cast<std::size_t>(i) * n_ + j) * run);
-      }
-  return whole;
-}
-
-std::vector<double> SlabDecomposition::gather_real(const double* local) const {
-  const std::size_t plane = static_cast<std::size_t>(n_) * n_;
-  if (!distributed()) return std::vector<double>(local, local + plane * n_);
-  std::vector<double> packed(static_cast<std::size_t>(x_count_) * plane);
-  std::size_t at = 0;
-  for_each_real_row([&](std::size_t offset) {
-    std::copy(local + offset, local + offset + n_, packed.data() + at);
-    at += n_;
-  });
-  std::vector<double> whole(root() ? plane * n_ : 0);
-  MPI_Gather(packed.data(), static_cast<int>(packed.size()), MPI_DOUBLE, whole.data(),
-             static_cast<int>(packed.size()), MPI_DOUBLE, 0, comm_of(*this));
-  return whole;
+  if (distributed()) mpi::broadcast(text);
 }
 
 void SlabDecomposition::on_root(const std::function<void()>& action,
@@ -178,12 +135,6 @@ void SlabDecomposition::sum(std::vector<double>&) const {}
 bool SlabDecomposition::any(bool local) const { return local; }
 std::vector<double> SlabDecomposition::all_gather(const std::vector<double>& part) const { return part; }
 void SlabDecomposition::broadcast(std::string&) const {}
-std::vector<double> SlabDecomposition::gather_spectral(const double* local, int components) const {
-  return std::vector<double>(local, local + static_cast<std::size_t>(n_) * n_ * half() * components);
-}
-std::vector<double> SlabDecomposition::gather_real(const double* local) const {
-  return std::vector<double>(local, local + static_cast<std::size_t>(n_) * n_ * n_);
-}
 void SlabDecomposition::on_root(const std::function<void()>& action,
                                 const std::function<bool(const std::exception&)>&) const {
   action();

@@ -103,13 +103,10 @@ class SlabDecomposition {
   // Every rank's `part` (all of one size), concatenated in rank order, on every rank.
   std::vector<double> all_gather(const std::vector<double>& part) const;
 
-  // The whole spectral array in the serial layout (i, j, kz) on the root; empty on other ranks.
-  // `local` holds `components` interleaved doubles per mode (2 for a complex array).
-  std::vector<double> gather_spectral(const double* local, int components) const;
-  // This rank's part of a whole spectral array in the serial layout, present on this rank.
+  // This rank's part of a whole spectral array in the serial layout (i, j, kz), present on this
+  // rank; `components` interleaved doubles per mode (2 for a complex array). Files are read slab by
+  // slab instead (flow/slab_hdf5.hpp).
   void take_spectral(const double* whole, double* local, int components) const;
-  // The whole physical field (serial layout, unpadded) on the root; empty on other ranks.
-  std::vector<double> gather_real(const double* local) const;
 
   // Runs `action` on the root alone (writing a file, claiming a folder) and tells every rank whether
   // it failed: the root rethrows its exception, every other rank throws RootFailed with the root's

@@ -60,7 +60,7 @@ agglo_module_tests(validation agglo_validation LABEL checks)
 if(AGGLO_MPI)
   # CI runs as root; ranks that wait yield the core (3 ranks share 2 cores).
   set(mpi_root_env "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_mpi_yield_when_idle=1")
-  add_executable(flow_mpi_tests flow/mpi/flow_ranks_test.cpp flow/mpi/mpi_test_main.cpp)
+  add_executable(flow_mpi_tests flow/mpi/flow_ranks_test.cpp flow/mpi/parallel_hdf5_test.cpp flow/mpi/mpi_test_main.cpp)
   target_link_libraries(flow_mpi_tests PRIVATE agglo_flow GTest::gtest agglo_warnings)
   # The coupling operators on the slabs (flow/halo.hpp) against dem's serial back-reaction.
   add_executable(flow_mpi_halo_tests flow/mpi/halo_test.cpp flow/mpi/mpi_test_main.cpp)

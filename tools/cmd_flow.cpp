@@ -227,7 +227,7 @@ std::string intact_alternative(const std::filesystem::path& bad, const std::file
     if (!std::filesystem::is_regular_file(candidate) || std::filesystem::equivalent(candidate, bad, ec)) continue;
     try {
       fl::FlowFileRun info;
-      const auto state = fl::read_flow_state(candidate, &info);
+      const auto state = fl::read_flow_state(candidate, &info, fl::Ranks::world);  // each rank its slab
       if (!fingerprint.empty() && info.fingerprint != fingerprint) continue;
       if (!best || state.step > best->first) best = std::make_pair(state.step, candidate);
     } catch (const std::exception&) {
@@ -253,9 +253,12 @@ Restart open_restart(CommandLine& cl, const std::filesystem::path& out) {
   const std::string expected = run_kind(out) == "flow" ? recorded_fingerprint(out) : std::string();
   fl::FlowFileRun info;
   try {
-    r.state = fl::read_flow_state(r.path, &info);
+    // On P ranks each rank reads its own slab; rank 0 verifies the seal for all (docs/mpi.md).
+    r.state = fl::read_flow_state(r.path, &info, fl::Ranks::world);
   } catch (const fl::DamagedFile& e) {
     throw UsageError(std::string("--restart: ") + e.what() + intact_alternative(r.path, out, expected));
+  } catch (const std::invalid_argument&) {
+    throw;  // a rank count the checkpoint's grid does not allow, refused as at start-up
   } catch (const std::exception& e) {
     reject("restart", r.path.string(), std::string("an agglo flow checkpoint file (HDF5): ") + e.what());
   }
@@ -415,15 +418,12 @@ int continue_flow(const CommandLine& cl, fl::NavierStokesSolver& s, const std::f
   };
   const auto checkpoint_dir = out / "checkpoint";
   auto state_file = [&]() { return fl::FlowFileRun{run.to_json().dump(), fingerprint, true}; };
-  // Every rank computes; rank 0 alone writes (a state gathered onto it, docs/mpi.md).
+  // Every rank writes its slab of the flow-state files; rank 0 alone the rest (docs/mpi.md).
   const fl::SlabDecomposition& ranks = s.grid().layout();
   auto write_checkpoint = [&]() {
-    const fl::FlowState state = s.state();
-    ranks.on_root([&] {
-      std::filesystem::create_directories(checkpoint_dir);
-      fl::write_flow_state(checkpoint_dir / "flow.h5", state, state_file());
-      tables.write(out, true);
-    });
+    ranks.on_root([&] { std::filesystem::create_directories(checkpoint_dir); });
+    fl::write_flow_state(checkpoint_dir / "flow.h5", s.state(), state_file());
+    ranks.on_root([&] { tables.write(out, true); });
   };
 
   install_interrupt_handlers();
@@ -464,10 +464,7 @@ int continue_flow(const CommandLine& cl, fl::NavierStokesSolver& s, const std::f
   const bool interrupted = !fl::step_flow(s, last_step, cadence, hooks);
 
   write_checkpoint();
-  if (!interrupted) {
-    const fl::FlowState state = s.state();
-    ranks.on_root([&] { fl::write_flow_state(out / "field.h5", state, state_file()); });
-  }
+  if (!interrupted) fl::write_flow_state(out / "field.h5", s.state(), state_file());
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   const std::int64_t steps = s.step_count() - first_step;
   const nlohmann::json summary = flow_summary(s, run, last, interrupted, wall, steps, average_start);
@@ -604,6 +601,8 @@ int run_flow(const std::vector<std::string>& args) {
 
   const auto planning_start = std::chrono::steady_clock::now();
   const auto solver = make_solver(settings, restart, initial_state);
+  if (restart) restart->state = {};  // the solver holds the field now
+  initial_state.reset();
   const double planning_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - planning_start).count();
   fl::NavierStokesSolver& s = *solver;

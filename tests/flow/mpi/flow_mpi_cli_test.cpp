@@ -3,18 +3,31 @@
 //  * bad rank counts are refused with exit status 2, a message naming the allowed counts, and no
 //    output folder left behind; dnsdem on 2 ranks is refused likewise;
 //  * one rank under mpirun is the serial program, bit for bit;
-//  * a checkpoint written on 2 ranks restarts on 3 ranks and on 1 and continues to the state of an
-//    uninterrupted serial run, to round-off (the file format does not depend on the rank count).
+//  * a checkpoint written on 2 ranks restarts on 3 ranks and on 1, and one of 3 ranks and a serial
+//    one restart on 2, and continue to the state of an uninterrupted serial run, to round-off (the
+//    file format does not depend on the rank count);
+//  * SIGTERM to one of 2 ranks stops both at the same step and writes the checkpoint (every rank
+//    its slab), which one process reads and verifies.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "../../tools/run_program.hpp"
 #include "flow/field_io.hpp"
+
+extern char** environ;
 
 namespace agglo::test {
 namespace {
@@ -98,7 +111,7 @@ TEST(FlowMpiCli, CheckpointOfTwoRanksRestartsOnThreeAndOnOne) {
   ASSERT_EQ(whole.status, 0) << whole.output;
   const auto first = run_on_ranks(2, forced_run(dir / "two", 0.1));
   ASSERT_EQ(first.status, 0) << first.output;
-  // Only rank 0 wrote: the run folder holds the serial run's files and nothing else.
+  // The run folder holds the serial run's files and nothing else.
   for (const char* entry : {"run.json", "log.txt", "flow_stats.csv", "summary.json", "field.h5", "checkpoint"})
     EXPECT_TRUE(fs::exists(dir / "two" / entry)) << entry;
   const fs::path checkpoint = dir / "two" / "checkpoint" / "flow.h5";
@@ -115,6 +128,92 @@ TEST(FlowMpiCli, CheckpointOfTwoRanksRestartsOnThreeAndOnOne) {
     EXPECT_LE(relative_difference(continued, reference), 1e-11) << "restarted on " << name << " rank(s)";
     EXPECT_NEAR(continued.forcing_work, reference.forcing_work, 1e-12 * std::abs(reference.forcing_work)) << name;
   }
+  fs::remove_all(dir);
+}
+
+TEST(FlowMpiCli, CheckpointsOfThreeRanksAndOfASerialRunRestartOnTwo) {
+  const fs::path dir = fresh_directory("mpi_restart_two");
+  const auto whole = run_agglo_arguments(forced_run(dir / "whole", 0.2));
+  ASSERT_EQ(whole.status, 0) << whole.output;
+  const auto three = run_on_ranks(3, forced_run(dir / "three", 0.1));
+  ASSERT_EQ(three.status, 0) << three.output;
+  const auto serial = run_agglo_arguments(forced_run(dir / "serial", 0.1));
+  ASSERT_EQ(serial.status, 0) << serial.output;
+  const flow::FlowState reference = flow::read_flow_state(dir / "whole" / "field.h5");
+  for (const char* name : {"three", "serial"}) {
+    const fs::path run = dir / (std::string(name) + "-on-two");
+    fs::copy(dir / name, run, fs::copy_options::recursive);
+    const auto second = run_on_ranks(
+        2, {"flow", "--restart", (run / "checkpoint" / "flow.h5").string(), "--t-end", "0.2", "--out", run.string()});
+    ASSERT_EQ(second.status, 0) << second.output;
+    const flow::FlowState continued = flow::read_flow_state(run / "field.h5");
+    EXPECT_EQ(continued.step, reference.step) << name;
+    EXPECT_LE(relative_difference(continued, reference), 1e-11) << "the checkpoint of " << name << " on 2 ranks";
+  }
+  fs::remove_all(dir);
+}
+
+// The processes `parent` started that run agglo (the ranks under mpiexec).
+std::vector<pid_t> agglo_children(pid_t parent) {
+  std::vector<pid_t> children;
+  for (const auto& e : fs::directory_iterator("/proc")) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream stat(e.path() / "stat");
+    std::string line;
+    if (!std::getline(stat, line)) continue;
+    const auto open = line.find('('), close = line.rfind(')');
+    if (open == std::string::npos || close == std::string::npos) continue;
+    std::istringstream rest(line.substr(close + 2));
+    char state = 0;
+    pid_t ppid = 0;
+    rest >> state >> ppid;
+    if (ppid == parent && line.substr(open + 1, close - open - 1) == "agglo") children.push_back(std::stoi(name));
+  }
+  return children;
+}
+
+TEST(FlowMpiCli, SigtermToOneRankWritesTheCheckpointOfEveryRank) {
+  const fs::path dir = fresh_directory("mpi_sigterm");
+  const fs::path out = dir / "run";
+  ::setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 1);
+  ::setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 1);
+  ::setenv("OMPI_MCA_mpi_yield_when_idle", "1", 1);
+  std::vector<std::string> args{AGGLO_MPIEXEC, "--oversubscribe", "-np", "2", AGGLO_BINARY, "flow", "--grid", "32",
+                                "--t-end", "1000", "--dt", "0.005", "--fftw-planner", "estimate",
+                                "--stats-interval", "0.05", "--out", out.string()};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t mpiexec = 0;
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
+  ASSERT_EQ(posix_spawn(&mpiexec, AGGLO_MPIEXEC, &actions, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&actions);
+  // Wait until it is stepping (the statistics file has rows beyond t = 0).
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (fs::exists(out / "flow_stats.csv") && read_text(out / "flow_stats.csv").find("\n0.1") != std::string::npos)
+      break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  const std::vector<pid_t> ranks = agglo_children(mpiexec);
+  ASSERT_EQ(ranks.size(), 2u);
+  ASSERT_EQ(::kill(ranks.back(), SIGTERM), 0);  // one rank only: the ranks agree on the stop
+  int raw = 0;
+  ASSERT_EQ(::waitpid(mpiexec, &raw, 0), mpiexec);
+  ASSERT_TRUE(WIFEXITED(raw));
+  EXPECT_EQ(WEXITSTATUS(raw), 0);
+  ASSERT_TRUE(fs::exists(out / "checkpoint" / "flow.h5"));
+  const flow::FlowState state = flow::read_flow_state(out / "checkpoint" / "flow.h5");  // verified, on one rank
+  EXPECT_GT(state.step, 0);
+  EXPECT_EQ(state.velocity_hat[0].size(), 32u * 32u * 17u);
+  EXPECT_NE(read_text(out / "summary.json").find("\"interrupted\": true"), std::string::npos);
+  EXPECT_FALSE(fs::exists(out / "field.h5"));
+  for (const auto& e : fs::recursive_directory_iterator(out))
+    EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
   fs::remove_all(dir);
 }
 

@@ -29,18 +29,6 @@ int job_ranks() { return mpi::world_size(); }
 
 double relative(double a, double b) { return std::abs(a - b) / std::max(std::abs(b), 1e-300); }
 
-// Largest |û_a − û_b| over the whole grid relative to max |û_b| (on the root: gathered states).
-double state_difference(const FlowState& a, const FlowState& b) {
-  double diff = 0.0, scale = 0.0;
-  for (int c = 0; c < 3; ++c)
-    for (std::size_t m = 0; m < b.velocity_hat[c].size(); ++m) {
-      diff = std::max(diff, std::abs(a.velocity_hat[c][m] - b.velocity_hat[c][m]));
-      scale = std::max(scale, std::abs(b.velocity_hat[c][m]));
-    }
-  return diff / scale;
-}
-
-
 TEST(FlowOnRanks, TaylorGreenEnergyAndDissipationFollowTheSerialRun) {
   const SolverParameters p{1.0 / 400.0, 0.01};
   NavierStokesSolver serial(grid_of(24, Ranks::one), p);
@@ -97,7 +85,7 @@ TEST(FlowOnRanks, ForcedTurbulenceStatisticsMatchTheSerialRun) {
   EXPECT_LE(relative(cfl_number(ranks), cfl_number(serial)), 1e-10);
 }
 
-TEST(FlowOnRanks, StateGathersAndRestoresAcrossRankCounts) {
+TEST(FlowOnRanks, StateOfTheSlabsRestoresAcrossRankCounts) {
   const SolverParameters p{0.01, 0.01};
   ForcingParameters forcing;
   forcing.scheme = ForcingScheme::constant_power;
@@ -106,24 +94,38 @@ TEST(FlowOnRanks, StateGathersAndRestoresAcrossRankCounts) {
   NavierStokesSolver serial(grid_of(24, Ranks::one), p, forcing);
   set_random_field(serial, {0.1176, 2.0, 3});
   serial.advance(10);
-  // The serial state continued on the ranks, and the ranks' state gathered back.
+  // The serial state continued on the ranks; the ranks' state is each rank's slab.
   NavierStokesSolver ranks(grid_of(24, Ranks::world), p, forcing);
   ranks.restore(serial.state());
   serial.advance(10);
   ranks.advance(10);
-  const FlowState gathered = ranks.state();
-  EXPECT_EQ(gathered.step, serial.step_count());
-  if (mpi::is_root()) {
-    const FlowState reference = serial.state();
-    ASSERT_EQ(gathered.velocity_hat[0].size(), reference.velocity_hat[0].size());
-    EXPECT_LE(state_difference(gathered, reference), 1e-12);
-    EXPECT_TRUE(gathered.has_history);
-    if (job_ranks() == 1) {
-      EXPECT_EQ(state_difference(gathered, reference), 0.0);
-    }
-  } else {
-    EXPECT_TRUE(gathered.velocity_hat[0].empty());  // gathered onto rank 0 alone
+  const FlowState slabs = ranks.state();
+  EXPECT_EQ(slabs.step, serial.step_count());
+  EXPECT_TRUE(slabs.has_history);
+  const SlabDecomposition& layout = ranks.grid().layout();
+  ASSERT_EQ(slabs.slab.has_value(), layout.distributed());
+  ASSERT_EQ(slabs.velocity_hat[0].size(), layout.spectral_size());  // the slab, not the whole grid
+  // Each rank's modes against the serial run's same modes.
+  const FlowState reference = serial.state();
+  double diff = 0.0, scale = 0.0;
+  for (int c = 0; c < 3; ++c)
+    layout.for_each_row([&](int i, int j, std::size_t row) {
+      for (int kz = 0; kz < layout.half(); ++kz) {
+        const Complex w = reference.velocity_hat[c][(static_cast<std::size_t>(i) * 24 + j) * layout.half() + kz];
+        diff = std::max(diff, std::abs(slabs.velocity_hat[c][row + kz] - w));
+        scale = std::max(scale, std::abs(w));
+      }
+    });
+  EXPECT_LE(diff, 1e-12 * scale);
+  if (job_ranks() == 1) {
+    EXPECT_EQ(diff, 0.0);
   }
+  // The slabs restore a solver of the same ranks bit for bit.
+  NavierStokesSolver again(grid_of(24, Ranks::world), p, forcing);
+  again.restore(slabs);
+  again.advance(5);
+  ranks.advance(5);
+  EXPECT_EQ(again.energy(), ranks.energy());
 }
 
 }  // namespace
