@@ -47,8 +47,9 @@ if(AGGLO_MPI)
 endif()
 find_package(HDF5 REQUIRED COMPONENTS C)
 if(AGGLO_MPI AND NOT HDF5_IS_PARALLEL)
+  list(GET HDF5_C_LIBRARIES 0 agglo_hdf5_found)
   message(FATAL_ERROR "AGGLO_MPI needs the parallel HDF5 library (Debian: libhdf5-openmpi-dev), found the serial "
-                      "one only (${HDF5_C_LIBRARIES}); install it (a build folder configured before keeps the "
+                      "one only (${agglo_hdf5_found}); install it (a build folder configured before keeps the "
                       "serial h5cc in its cache: configure it afresh) or configure with -DAGGLO_MPI=OFF")
 endif()
 add_library(agglo_hdf5 INTERFACE)

@@ -102,11 +102,15 @@ void transfer_spectral(hid_t dataset, const SlabDecomposition& layout, const dou
             "H5Sselect_hyperslab");
       Handle memory_space = memory_space_of(row_values * count);
       if (write_from != nullptr) {
-        each_row([&](std::size_t b, std::size_t l) { std::copy(write_from + l, write_from + l + run, buffer.data() + b); });
+        each_row([&](std::size_t b, std::size_t l) {
+          std::copy(write_from + l, write_from + l + run, buffer.data() + b);
+        });
         check(H5Dwrite(dataset, H5T_NATIVE_DOUBLE, memory_space, file_space, list, buffer.data()), what);
       } else {
         check(H5Dread(dataset, H5T_NATIVE_DOUBLE, memory_space, file_space, list, buffer.data()), what);
-        each_row([&](std::size_t b, std::size_t l) { std::copy(buffer.data() + b, buffer.data() + b + run, read_into + l); });
+        each_row([&](std::size_t b, std::size_t l) {
+          std::copy(buffer.data() + b, buffer.data() + b + run, read_into + l);
+        });
       }
     });
   transfers.finish();

@@ -8,8 +8,8 @@
 
 #include <hdf5.h>
 
-#include <cstdio>
-#include <cstring>
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -143,7 +143,8 @@ struct TwoSolvers {
     return f;
   }
   TwoSolvers()
-      : serial(grid_of(24, Ranks::one), {0.01, 0.01}, forcing()), ranks(grid_of(24, Ranks::world), {0.01, 0.01}, forcing()) {
+      : serial(grid_of(24, Ranks::one), {0.01, 0.01}, forcing()),
+        ranks(grid_of(24, Ranks::world), {0.01, 0.01}, forcing()) {
     set_random_field(serial, {0.1176, 2.0, 3});
     serial.advance(3);
     ranks.restore(serial.state());
