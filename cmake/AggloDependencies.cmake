@@ -13,21 +13,24 @@ find_library(FFTW3_THREADS_LIBRARY NAMES fftw3_threads REQUIRED)
 add_library(agglo_fftw INTERFACE)
 target_link_libraries(agglo_fftw INTERFACE ${FFTW3_THREADS_LIBRARY} PkgConfig::FFTW3 Threads::Threads)
 
-# MPI (OpenMPI) and FFTW's MPI library: `mpirun -np P agglo flow` (flow/slab_decomposition.hpp). On by
-# default when both are installed (Debian: openmpi-bin libopenmpi-dev libfftw3-mpi-dev); without
-# them, or with -DAGGLO_MPI=OFF, agglo is the serial program, unchanged.
+# MPI (OpenMPI), FFTW's MPI library and the parallel HDF5: `mpirun -np P agglo flow`
+# (flow/slab_decomposition.hpp, flow/slab_hdf5.hpp). On by default when all three are installed
+# (Debian: openmpi-bin libopenmpi-dev libfftw3-mpi-dev libhdf5-openmpi-dev); without them, or with
+# -DAGGLO_MPI=OFF, agglo is the serial program, unchanged.
 find_package(MPI COMPONENTS C QUIET)
 find_library(FFTW3_MPI_LIBRARY NAMES fftw3_mpi)
 find_path(FFTW3_MPI_INCLUDE_DIR NAMES fftw3-mpi.h)
-if(MPI_C_FOUND AND FFTW3_MPI_LIBRARY AND FFTW3_MPI_INCLUDE_DIR)
+find_program(AGGLO_H5PCC NAMES h5pcc h5pcc.openmpi)  # the parallel HDF5's compiler wrapper
+if(MPI_C_FOUND AND FFTW3_MPI_LIBRARY AND FFTW3_MPI_INCLUDE_DIR AND AGGLO_H5PCC)
   set(agglo_mpi_default ON)
 else()
   set(agglo_mpi_default OFF)
 endif()
-option(AGGLO_MPI "Build agglo flow for MPI ranks (OpenMPI + FFTW-MPI; on when both are installed)" ${agglo_mpi_default})
+option(AGGLO_MPI "Build agglo flow for MPI ranks (OpenMPI + FFTW-MPI + parallel HDF5; on when all are installed)"
+       ${agglo_mpi_default})
 if(AGGLO_MPI AND NOT agglo_mpi_default)
-  message(FATAL_ERROR "AGGLO_MPI needs MPI (libopenmpi-dev) and FFTW's MPI library (libfftw3-mpi-dev); "
-                      "install them or configure with -DAGGLO_MPI=OFF")
+  message(FATAL_ERROR "AGGLO_MPI needs MPI (libopenmpi-dev), FFTW's MPI library (libfftw3-mpi-dev) and the parallel "
+                      "HDF5 (libhdf5-openmpi-dev); install them or configure with -DAGGLO_MPI=OFF")
 endif()
 message(STATUS "agglo: MPI ${AGGLO_MPI}")
 if(AGGLO_MPI)
@@ -40,7 +43,7 @@ endif()
 
 # HDF5: the serial library (libhdf5-dev) for the serial program; with AGGLO_MPI the whole program
 # links the parallel one (libhdf5-openmpi-dev, h5pcc), whose MPI-IO driver writes the checkpoints of
-# P ranks (flow/parallel_hdf5.hpp). Everything else opens its files with the default driver, which
+# P ranks (flow/slab_hdf5.hpp). Everything else opens its files with the default driver, which
 # the parallel library keeps.
 if(AGGLO_MPI)
   set(HDF5_PREFER_PARALLEL TRUE)
