@@ -12,17 +12,10 @@
 #include "flow/mpi_runtime.hpp"
 #include "flow/navier_stokes.hpp"
 #include "flow/statistics.hpp"
+#include "grid_of.hpp"
 
 namespace agglo::flow {
 namespace {
-
-GridOptions grid_of(int n, Ranks ranks) {
-  GridOptions g;
-  g.n = n;
-  g.planner = FftwPlanner::estimate;
-  g.ranks = ranks;
-  return g;
-}
 
 // The job's rank count (MPI starts in main(), after static initialisation).
 int job_ranks() { return mpi::world_size(); }

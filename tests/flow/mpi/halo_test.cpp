@@ -20,19 +20,12 @@
 #include "flow/interpolation.hpp"
 #include "flow/mpi_runtime.hpp"
 #include "flow/navier_stokes.hpp"
+#include "grid_of.hpp"
 
 namespace agglo::flow {
 namespace {
 
 constexpr double kLength = SpectralGrid::length();
-
-GridOptions grid_of(int n, Ranks ranks) {
-  GridOptions g;
-  g.n = n;
-  g.planner = FftwPlanner::estimate;
-  g.ranks = ranks;
-  return g;
-}
 
 // Random points anywhere (periodic images included), then points exactly on every slab boundary
 // plane x = b·Δx, on the periodic wrap (0, 2π, just below 0 and just below 2π) and on the y and z

@@ -22,19 +22,12 @@
 #include "flow/mpi_runtime.hpp"
 #include "flow/navier_stokes.hpp"
 #include "flow/sealed_hdf5.hpp"
+#include "grid_of.hpp"
 
 namespace agglo::flow {
 namespace {
 
 namespace fs = std::filesystem;
-
-GridOptions grid_of(int n, Ranks ranks) {
-  GridOptions g;
-  g.n = n;
-  g.planner = FftwPlanner::estimate;
-  g.ranks = ranks;
-  return g;
-}
 
 // One folder for the whole job: rank 0 names it.
 fs::path job_directory(const std::string& name) {
