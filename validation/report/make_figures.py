@@ -244,19 +244,36 @@ def main():
         save(fig, out, "fig_fbrcompare.png", "Normalised doublet breakage rate versus Ad_n (paper fig_fbrcompare b, "
              "eq_fbr_vs_adn).", made)
 
-        # fig_rpnpscaling: only when runs vary r_p or n(1)
-        radii = sorted({round(r["radius"], 6) for r in fb})
-        dens = sorted({round(r["doublet"]["singlet_density"], 3) for r in fb})
-        if len(radii) > 1 or len(dens) > 1:
+        # fig_rpnpscaling: runs at one St and Ad (within 5 %) that vary r_p, or n(1) at one r_p; each
+        # group scaled by its own r_p,0 = 0.01 member (a) and by its own largest n(1) (b), as the paper does.
+        def alike(a, b):
+            return abs(math.log(a["stokes"] / b["stokes"])) < 0.05 and abs(math.log(a["adhesion"] / b["adhesion"])) < 0.05
+        groups = []
+        for r in fb:
+            g = next((g for g in groups if alike(g[0], r)), None)
+            if g is None:
+                groups.append([r])
+            else:
+                g.append(r)
+        by_radius = [g for g in groups if len({round(r["radius"], 6) for r in g}) > 1]
+        by_density = []
+        for g in groups:
+            for rad in {round(r["radius"], 6) for r in g}:
+                same = [r for r in g if round(r["radius"], 6) == rad]
+                if len({round(r["doublet"]["singlet_density"] / same[0]["doublet"]["singlet_density"], 2) for r in same}) > 1:
+                    by_density.append(same)
+        if by_radius or by_density:
             fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
-            ref_r = min(fb, key=lambda r: abs(r["radius"] - 0.01))
-            for r in fb:
-                axes[0].plot(r["radius"] / ref_r["radius"], r["doublet"]["rate"] / ref_r["doublet"]["rate"],
-                             marker(r["stokes"]), color="k", mfc="none")
-            nmax = max(fb, key=lambda r: r["doublet"]["singlet_density"])
-            for r in fb:
-                axes[1].plot(r["doublet"]["singlet_density"] / nmax["doublet"]["singlet_density"],
-                             r["doublet"]["rate"] / nmax["doublet"]["rate"], marker(r["stokes"]), color="k", mfc="none")
+            for g in by_radius:
+                ref_r = min(g, key=lambda r: abs(r["radius"] - 0.01))
+                for r in g:
+                    axes[0].plot(r["radius"] / ref_r["radius"], r["doublet"]["rate"] / ref_r["doublet"]["rate"],
+                                 marker(r["stokes"]), color="k", mfc="none")
+            for g in by_density:
+                nmax = max(g, key=lambda r: r["doublet"]["singlet_density"])
+                for r in g:
+                    axes[1].plot(r["doublet"]["singlet_density"] / nmax["doublet"]["singlet_density"],
+                                 r["doublet"]["rate"] / nmax["doublet"]["rate"], marker(r["stokes"]), color="k", mfc="none")
             g = [0.5 + i * 0.02 for i in range(76)]
             axes[0].plot(g, [x * x for x in g], "--", color="grey", label="slope 2")
             axes[1].plot(g, g, "--", color="grey", label="slope 1")
