@@ -150,8 +150,48 @@ def main():
     if not_run:
         lines += ["", "Not yet made (too few runs):", ""]
         lines += [f"- {s['name']} ({s.get('source', '')}): {s['reason'].replace('not run: ', '')}" for s in not_run]
+    lines += calibrate_predict_section(summary)
     with open(out, "w") as f:
         f.write("\n".join(lines) + "\n")
+
+
+def calibrate_predict_section(summary):
+    """The calibrate -> predict table of summary.json at its last sample time: one row per run and
+    calibration (in the fit, or left out with --leave-one-out), N(1), N(2), N(3), N_B."""
+    tables = [t for t in summary.get("tables", []) if "calibration" in t.get("columns", [])]
+    if not tables or not tables[0]["rows"]:
+        return []
+    cols = tables[0]["columns"]
+    at = {c: i for i, c in enumerate(cols)}
+    rows = tables[0]["rows"]
+    t_end = max(r[at["t"]] for r in rows)
+    cells = {}
+    for r in rows:
+        if r[at["t"]] != t_end:
+            continue
+        role = r[at["role"]]
+        kind = "in the fit" if role.startswith("run in its fit") else "left out"
+        if "no collision breakage" in role:
+            kind += " (no collision breakage: Ad ≥ the ψ law's Ad_0)"
+        cells.setdefault((r[at["run"]], kind), {})[r[at["quantity"]]] = r
+
+    def cell(r):
+        if r is None:
+            return "—"
+        dns, pred, rel, sig = r[at["DNS-DEM"]], r[at["prediction"]], r[at["(pred - DNS)/DNS"]], r[at["(pred - DNS)/sqrt(N)"]]
+        if rel is None:
+            return f"{pred:.0f} vs {dns:.0f}"
+        return f"{pred:.0f} vs {dns:.0f} ({rel * 100:+.0f} %, {sig:+.1f}σ)".replace("-", "−")
+
+    out = ["", f"## Calibrate → predict at every finished run (t = {t_end:g})", "",
+           "`agglo predict` at each run's St, Ad, n0 and flow, monodisperse start, every collision statistic from "
+           "the calibration. \"in the fit\": the campaign calibration, fitted on every run — a calibration check, "
+           "not a validation. \"left out\": calibrated on the other runs (`agglo validate --leave-one-out`) — the "
+           "out-of-sample prediction. Prediction vs DNS-DEM, relative error, error in units of √N:", "",
+           row(["run", "calibration", "N(1)", "N(2)", "N(3)", "N_B (collision)"]), row(["---"] * 6)]
+    for (run, kind), q in sorted(cells.items()):
+        out.append(row([run, kind] + [cell(q.get(k)) for k in ("N(1)", "N(2)", "N(3)", "N_B")]))
+    return out
 
 
 if __name__ == "__main__":
