@@ -20,12 +20,8 @@ TwoWayStencil delta_twoway_stencil(const Vec3& x, int n, double length) {
   if (n < 4) throw std::invalid_argument("delta_twoway: grid n = " + std::to_string(n) + " is not allowed: at least 4");
   if (!(length > 0.0)) throw std::invalid_argument("delta_twoway: box length must be > 0");
   TwoWayStencil s;
-  const double scale = n / length;
   for (int d = 0; d < 3; ++d) {
-    double q = x[d] * scale;
-    q -= std::floor(q / n) * n;  // fold into [0, n)
-    long cell = static_cast<long>(std::floor(q));
-    if (cell >= n) cell -= n;
+    const int cell = flow::grid_coordinate(x[d], n, length).cell;
     static constexpr std::array<int, 4> counts{1, 2, 2, 1};
     for (int m = 0; m < 4; ++m) {
       s.node[d][m] = wrap_index(cell - 1 + m, n);
@@ -140,15 +136,10 @@ FluidSample DnsFluidField::sample(const Vec3& x) const {
   if (interpolator_.points() == 4) {
     std::size_t index[3][4];
     double weight[3][4];
-    const double scale = n_ / length_;
     for (int d = 0; d < 3; ++d) {
-      double s = x[d] * scale;
-      if (s < 0.0 || s >= n_) {
-        s -= std::floor(s / n_) * n_;
-        if (s >= n_) s -= n_;
-      }
-      const long base = static_cast<long>(s);  // s >= 0: truncation is floor
-      cubic_weights(s - static_cast<double>(base), weight[d]);
+      const flow::GridCoordinate g = flow::grid_coordinate(x[d], n_, length_);
+      const long base = g.cell;
+      cubic_weights(g.s - static_cast<double>(base), weight[d]);
       for (int m = 0; m < 4; ++m) {
         long i = base - 1 + m;
         if (i < 0) i += n_;
@@ -220,11 +211,9 @@ FluidLinearisation DnsFluidField::linearise(const Vec3& x) const {
   std::size_t index[3][6];
   double w[3][6], dw[3][6];
   for (int d = 0; d < 3; ++d) {
-    double s = x[d] * scale;
-    s -= std::floor(s / n_) * n_;
-    const long base = std::min<long>(static_cast<long>(std::floor(s)), n_ - 1);
-    const long i0 = base - points / 2 + 1;
-    lagrange_weights_and_slopes(s - static_cast<double>(i0), points, w[d], dw[d]);
+    const flow::GridCoordinate g = flow::grid_coordinate(x[d], n_, length_);
+    const long i0 = g.cell - points / 2 + 1;
+    lagrange_weights_and_slopes(g.s - static_cast<double>(i0), points, w[d], dw[d]);
     for (int m = 0; m < points; ++m) {
       index[d][m] = static_cast<std::size_t>(wrap_index(i0 + m, n_));
       dw[d][m] *= scale;  // d/dx = (n / L) d/dt
@@ -264,13 +253,8 @@ void DnsFluidField::prefetch(const Vec3& x) const {
   // The 4-point stencil touches 16 z-rows of 4 packed nodes (256 bytes each) scattered over a
   // 128 MB array at 128^3: the gather is memory-latency bound, so the rows of a later particle are
   // requested while the current one is summed.
-  const double scale = n_ / length_;
   long base[3];
-  for (int d = 0; d < 3; ++d) {
-    double s = x[d] * scale;
-    s -= std::floor(s / n_) * n_;
-    base[d] = std::min<long>(static_cast<long>(s), n_ - 1) - 1;
-  }
+  for (int d = 0; d < 3; ++d) base[d] = flow::grid_coordinate(x[d], n_, length_).cell - 1;
   const std::size_t n = static_cast<std::size_t>(n_);
   for (int a = 0; a < 4; ++a) {
     const std::size_t ia = static_cast<std::size_t>(wrap_index(base[0] + a, n_)) * n;

@@ -35,15 +35,10 @@ PeriodicInterpolator::PeriodicInterpolator(int n, double length, int points)
 
 PeriodicInterpolator::Stencil PeriodicInterpolator::stencil(const Eigen::Vector3d& x) const {
   Stencil st;
-  const double scale = n_ / length_;
   for (int d = 0; d < 3; ++d) {
-    double s = x[d] * scale;
-    // Fold into [0, N) first so floor() works on a small number and the weights do not lose bits.
-    s -= std::floor(s / n_) * n_;
-    if (s >= n_) s -= n_;
-    const int base = static_cast<int>(std::floor(s));
-    const int i0 = base - points_ / 2 + 1;
-    lagrange_weights(s - i0, points_, st.weight[d].data());
+    const GridCoordinate g = grid_coordinate(x[d], n_, length_);
+    const int i0 = g.cell - points_ / 2 + 1;
+    lagrange_weights(g.s - i0, points_, st.weight[d].data());
     for (int m = 0; m < points_; ++m) {
       int i = i0 + m;
       i %= n_;

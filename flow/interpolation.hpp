@@ -16,6 +16,7 @@
 #include <Eigen/Core>
 
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <vector>
 
@@ -24,6 +25,24 @@ namespace agglo::flow {
 // Lagrange weights of the `points` nodes i0, i0+1, …, i0+points−1 around s (in units of Δx, with
 // i0 = floor(s) − points/2 + 1 ≤ s): w_m = Π_{l≠m} (s − (i0+l)) / (m − l). Pure function.
 void lagrange_weights(double s_minus_i0, int points, double* weights);
+
+// A coordinate in grid units folded into [0, N) and the cell that holds it: s = x·N/L − ⌊x/L⌋·N,
+// cell = ⌊s⌋ ∈ [0, N). The one rule for which cell holds a point: the interpolation stencil's base,
+// the two-way delta's centre (dem/coupling.hpp) and the rank that owns a particle
+// (dem/particle_domain.hpp) all use it, so they agree on every point, slab boundaries included.
+struct GridCoordinate {
+  double s = 0.0;  // [0, N)
+  int cell = 0;    // ⌊s⌋
+};
+inline GridCoordinate grid_coordinate(double x, int n, double length) {
+  double s = x * (n / length);
+  if (s < 0.0 || s >= n) {
+    // Fold into [0, N) first so floor() works on a small number and the weights do not lose bits.
+    s -= std::floor(s / n) * n;
+    if (s >= n) s -= n;
+  }
+  return GridCoordinate{s, static_cast<int>(s)};  // s >= 0: truncation is floor
+}
 
 class PeriodicInterpolator {
  public:

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -18,6 +19,12 @@ std::string allowed_rank_counts(int n) {
   for (int p = 1; p <= n; ++p)
     if (n % p == 0) list += (list.empty() ? "" : ", ") + std::to_string(p);
   return list;
+}
+
+void SlabDecomposition::check_exchange_size(std::size_t messages) const {
+  if (messages != static_cast<std::size_t>(ranks_))
+    throw std::invalid_argument("SlabDecomposition::exchange: " + std::to_string(messages) + " messages for " +
+                                std::to_string(ranks_) + " ranks: one per rank is needed");
 }
 
 SlabDecomposition::SlabDecomposition(int n, Ranks ranks) : n_(n), communicator_(ranks) {
@@ -87,6 +94,60 @@ std::vector<double> SlabDecomposition::all_gather(const std::vector<double>& par
   return all_parts(*this, part.data(), static_cast<int>(part.size()));
 }
 
+namespace {
+int message_size(std::size_t bytes) {
+  if (bytes >= static_cast<std::size_t>(std::numeric_limits<int>::max()))
+    throw std::length_error("SlabDecomposition: a message of " + std::to_string(bytes) +
+                            " bytes is too long for one MPI transfer (below 2 GiB)");
+  return static_cast<int>(bytes);
+}
+}  // namespace
+
+std::vector<std::byte> SlabDecomposition::all_gather_bytes(const std::vector<std::byte>& part) const {
+  if (!distributed()) return part;
+  const int size = message_size(part.size());
+  std::vector<int> sizes(ranks_), offsets(ranks_, 0);
+  MPI_Allgather(&size, 1, MPI_INT, sizes.data(), 1, MPI_INT, comm_of(*this));
+  std::size_t total = 0;
+  for (int r = 0; r < ranks_; ++r) {
+    offsets[r] = message_size(total);
+    total += static_cast<std::size_t>(sizes[r]);
+  }
+  message_size(total);
+  std::vector<std::byte> all(total);
+  MPI_Allgatherv(part.data(), size, MPI_BYTE, all.data(), sizes.data(), offsets.data(), MPI_BYTE, comm_of(*this));
+  return all;
+}
+
+std::vector<std::vector<std::byte>> SlabDecomposition::exchange(std::vector<std::vector<std::byte>> outgoing) const {
+  check_exchange_size(outgoing.size());
+  if (!distributed()) return outgoing;
+  std::vector<int> send_sizes(ranks_), receive_sizes(ranks_), send_offsets(ranks_), receive_offsets(ranks_);
+  std::vector<std::byte> send;
+  for (int r = 0; r < ranks_; ++r) {
+    send_offsets[r] = message_size(send.size());
+    send_sizes[r] = message_size(outgoing[r].size());
+    send.insert(send.end(), outgoing[r].begin(), outgoing[r].end());
+  }
+  message_size(send.size());
+  MPI_Alltoall(send_sizes.data(), 1, MPI_INT, receive_sizes.data(), 1, MPI_INT, comm_of(*this));
+  std::size_t total = 0;
+  for (int r = 0; r < ranks_; ++r) {
+    receive_offsets[r] = message_size(total);
+    total += static_cast<std::size_t>(receive_sizes[r]);
+  }
+  message_size(total);
+  std::vector<std::byte> received(total);
+  MPI_Alltoallv(send.data(), send_sizes.data(), send_offsets.data(), MPI_BYTE, received.data(), receive_sizes.data(),
+                receive_offsets.data(), MPI_BYTE, comm_of(*this));
+  std::vector<std::vector<std::byte>> incoming(ranks_);
+  for (int r = 0; r < ranks_; ++r) {
+    const auto first = received.begin() + receive_offsets[r];
+    incoming[r].assign(first, first + receive_sizes[r]);
+  }
+  return incoming;
+}
+
 bool SlabDecomposition::any(bool local) const {
   if (!distributed()) return local;
   int in = local ? 1 : 0;
@@ -134,6 +195,11 @@ double SlabDecomposition::max(double local) const { return local; }
 void SlabDecomposition::sum(std::vector<double>&) const {}
 bool SlabDecomposition::any(bool local) const { return local; }
 std::vector<double> SlabDecomposition::all_gather(const std::vector<double>& part) const { return part; }
+std::vector<std::byte> SlabDecomposition::all_gather_bytes(const std::vector<std::byte>& part) const { return part; }
+std::vector<std::vector<std::byte>> SlabDecomposition::exchange(std::vector<std::vector<std::byte>> outgoing) const {
+  check_exchange_size(outgoing.size());
+  return outgoing;
+}
 void SlabDecomposition::broadcast(std::string&) const {}
 void SlabDecomposition::on_root(const std::function<void()>& action,
                                 const std::function<bool(const std::exception&)>&) const {

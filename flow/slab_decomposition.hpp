@@ -102,6 +102,13 @@ class SlabDecomposition {
   void broadcast(std::string& text) const;      // root's text to every rank
   // Every rank's `part` (all of one size), concatenated in rank order, on every rank.
   std::vector<double> all_gather(const std::vector<double>& part) const;
+  // Every rank's `part` (sizes may differ), concatenated in rank order, on every rank.
+  std::vector<std::byte> all_gather_bytes(const std::vector<std::byte>& part) const;
+  // All-to-all of byte messages: outgoing[r] goes to rank r (outgoing.size() == ranks(), the
+  // entry of this rank itself included); returns incoming[r], what rank r sent to this one. One
+  // MPI_Alltoall of the sizes and one MPI_Alltoallv of the bytes. Throws std::invalid_argument for
+  // a wrong outgoing.size() and std::length_error for a message of 2 GiB or more.
+  std::vector<std::vector<std::byte>> exchange(std::vector<std::vector<std::byte>> outgoing) const;
 
   // This rank's part of a whole spectral array in the serial layout (i, j, kz), present on this
   // rank; `components` interleaved doubles per mode (2 for a complex array). Files are read slab by
@@ -116,6 +123,8 @@ class SlabDecomposition {
                const std::function<bool(const std::exception&)>& is_usage = {}) const;
 
  private:
+  void check_exchange_size(std::size_t messages) const;
+
   int n_;
   Ranks communicator_;
   int ranks_ = 1;

@@ -65,19 +65,21 @@ if(AGGLO_MPI)
   # The coupling operators on the slabs (flow/halo.hpp) against dem's serial back-reaction.
   add_executable(flow_mpi_halo_tests flow/mpi/halo_test.cpp flow/mpi/mpi_test_main.cpp)
   target_link_libraries(flow_mpi_halo_tests PRIVATE agglo_dem agglo_flow GTest::gtest agglo_warnings)
+  # The DEM's domain decomposition (dem/particle_domain.hpp): ownership, migration, ghosts.
+  add_executable(dem_mpi_tests dem/mpi/particle_domain_test.cpp flow/mpi/mpi_test_main.cpp)
+  target_link_libraries(dem_mpi_tests PRIVATE agglo_dem agglo_flow GTest::gtest agglo_warnings)
   foreach(ranks 1 2 3)
     set(cores ${ranks})
     if(cores GREATER 2)
       set(cores 2)
     endif()
-    foreach(suite ranks halo)
-      set(executable flow_mpi_tests)
-      if(suite STREQUAL "halo")
-        set(executable flow_mpi_halo_tests)
-      endif()
-      add_test(NAME flow_mpi_${suite}_${ranks}
+    foreach(suite flow_mpi_ranks:flow_mpi_tests flow_mpi_halo:flow_mpi_halo_tests dem_mpi_domain:dem_mpi_tests)
+      string(REPLACE ":" ";" pair ${suite})
+      list(GET pair 0 name)
+      list(GET pair 1 executable)
+      add_test(NAME ${name}_${ranks}
                COMMAND ${AGGLO_MPIEXEC} --oversubscribe -np ${ranks} $<TARGET_FILE:${executable}>)
-      set_tests_properties(flow_mpi_${suite}_${ranks} PROPERTIES LABELS mpi TIMEOUT 300 PROCESSORS ${cores}
+      set_tests_properties(${name}_${ranks} PROPERTIES LABELS mpi TIMEOUT 300 PROCESSORS ${cores}
                            ENVIRONMENT "${mpi_root_env}")
     endforeach()
   endforeach()
@@ -87,6 +89,7 @@ if(AGGLO_MPI)
     target_compile_options(flow_mpi_cli_tests PRIVATE -Wno-restrict)
     target_compile_options(flow_mpi_tests PRIVATE -Wno-restrict)
     target_compile_options(flow_mpi_halo_tests PRIVATE -Wno-restrict)
+    target_compile_options(dem_mpi_tests PRIVATE -Wno-restrict)
   endif()
   target_compile_definitions(flow_mpi_cli_tests PRIVATE AGGLO_BINARY="$<TARGET_FILE:agglo>"
                              AGGLO_MPIEXEC="${AGGLO_MPIEXEC}")

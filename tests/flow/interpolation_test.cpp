@@ -109,6 +109,24 @@ TEST(PeriodicInterpolator, SpreadIsTheTransposeOfApplyAndConservesTheValue) {
   }
 }
 
+TEST(GridCoordinate, FoldsEveryImageIntoTheBoxAndFloorsTheCell) {
+  const int n = 8;
+  const double dx = kTwoPi / n;
+  EXPECT_EQ(grid_coordinate(0.0, n, kTwoPi).cell, 0);
+  EXPECT_EQ(grid_coordinate(3 * dx, n, kTwoPi).cell, 3);                       // a node is its own cell's
+  EXPECT_EQ(grid_coordinate(std::nextafter(3 * dx, 0.0), n, kTwoPi).cell, 2);  // just below it, the cell below
+  EXPECT_EQ(grid_coordinate(kTwoPi, n, kTwoPi).cell, 0);                       // the wrap
+  EXPECT_EQ(grid_coordinate(std::nextafter(kTwoPi, 0.0), n, kTwoPi).cell, n - 1);
+  EXPECT_EQ(grid_coordinate(-1e-300, n, kTwoPi).cell, 0);  // folds to N exactly: taken as 0
+  EXPECT_EQ(grid_coordinate(-0.5 * dx, n, kTwoPi).cell, n - 1);
+  for (double x : {-2.0 * kTwoPi + 0.3, 0.3, kTwoPi + 0.3, 5.0 * kTwoPi + 0.3}) {
+    const GridCoordinate g = grid_coordinate(x, n, kTwoPi);
+    EXPECT_NEAR(g.s, 0.3 / dx, 1e-12) << x;
+    EXPECT_GE(g.s, 0.0);
+    EXPECT_LT(g.s, n);
+  }
+}
+
 TEST(PeriodicInterpolator, RejectsUnsupportedStencils) {
   EXPECT_THROW(PeriodicInterpolator(16, kTwoPi, 5), std::invalid_argument);
   EXPECT_THROW(PeriodicInterpolator(4, kTwoPi, 6), std::invalid_argument);
