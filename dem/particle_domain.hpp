@@ -21,10 +21,12 @@
 // Order. Both exchanges return records sorted by id, so a rank's particles keep the relative order
 // of the serial run's and loops over them visit pairs in the serial order.
 //
-// Records: any trivially copyable type (so vectors as std::array<double, 3>, not Eigen's, whose
-// copy constructor is user-provided) with a unique `std::uint64_t id` and a `position` whose
-// position[0] is the particle's x (inside [0, L) or any periodic image). Collective: every rank calls migrate() and
-// ghosts() (one all-to-all each); on one rank they only sort. Threads never call them.
+// Records: plain data sent as bytes — standard-layout and trivially destructible, whose copy is a
+// copy of its bytes (numbers, flags, std::array, fixed-size Eigen vectors; no pointers) — with an
+// `id` (a particle's unique id) and a `position` whose position[0] is the particle's x (inside
+// [0, L) or any periodic image).
+// Collective: every rank calls migrate() and ghosts() (one all-to-all each); on one rank they only
+// sort. Threads never call them.
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
@@ -86,7 +88,8 @@ class ParticleDomain {
 
 template <class Record>
 void ParticleDomain::append(std::vector<std::byte>& message, const Record& r) {
-  static_assert(std::is_trivially_copyable_v<Record>, "ParticleDomain records are sent as bytes");
+  static_assert(std::is_standard_layout_v<Record> && std::is_trivially_destructible_v<Record>,
+                "ParticleDomain records are plain data sent as bytes");
   const std::size_t at = message.size();
   message.resize(at + sizeof(Record));
   std::memcpy(message.data() + at, &r, sizeof(Record));

@@ -148,6 +148,16 @@ bool System::uses_linearisation() const {
   return field_ && parameters_.fluid_sampling == FluidSampling::linearised && field_->provides_linearisation();
 }
 
+void System::set_fluid_anchors(std::vector<FluidLinearisation> anchors) {
+  if (anchors.size() != size()) {
+    std::ostringstream m;
+    m << "DEM: " << anchors.size() << " fluid linearisations for " << size() << " particles";
+    throw std::invalid_argument(m.str());
+  }
+  fluid_anchor_ = std::move(anchors);
+  anchors_valid_ = true;
+}
+
 void System::ensure_anchors() {
   if (!uses_linearisation()) {
     anchors_valid_ = false;
@@ -281,7 +291,7 @@ void System::advance() {
     time_ += dt;
     ++step_;
     impulse_duration_ += dt;
-    events_.decide(time_);
+    if (raw_event_sink_ == nullptr) events_.decide(time_);
     return;
   }
   const auto start = clock::now();
@@ -492,6 +502,10 @@ void System::record_events(std::vector<RawContactEvent>& raw) {
     if (a.time != b.time) return a.time < b.time;
     return a.kind < b.kind;  // collisions of a sub-step before its breaks, as integrate_cluster saw them
   });
+  if (raw_event_sink_ != nullptr) {
+    raw_event_sink_->insert(raw_event_sink_->end(), raw.begin(), raw.end());
+    return;
+  }
   std::vector<std::size_t> new_collisions, new_breakages;
   for (const auto& e : raw) events_.record(e, &new_collisions, &new_breakages);
   for (std::size_t k : new_collisions) fill_q(events_.collisions()[k]);
@@ -513,13 +527,14 @@ void System::advance_to(double end_time) {
   while (time_ < end_time - 0.5 * dt) advance();
 }
 
-void System::fill_q(CollisionEvent& e) const {
-  if (field_ && field_->provides_gradient()) e.q = q_criterion(field_->sample(e.contact_point).velocity_gradient);
+double q_at(const FluidField* field, const Vec3& point) {
+  if (field == nullptr || !field->provides_gradient()) return std::numeric_limits<double>::quiet_NaN();
+  return q_criterion(field->sample(point).velocity_gradient);
 }
 
-void System::fill_q(BreakageEvent& e) const {
-  if (field_ && field_->provides_gradient()) e.q = q_criterion(field_->sample(e.contact_point).velocity_gradient);
-}
+void System::fill_q(CollisionEvent& e) const { e.q = q_at(field_.get(), e.contact_point); }
+
+void System::fill_q(BreakageEvent& e) const { e.q = q_at(field_.get(), e.contact_point); }
 
 void System::check_sanity() const {
   for (std::size_t i = 0; i < size(); ++i) {

@@ -125,6 +125,19 @@ class System {
   // The field must be safe to sample concurrently (const calls).
   void set_fluid_field(std::shared_ptr<const FluidField> field, FluidUpdate update = FluidUpdate::changed);
 
+  // Hands the raw contact events of every later step (in the order the system would record them)
+  // to *sink instead of recording them: events() then stays as it is and decides nothing. For a
+  // system that is one rank's part of a distributed run, whose events one recorder keeps for all
+  // ranks (dem/distributed_system.hpp). nullptr = record them here (the default).
+  void set_raw_event_sink(std::vector<RawContactEvent>* sink) { raw_event_sink_ = sink; }
+
+  // Each particle's linearisation of the current field (FluidSampling::linearised), computed
+  // elsewhere — by the rank that owns the particle in a distributed run — in place of the system's
+  // own at the next step. Valid until the field changes or the state is restored. Throws
+  // std::invalid_argument unless there is one per particle.
+  void set_fluid_anchors(std::vector<FluidLinearisation> anchors);
+  bool uses_linearisation() const;  // the field is sampled through per-particle linearisations
+
   // Start-up check of TimeSteps::bonded (if set) for the lightest particle:
   // PairInteraction::check_bonded_time_step (throws std::invalid_argument naming "bonded time step").
   void check_bonded_time_step() const;
@@ -159,6 +172,7 @@ class System {
   const EventRecorder& events() const { return events_; }
   EventRecorder& events() { return events_; }
   const StepStatistics& last_step() const { return last_step_; }
+  const Clusters& clusters() const { return clusters_; }  // of the last step
   // Wall seconds spent in advance() since construction: transport = fluid sampling and the fluid
   // force laws of free particles (incl. the per-fluid-step linearisation); contacts = the rest
   // (candidate lists, near-pair detection, dt_C sub-steps of clusters, commit, events).
@@ -210,7 +224,6 @@ class System {
 
   StepView view() const;  // the read-only state a cluster integration reads
   FluidView fluid_view() const;
-  bool uses_linearisation() const;
   void ensure_anchors();
   void fill_q(CollisionEvent& e) const;
   void fill_q(BreakageEvent& e) const;
@@ -220,6 +233,7 @@ class System {
   PairInteraction pair_;
   FluidForceModel fluid_model_;
   EventRecorder events_;
+  std::vector<RawContactEvent>* raw_event_sink_ = nullptr;
   std::unique_ptr<ThreadPool> pool_;
   std::shared_ptr<const FluidField> field_;
 
@@ -250,6 +264,10 @@ class System {
   StepStatistics last_step_;
   AdvanceTiming advance_timing_;
 };
+
+// Q (dem/fluid_field.hpp q_criterion, unnormalised) of the field at an event point; NaN without a
+// field or when the field does not provide the velocity gradient.
+double q_at(const FluidField* field, const Vec3& point);
 
 // Centre distance of two bonded spheres at rest: zero elastic normal force
 // (PairInteraction::equilibrium_overlap) measured from the minimum gap h_min (dem/contact.hpp conventions).

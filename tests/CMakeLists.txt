@@ -65,15 +65,16 @@ if(AGGLO_MPI)
   # The coupling operators on the slabs (flow/halo.hpp) against dem's serial back-reaction.
   add_executable(flow_mpi_halo_tests flow/mpi/halo_test.cpp flow/mpi/mpi_test_main.cpp)
   target_link_libraries(flow_mpi_halo_tests PRIVATE agglo_dem agglo_flow GTest::gtest agglo_warnings)
-  # The DEM's domain decomposition (dem/particle_domain.hpp): ownership, migration, ghosts.
-  add_executable(dem_mpi_tests dem/mpi/particle_domain_test.cpp flow/mpi/mpi_test_main.cpp)
+  # The DEM on ranks: ownership, migration, ghosts (dem/particle_domain.hpp), the DEM step on ranks
+  # against the serial System (dem/distributed_system.hpp).
+  add_executable(dem_mpi_tests dem/mpi/particle_domain_test.cpp dem/mpi/distributed_system_test.cpp flow/mpi/mpi_test_main.cpp)
   target_link_libraries(dem_mpi_tests PRIVATE agglo_dem agglo_flow GTest::gtest agglo_warnings)
   foreach(ranks 1 2 3)
     set(cores ${ranks})
     if(cores GREATER 2)
       set(cores 2)
     endif()
-    foreach(suite flow_mpi_ranks:flow_mpi_tests flow_mpi_halo:flow_mpi_halo_tests dem_mpi_domain:dem_mpi_tests)
+    foreach(suite flow_mpi_ranks:flow_mpi_tests flow_mpi_halo:flow_mpi_halo_tests dem_mpi:dem_mpi_tests)
       string(REPLACE ":" ";" pair ${suite})
       list(GET pair 0 name)
       list(GET pair 1 executable)

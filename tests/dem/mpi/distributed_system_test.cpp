@@ -1,0 +1,186 @@
+// dem::DistributedSystem (dem/distributed_system.hpp) on 1, 2 and 3 ranks (mpirun, label mpi)
+// against the serial dem::System, which every rank runs in-process from the same start: an
+// adhesive gas of 3200 spheres in a steady Taylor–Green flow, dense enough that clusters form and
+// break across the slab boundaries within the test. The independent reference is the serial run:
+// every particle's state, every contact history and every event (collision, sticking, rebound,
+// breakage, with sizes, times and impact velocities) must agree.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <random>
+#include <stdexcept>
+#include <tuple>
+#include <vector>
+
+#include "dem/distributed_system.hpp"
+#include "dem/particle_domain.hpp"
+#include "dem/system.hpp"
+#include "flow/slab_decomposition.hpp"
+
+namespace agglo::dem {
+namespace {
+
+constexpr double kRadius = 0.01;
+constexpr double kDensity = 50.0;
+constexpr double kLength = 0.6;
+constexpr int kPlanes = 6;  // slabs of 0.3, 0.2 on 2, 3 ranks
+
+SystemParameters gas_parameters() {
+  SystemParameters p;
+  p.box_length = kLength;
+  p.contact.surface_energy = 0.3;
+  return p;
+}
+
+std::shared_ptr<const FluidField> cells() {
+  return std::make_shared<TaylorGreenFlow>(0.3, 2.0 * 2 * 3.141592653589793 / kLength);
+}
+
+// The start: 3200 spheres (φ ≈ 6 %) with random velocities, as a serial system state.
+SystemState start() {
+  System dem(gas_parameters());
+  Particles seeds = seed_monodisperse(3200, kRadius, kDensity, dem.box(), 2024, 0.0005);
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> g(0.0, 0.3);
+  for (std::size_t i = 0; i < seeds.size(); ++i) seeds.velocity[i] = Vec3(g(rng), g(rng), g(rng));
+  dem.add_particles(seeds);
+  return dem.state();
+}
+
+using EventKey = std::tuple<double, std::uint32_t, std::uint32_t>;
+
+std::vector<CollisionEvent> sorted_collisions(std::vector<CollisionEvent> c) {
+  std::sort(c.begin(), c.end(), [](const auto& a, const auto& b) {
+    return EventKey{a.time, a.particle_i, a.particle_j} < EventKey{b.time, b.particle_i, b.particle_j};
+  });
+  return c;
+}
+
+std::vector<BreakageEvent> sorted_breakages(std::vector<BreakageEvent> c) {
+  std::sort(c.begin(), c.end(), [](const auto& a, const auto& b) {
+    return EventKey{a.time, a.particle_i, a.particle_j} < EventKey{b.time, b.particle_i, b.particle_j};
+  });
+  return c;
+}
+
+class DistributedGas : public ::testing::Test {
+ protected:
+  DistributedGas() : layout_(kPlanes, flow::Ranks::world), domain_(layout_, kLength), initial_(start()) {}
+  flow::SlabDecomposition layout_;
+  ParticleDomain domain_;
+  SystemState initial_;
+};
+
+TEST_F(DistributedGas, EveryParticleContactAndEventIsTheSerialRunsOverTheFirstSteps) {
+  System serial(gas_parameters());
+  serial.restore(initial_);
+  serial.set_fluid_field(cells());
+  DistributedSystem ranks(gas_parameters(), domain_, 0.1, initial_);
+  ranks.set_fluid_field(cells());
+  const int steps = 160;
+  for (int k = 0; k < steps; ++k) {
+    serial.advance();
+    ranks.advance();
+  }
+  const SystemState want = serial.state();
+  const SystemState got = ranks.gathered_state();
+  ASSERT_GT(want.events.counters.collisions, 20u);
+  ASSERT_GT(want.contacts.size(), 10u);
+  EXPECT_EQ(got.time, want.time);
+  EXPECT_EQ(got.step, want.step);
+  ASSERT_EQ(got.particles.size(), want.particles.size());
+  // Each rank's System runs the serial arithmetic on its particles in the serial order: the states
+  // are the serial ones bit for bit, not only to round-off.
+  EXPECT_TRUE(got.particles == want.particles) << "on " << layout_.ranks() << " ranks";
+  EXPECT_TRUE(got.fluid_impulse == want.fluid_impulse);
+  EXPECT_TRUE(got.contact_force == want.contact_force);
+  EXPECT_TRUE(got.last_hit_time == want.last_hit_time);
+  ASSERT_EQ(got.contacts.size(), want.contacts.size());
+  for (std::size_t c = 0; c < want.contacts.size(); ++c) {
+    EXPECT_EQ(got.contacts[c].i, want.contacts[c].i);
+    EXPECT_EQ(got.contacts[c].j, want.contacts[c].j);
+    EXPECT_TRUE(same_history(got.contacts[c].history, want.contacts[c].history)) << got.contacts[c].i;
+  }
+  if (layout_.root()) {
+    // The root's recorder holds every rank's events; the log's order within one sub-step is by pair
+    // rather than the serial run's cluster order, so the logs are compared sorted.
+    EXPECT_EQ(got.events.counters, want.events.counters);
+    EXPECT_EQ(sorted_collisions(got.events.collisions), sorted_collisions(want.events.collisions));
+    EXPECT_EQ(sorted_breakages(got.events.breakages), sorted_breakages(want.events.breakages));
+    EXPECT_GT(want.events.counters.sticking, 0u);
+    EXPECT_GT(want.events.counters.rebounds, 0u);
+    EXPECT_GT(want.events.counters.breakages, 0u);
+  }
+}
+
+// The Taylor–Green cells with a linearisation (the velocity to first order, the vorticity held at
+// its value at the origin), as a DNS field provides one.
+class LinearisedCells : public FluidField {
+ public:
+  FluidSample sample(const Vec3& x) const override { return cells_.sample(x); }
+  bool provides_gradient() const override { return true; }
+  bool provides_linearisation() const override { return true; }
+  FluidLinearisation linearise(const Vec3& x) const override {
+    FluidLinearisation l;
+    l.origin = x;
+    l.at_origin = cells_.sample(x);
+    l.velocity_derivative = l.at_origin.velocity_gradient;
+    return l;
+  }
+
+ private:
+  TaylorGreenFlow cells_{0.3, 2.0 * 2 * 3.141592653589793 / kLength};
+};
+
+// The same field, linearised only at this rank's particles: as the grid on slabs, it cannot be
+// linearised where the rank holds no grid.
+class LinearisedOnThisRankOnly final : public LinearisedCells {
+ public:
+  explicit LinearisedOnThisRankOnly(const ParticleDomain& domain) : domain_(domain) {}
+  FluidLinearisation linearise(const Vec3& x) const override {
+    if (!domain_.owns(x)) throw std::logic_error("the field was linearised at another rank's particle");
+    return LinearisedCells::linearise(x);
+  }
+
+ private:
+  const ParticleDomain& domain_;
+};
+
+TEST_F(DistributedGas, GhostsSeeTheLinearisationsTheirOwnersMade) {
+  SystemParameters p = gas_parameters();
+  p.fluid_sampling = FluidSampling::linearised;
+  System serial(p);
+  serial.restore(initial_);
+  DistributedSystem ranks(p, domain_, 0.1, initial_);
+  const auto everywhere = std::make_shared<LinearisedCells>();
+  const auto here = std::make_shared<LinearisedOnThisRankOnly>(domain_);
+  for (int k = 0; k < 160; ++k) {
+    if (k % 20 == 0) {  // a fluid update every 20 particle steps, as in agglo dnsdem
+      serial.set_fluid_field(everywhere);
+      ranks.set_fluid_field(here);
+    }
+    serial.advance();
+    ranks.advance();
+  }
+  const SystemState want = serial.state();
+  const SystemState got = ranks.gathered_state();
+  ASSERT_GT(want.events.counters.collisions, 20u);
+  EXPECT_TRUE(got.particles == want.particles) << "on " << layout_.ranks() << " ranks";
+  EXPECT_TRUE(got.fluid_impulse == want.fluid_impulse);
+  ASSERT_EQ(got.contacts.size(), want.contacts.size());
+  if (layout_.root()) {
+    EXPECT_EQ(got.events.counters, want.events.counters);
+    EXPECT_EQ(sorted_collisions(got.events.collisions), sorted_collisions(want.events.collisions));
+  }
+}
+
+TEST_F(DistributedGas, GhostWidthBelowTheClusterReachIsRefused) {
+  const double depth = required_ghost_depth(gas_parameters(), kRadius);
+  EXPECT_THROW(DistributedSystem(gas_parameters(), domain_, depth, initial_), std::invalid_argument);
+  EXPECT_THROW(DistributedSystem(gas_parameters(), domain_, -1.0, initial_), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace agglo::dem
