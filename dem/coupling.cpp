@@ -97,22 +97,57 @@ void DnsFluidField::update(flow::NavierStokesSolver& solver, ThreadPool* pool) {
     throw std::invalid_argument(m.str());
   }
   solver.update_physical_fields();
-  const std::size_t size = static_cast<std::size_t>(n_) * n_ * n_;
-  packed_.resize(size * kStride);
-  const double* src[6] = {solver.velocity(0).data(),  solver.velocity(1).data(),  solver.velocity(2).data(),
-                          solver.vorticity(0).data(), solver.vorticity(1).data(), solver.vorticity(2).data()};
-  auto pack = [&](std::size_t begin, std::size_t end) {
+  const std::array<const double*, 6> src{solver.velocity(0).data(),  solver.velocity(1).data(),
+                                         solver.velocity(2).data(),  solver.vorticity(0).data(),
+                                         solver.vorticity(1).data(), solver.vorticity(2).data()};
+  const flow::SlabDecomposition& layout = solver.grid().layout();
+  if (!layout.distributed()) {
+    halo_.reset();
+    first_plane_ = 0;
+    pack(src, static_cast<std::size_t>(n_) * n_ * n_, pool);
+    return;
+  }
+  if (!halo_) halo_.emplace(layout, interpolator_.points());
+  first_plane_ = layout.x_start() - halo_->below();
+  std::array<std::vector<double>, 6> planes;
+  std::array<const double*, 6> from{};
+  for (int c = 0; c < 6; ++c) {
+    planes[c] = halo_->make();
+    halo_->fill(src[c], planes[c].data());
+    from[c] = planes[c].data();
+  }
+  pack(from, halo_->size(), pool);
+}
+
+void DnsFluidField::pack(const std::array<const double*, 6>& fields, std::size_t nodes, ThreadPool* pool) {
+  packed_.resize(nodes * kStride);
+  auto pack_nodes = [&](std::size_t begin, std::size_t end) {
     for (std::size_t p = begin; p < end; ++p) {
       double* dst = packed_.data() + p * kStride;
-      for (int c = 0; c < 6; ++c) dst[c] = src[c][p];
+      for (int c = 0; c < 6; ++c) dst[c] = fields[c][p];
       dst[6] = dst[7] = 0.0;
     }
   };
   if (pool != nullptr) {
-    pool->parallel_for(size, pack);
+    pool->parallel_for(nodes, pack_nodes);
   } else {
-    pack(0, size);
+    pack_nodes(0, nodes);
   }
+}
+
+std::size_t DnsFluidField::x_plane(long plane) const {
+  if (halo_) return static_cast<std::size_t>(plane - first_plane_);
+  return static_cast<std::size_t>(wrap_index(plane, n_));
+}
+
+void DnsFluidField::check_owned(long cell, const Vec3& x) const {
+  if (!halo_) return;
+  const flow::SlabDecomposition& d = halo_->layout();
+  if (cell >= d.x_start() && cell < d.x_start() + d.x_count()) return;
+  std::ostringstream m;
+  m << "DnsFluidField: the point (" << x[0] << ", " << x[1] << ", " << x[2] << ") of cell plane " << cell
+    << " is not in the slab [" << d.x_start() << ", " << d.x_start() + d.x_count() << ") of rank " << d.rank();
+  throw std::invalid_argument(m.str());
 }
 
 namespace {
@@ -140,6 +175,11 @@ FluidSample DnsFluidField::sample(const Vec3& x) const {
       const flow::GridCoordinate g = flow::grid_coordinate(x[d], n_, length_);
       const long base = g.cell;
       cubic_weights(g.s - static_cast<double>(base), weight[d]);
+      if (d == 0) {
+        check_owned(base, x);
+        for (int m = 0; m < 4; ++m) index[0][m] = x_plane(base - 1 + m);
+        continue;
+      }
       for (int m = 0; m < 4; ++m) {
         long i = base - 1 + m;
         if (i < 0) i += n_;
@@ -160,7 +200,11 @@ FluidSample DnsFluidField::sample(const Vec3& x) const {
       }
     }
   } else {
-    const flow::PeriodicInterpolator::Stencil st = interpolator_.stencil(x);
+    flow::PeriodicInterpolator::Stencil st = interpolator_.stencil(x);
+    if (halo_) {
+      check_owned(st.index[0][interpolator_.points() / 2 - 1], x);
+      st = halo_->localise(st);
+    }
     const int points = interpolator_.points();
     for (int a = 0; a < points; ++a) {
       const std::size_t ia = static_cast<std::size_t>(st.index[0][a]) * n;
@@ -214,8 +258,9 @@ FluidLinearisation DnsFluidField::linearise(const Vec3& x) const {
     const flow::GridCoordinate g = flow::grid_coordinate(x[d], n_, length_);
     const long i0 = g.cell - points / 2 + 1;
     lagrange_weights_and_slopes(g.s - static_cast<double>(i0), points, w[d], dw[d]);
+    if (d == 0) check_owned(g.cell, x);
     for (int m = 0; m < points; ++m) {
-      index[d][m] = static_cast<std::size_t>(wrap_index(i0 + m, n_));
+      index[d][m] = d == 0 ? x_plane(i0 + m) : static_cast<std::size_t>(wrap_index(i0 + m, n_));
       dw[d][m] *= scale;  // d/dx = (n / L) d/dt
     }
   }
@@ -255,9 +300,12 @@ void DnsFluidField::prefetch(const Vec3& x) const {
   // requested while the current one is summed.
   long base[3];
   for (int d = 0; d < 3; ++d) base[d] = flow::grid_coordinate(x[d], n_, length_).cell - 1;
+  if (halo_ && (base[0] + 1 < halo_->layout().x_start() ||
+                base[0] + 1 >= halo_->layout().x_start() + halo_->layout().x_count()))
+    return;  // not this rank's point: sampling it will say so
   const std::size_t n = static_cast<std::size_t>(n_);
   for (int a = 0; a < 4; ++a) {
-    const std::size_t ia = static_cast<std::size_t>(wrap_index(base[0] + a, n_)) * n;
+    const std::size_t ia = x_plane(base[0] + a) * n;
     for (int b = 0; b < 4; ++b) {
       const std::size_t row = (ia + static_cast<std::size_t>(wrap_index(base[1] + b, n_))) * n;
       for (int g = 0; g < 4; ++g) {

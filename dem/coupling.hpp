@@ -23,11 +23,13 @@
 #include <cstdint>
 #include <memory>
 #include <new>
+#include <optional>
 #include <vector>
 
 #include "dem/fluid_field.hpp"
 #include "dem/particles_parallel.hpp"
 #include "dem/types.hpp"
+#include "flow/halo.hpp"
 #include "flow/interpolation.hpp"
 #include "flow/navier_stokes.hpp"
 
@@ -62,10 +64,15 @@ void spread_particle_forces(const std::vector<Vec3>& positions, const std::vecto
 // The DNS velocity and vorticity as the DEM sees them: Lagrange interpolation of a packed copy of
 // the solver's grid fields. update() re-packs after every flow step; between updates the field is
 // frozen and safe to sample concurrently.
+// On several MPI ranks (a solver on x slabs, flow/slab_decomposition.hpp) the copy is the rank's
+// slab with its ghost planes (flow/halo.hpp), so the field is sampled and linearised at the points
+// this rank owns only (dem/particle_domain.hpp), with the serial values bit for bit; another
+// rank's point is refused with std::invalid_argument.
 class DnsFluidField final : public FluidField {
  public:
   DnsFluidField(int n, double length, int interpolation_points);  // 4 or 6 points per direction
-  // Copies u and omega of the solver's current state (calls update_physical_fields()).
+  // Copies u and omega of the solver's current state (calls update_physical_fields()); on several
+  // ranks, collective: every rank's slab and the ghost planes from its neighbours.
   void update(flow::NavierStokesSolver& solver, ThreadPool* pool = nullptr);
   FluidSample sample(const Vec3& x) const override;
   void sample(const std::vector<Vec3>& x, std::vector<FluidSample>& out) const override;
@@ -80,9 +87,17 @@ class DnsFluidField final : public FluidField {
 
  private:
   static constexpr int kStride = 8;  // u (3), omega (3), padding (2): one 64-byte line per node
+  // The packed x plane of global plane i0 + m of a stencil around cell i0 (unwrapped: i0 + m may lie
+  // outside [0, N)); on slabs the cell must be this rank's.
+  std::size_t x_plane(long plane) const;
+  void check_owned(long cell, const Vec3& x) const;
+  void pack(const std::array<const double*, 6>& fields, std::size_t nodes, ThreadPool* pool);
+
   flow::PeriodicInterpolator interpolator_;
   int n_;
   double length_;
+  std::optional<flow::SlabHalo> halo_;  // on several ranks
+  long first_plane_ = 0;                // global plane of packed plane 0 (x_start - below on slabs)
   // 64-byte aligned so that each packed node is exactly one cache line (a 16-byte aligned block
   // would make every node straddle two lines of the gather).
   template <class T>

@@ -67,7 +67,8 @@ if(AGGLO_MPI)
   target_link_libraries(flow_mpi_halo_tests PRIVATE agglo_dem agglo_flow GTest::gtest agglo_warnings)
   # The DEM on ranks: ownership, migration, ghosts (dem/particle_domain.hpp), the DEM step on ranks
   # against the serial System (dem/distributed_system.hpp).
-  add_executable(dem_mpi_tests dem/mpi/particle_domain_test.cpp dem/mpi/distributed_system_test.cpp flow/mpi/mpi_test_main.cpp)
+  add_executable(dem_mpi_tests dem/mpi/particle_domain_test.cpp dem/mpi/distributed_system_test.cpp
+                               dem/mpi/dns_fluid_field_test.cpp flow/mpi/mpi_test_main.cpp)
   target_link_libraries(dem_mpi_tests PRIVATE agglo_dem agglo_flow GTest::gtest agglo_warnings)
   foreach(ranks 1 2 3)
     set(cores ${ranks})

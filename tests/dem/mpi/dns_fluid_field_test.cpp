@@ -1,0 +1,106 @@
+// dem::DnsFluidField on a solver distributed over x slabs (dem/coupling.hpp), run by ctest under
+// `mpirun --oversubscribe -np P`, P = 1, 2, 3 (label mpi). Every rank also runs the serial solver of
+// the same random field (its modes depend on the wavenumbers only, not on the rank count) and its
+// serial DnsFluidField. At every point a rank owns (dem/particle_domain.hpp) — random points,
+// points on every slab boundary and at the periodic wrap — the rank's field samples and linearises
+// as the serial one to the round-off of the distributed transforms; at other ranks' points it
+// refuses.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <stdexcept>
+#include <vector>
+
+#include "../../flow/mpi/grid_of.hpp"
+#include "dem/coupling.hpp"
+#include "dem/particle_domain.hpp"
+#include "flow/initial_conditions.hpp"
+#include "flow/navier_stokes.hpp"
+
+namespace agglo::dem {
+namespace {
+
+constexpr double kLength = flow::SpectralGrid::length();
+
+std::vector<Vec3> test_points(int n, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-kLength, 2.0 * kLength), inside(0.0, kLength);
+  std::vector<Vec3> x;
+  for (int p = 0; p < 300; ++p) x.emplace_back(u(rng), u(rng), u(rng));
+  const double dx = kLength / n;
+  for (int b = 0; b <= n; ++b) {
+    x.emplace_back(b * dx, inside(rng), inside(rng));
+    x.emplace_back(std::nextafter(b * dx, -1.0), inside(rng), inside(rng));
+  }
+  for (double edge : {0.0, kLength, std::nextafter(kLength, 0.0), std::nextafter(0.0, -1.0)})
+    x.emplace_back(edge, edge, inside(rng));
+  return x;
+}
+
+double relative(const Vec3& a, const Vec3& b, double scale) { return (a - b).cwiseAbs().maxCoeff() / scale; }
+
+TEST(DnsFluidFieldOnRanks, OwnedPointsSampleAndLineariseAsTheSerialField) {
+  const int n = 12;
+  const flow::SolverParameters parameters{0.01, 0.01};
+  flow::NavierStokesSolver serial(flow::grid_of(n, flow::Ranks::one), parameters);
+  flow::NavierStokesSolver ranks(flow::grid_of(n, flow::Ranks::world), parameters);
+  flow::set_random_field(serial, {0.1176, 2.0, 9});
+  flow::set_random_field(ranks, {0.1176, 2.0, 9});
+  const ParticleDomain domain(ranks.grid().layout(), kLength);
+  for (int points : {4, 6}) {
+    DnsFluidField whole(n, kLength, points), slab(n, kLength, points);
+    whole.update(serial);
+    slab.update(ranks);
+    double scale = 0.0;
+    const auto x = test_points(n, 3);
+    for (const Vec3& p : x) scale = std::max(scale, whole.sample(p).velocity.cwiseAbs().maxCoeff());
+    double worst = 0.0;
+    int owned = 0, refused = 0;
+    for (const Vec3& p : x) {
+      if (!domain.owns(p)) {
+        EXPECT_THROW(slab.sample(p), std::invalid_argument);
+        EXPECT_THROW(slab.linearise(p), std::invalid_argument);
+        ++refused;
+        continue;
+      }
+      ++owned;
+      const FluidSample a = slab.sample(p), b = whole.sample(p);
+      worst = std::max({worst, relative(a.velocity, b.velocity, scale), relative(a.vorticity, b.vorticity, scale)});
+      const FluidLinearisation la = slab.linearise(p), lb = whole.linearise(p);
+      worst = std::max({worst, relative(la.at_origin.velocity, lb.at_origin.velocity, scale),
+                        relative(la.at_origin.vorticity, lb.at_origin.vorticity, scale)});
+      for (int c = 0; c < 3; ++c) {
+        worst = std::max(worst, relative(la.velocity_derivative.col(c), lb.velocity_derivative.col(c), scale));
+        worst = std::max(worst, relative(la.vorticity_derivative.col(c), lb.vorticity_derivative.col(c), scale));
+      }
+    }
+    EXPECT_LE(worst, 1e-12) << points << " points, rank " << domain.rank() << " of " << domain.ranks();
+    EXPECT_EQ(ranks.grid().layout().sum(owned), static_cast<double>(x.size())) << "every point is one rank's";
+    if (domain.ranks() == 1) {
+      EXPECT_EQ(refused, 0);
+    }
+  }
+}
+
+TEST(DnsFluidFieldOnRanks, OneRankIsTheSerialFieldBitForBit) {
+  // Under mpirun -np 1 the solver is the serial one: no halo, the serial packing.
+  const flow::SlabDecomposition layout(12, flow::Ranks::world);
+  if (layout.distributed()) GTEST_SKIP() << "one rank only";
+  const flow::SolverParameters parameters{0.01, 0.01};
+  flow::NavierStokesSolver serial(flow::grid_of(12, flow::Ranks::one), parameters);
+  flow::NavierStokesSolver world(flow::grid_of(12, flow::Ranks::world), parameters);
+  flow::set_random_field(serial, {0.1176, 2.0, 9});
+  flow::set_random_field(world, {0.1176, 2.0, 9});
+  DnsFluidField a(12, kLength, 4), b(12, kLength, 4);
+  a.update(serial);
+  b.update(world);
+  for (const Vec3& p : test_points(12, 4)) {
+    EXPECT_EQ(a.sample(p).velocity, b.sample(p).velocity);
+    EXPECT_EQ(a.linearise(p).velocity_derivative, b.linearise(p).velocity_derivative);
+  }
+}
+
+}  // namespace
+}  // namespace agglo::dem
