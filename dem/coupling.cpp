@@ -39,9 +39,8 @@ double delta_twoway_weight(const TwoWayStencil& s, int a, int b, int c) {
   return static_cast<double>(delta_twoway_count(s, a, b, c)) / kTwoWayNormaliser;
 }
 
-void spread_particle_forces(const std::vector<Vec3>& positions, const std::vector<Vec3>& forces, int n,
-                            double length, double fluid_density, const std::array<double*, 3>& body_force,
-                            ThreadPool* pool) {
+namespace {
+void check_spread_input(const std::vector<Vec3>& positions, const std::vector<Vec3>& forces, double fluid_density) {
   if (positions.size() != forces.size()) {
     std::ostringstream m;
     m << "spread_particle_forces: " << positions.size() << " positions but " << forces.size() << " forces";
@@ -52,6 +51,15 @@ void spread_particle_forces(const std::vector<Vec3>& positions, const std::vecto
     m << "fluid density = " << fluid_density << " is not allowed: must be > 0";
     throw std::invalid_argument(m.str());
   }
+}
+
+// Adds -F_p delta_h(x - X_p) / (rho_f dx^3) to arrays of `planes` x planes of N rows of N; the x
+// plane of stencil node a of point p is x_plane(p, a). Threads own ranges of x planes, so every
+// node receives its contributions in point order, whatever the thread count.
+template <class XPlane>
+void spread_onto(const std::vector<Vec3>& positions, const std::vector<Vec3>& forces, int n, double length,
+                 double fluid_density, std::size_t planes, XPlane&& x_plane, const std::array<double*, 3>& out,
+                 ThreadPool* pool) {
   const double dx = length / n;
   const double per_node = 1.0 / (fluid_density * dx * dx * dx * kTwoWayNormaliser);
   const std::size_t nn = static_cast<std::size_t>(n);
@@ -61,7 +69,7 @@ void spread_particle_forces(const std::vector<Vec3>& positions, const std::vecto
       // -F / (rho_f dx^3 N_g N_b), then times the integer n_bi (a power of two: exact).
       const Vec3 g = -per_node * forces[p];
       for (int a = 0; a < 4; ++a) {
-        const auto plane = static_cast<std::size_t>(s.node[0][a]);
+        const std::size_t plane = x_plane(p, s, a);
         if (plane < first_plane || plane >= end_plane) continue;
         const std::size_t ia = plane * nn;
         for (int b = 0; b < 4; ++b) {
@@ -70,19 +78,54 @@ void spread_particle_forces(const std::vector<Vec3>& positions, const std::vecto
           for (int c = 0; c < 4; ++c) {
             const std::size_t idx = row + static_cast<std::size_t>(s.node[2][c]);
             const double w = static_cast<double>(cab * s.count[2][c]);
-            body_force[0][idx] += w * g.x();
-            body_force[1][idx] += w * g.y();
-            body_force[2][idx] += w * g.z();
+            out[0][idx] += w * g.x();
+            out[1][idx] += w * g.y();
+            out[2][idx] += w * g.z();
           }
         }
       }
     }
   };
   if (pool != nullptr) {
-    pool->parallel_for(nn, spread_onto_planes, 2);
+    pool->parallel_for(planes, spread_onto_planes, 2);
   } else {
-    spread_onto_planes(0, nn);
+    spread_onto_planes(0, planes);
   }
+}
+}  // namespace
+
+void spread_particle_forces(const std::vector<Vec3>& positions, const std::vector<Vec3>& forces, int n,
+                            double length, double fluid_density, const std::array<double*, 3>& body_force,
+                            ThreadPool* pool) {
+  check_spread_input(positions, forces, fluid_density);
+  auto x_plane = [](std::size_t, const TwoWayStencil& s, int a) { return static_cast<std::size_t>(s.node[0][a]); };
+  spread_onto(positions, forces, n, length, fluid_density, static_cast<std::size_t>(n), x_plane, body_force, pool);
+}
+
+void spread_particle_forces(const std::vector<Vec3>& positions, const std::vector<Vec3>& forces,
+                            const flow::SlabHalo& halo, double length, double fluid_density,
+                            const std::array<double*, 3>& body_force, ThreadPool* pool) {
+  check_spread_input(positions, forces, fluid_density);
+  const flow::SlabDecomposition& d = halo.layout();
+  const int n = d.n();
+  // The halo's x plane of node a: the unwrapped plane cell - 1 + a, counted from the halo's first.
+  std::vector<long> cell(positions.size());
+  for (std::size_t p = 0; p < positions.size(); ++p) {
+    cell[p] = flow::grid_coordinate(positions[p][0], n, length).cell;
+    if (cell[p] < d.x_start() || cell[p] >= d.x_start() + d.x_count()) {
+      std::ostringstream m;
+      m << "spread_particle_forces: the point (" << positions[p][0] << ", " << positions[p][1] << ", "
+        << positions[p][2] << ") of cell plane " << cell[p] << " is not in the slab [" << d.x_start() << ", "
+        << d.x_start() + d.x_count() << ") of rank " << d.rank();
+      throw std::invalid_argument(m.str());
+    }
+  }
+  const long first = d.x_start() - halo.below();
+  auto x_plane = [&](std::size_t p, const TwoWayStencil&, int a) { return static_cast<std::size_t>(cell[p] - 1 + a - first); };
+  std::array<std::vector<double>, 3> ghosts{halo.make(), halo.make(), halo.make()};
+  spread_onto(positions, forces, n, length, fluid_density, static_cast<std::size_t>(halo.planes()), x_plane,
+              {ghosts[0].data(), ghosts[1].data(), ghosts[2].data()}, pool);
+  for (int c = 0; c < 3; ++c) halo.accumulate(ghosts[c].data(), body_force[c]);
 }
 
 // ---------------------------------------------------------------------------------------------

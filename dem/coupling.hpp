@@ -61,6 +61,15 @@ void spread_particle_forces(const std::vector<Vec3>& positions, const std::vecto
                             double length, double fluid_density, const std::array<double*, 3>& body_force,
                             ThreadPool* pool = nullptr);
 
+// The same on x slabs (flow/halo.hpp): `positions` are this rank's points (dem/particle_domain.hpp;
+// std::invalid_argument for another rank's), `body_force` this rank's slab arrays (the layout's
+// real_index(), padded rows). The points are spread onto the slab and its ghost planes, which are
+// then added into their owners' planes (SlabHalo::accumulate): per node the result is the serial
+// one up to the order of the additions. Collective.
+void spread_particle_forces(const std::vector<Vec3>& positions, const std::vector<Vec3>& forces,
+                            const flow::SlabHalo& halo, double length, double fluid_density,
+                            const std::array<double*, 3>& body_force, ThreadPool* pool = nullptr);
+
 // The DNS velocity and vorticity as the DEM sees them: Lagrange interpolation of a packed copy of
 // the solver's grid fields. update() re-packs after every flow step; between updates the field is
 // frozen and safe to sample concurrently.

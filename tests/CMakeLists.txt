@@ -68,7 +68,7 @@ if(AGGLO_MPI)
   # The DEM on ranks: ownership, migration, ghosts (dem/particle_domain.hpp), the DEM step on ranks
   # against the serial System (dem/distributed_system.hpp).
   add_executable(dem_mpi_tests dem/mpi/particle_domain_test.cpp dem/mpi/distributed_system_test.cpp
-                               dem/mpi/dns_fluid_field_test.cpp flow/mpi/mpi_test_main.cpp)
+                               dem/mpi/coupling_test.cpp flow/mpi/mpi_test_main.cpp)
   target_link_libraries(dem_mpi_tests PRIVATE agglo_dem agglo_flow GTest::gtest agglo_warnings)
   foreach(ranks 1 2 3)
     set(cores ${ranks})

@@ -1,13 +1,16 @@
-// dem::DnsFluidField on a solver distributed over x slabs (dem/coupling.hpp), run by ctest under
-// `mpirun --oversubscribe -np P`, P = 1, 2, 3 (label mpi). Every rank also runs the serial solver of
-// the same random field (its modes depend on the wavenumbers only, not on the rank count) and its
-// serial DnsFluidField. At every point a rank owns (dem/particle_domain.hpp) — random points,
-// points on every slab boundary and at the periodic wrap — the rank's field samples and linearises
-// as the serial one to the round-off of the distributed transforms; at other ranks' points it
-// refuses.
+// The two-way coupling on x slabs (dem/coupling.hpp), run by ctest under
+// `mpirun --oversubscribe -np P`, P = 1, 2, 3 (label mpi).
+// DnsFluidField: every rank also runs the serial solver of the same random field (its modes depend
+// on the wavenumbers only, not on the rank count) and its serial DnsFluidField. At every point a
+// rank owns (dem/particle_domain.hpp) — random points, points on every slab boundary and at the
+// periodic wrap — the rank's field samples and linearises as the serial one to the round-off of the
+// distributed transforms; at other ranks' points it refuses.
+// Back-reaction: every rank spreads the forces of its own points onto its slab; the slabs are the
+// serial spread_particle_forces of all the points, up to the order of the additions.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 #include <stdexcept>
@@ -16,6 +19,7 @@
 #include "../../flow/mpi/grid_of.hpp"
 #include "dem/coupling.hpp"
 #include "dem/particle_domain.hpp"
+#include "flow/halo.hpp"
 #include "flow/initial_conditions.hpp"
 #include "flow/navier_stokes.hpp"
 
@@ -99,6 +103,50 @@ TEST(DnsFluidFieldOnRanks, OneRankIsTheSerialFieldBitForBit) {
   for (const Vec3& p : test_points(12, 4)) {
     EXPECT_EQ(a.sample(p).velocity, b.sample(p).velocity);
     EXPECT_EQ(a.linearise(p).velocity_derivative, b.linearise(p).velocity_derivative);
+  }
+}
+
+TEST(SpreadOnRanks, OwnedPointForcesGiveTheSerialBackReaction) {
+  const double rho = 1.3;
+  for (int n : {12, 6}) {
+    const flow::SlabDecomposition d(n, flow::Ranks::world);
+    const flow::SlabHalo halo(d, 4);
+    const ParticleDomain domain(d, kLength);
+    const auto x = test_points(n, 7);
+    std::mt19937_64 rng(8);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    std::vector<Vec3> force;
+    for (std::size_t p = 0; p < x.size(); ++p) force.emplace_back(u(rng), u(rng), u(rng));
+    const std::size_t nodes = static_cast<std::size_t>(n) * n * n;
+    std::array<std::vector<double>, 3> serial{std::vector<double>(nodes), std::vector<double>(nodes),
+                                              std::vector<double>(nodes)};
+    spread_particle_forces(x, force, n, kLength, rho, {serial[0].data(), serial[1].data(), serial[2].data()});
+    std::vector<Vec3> mine_x, mine_f;
+    for (std::size_t p = 0; p < x.size(); ++p) {
+      if (!domain.owns(x[p])) continue;
+      mine_x.push_back(x[p]);
+      mine_f.push_back(force[p]);
+    }
+    std::array<std::vector<double>, 3> slab{std::vector<double>(d.real_size(), 0.0),
+                                            std::vector<double>(d.real_size(), 0.0),
+                                            std::vector<double>(d.real_size(), 0.0)};
+    spread_particle_forces(mine_x, mine_f, halo, kLength, rho, {slab[0].data(), slab[1].data(), slab[2].data()});
+    double worst = 0.0, scale = 0.0;
+    for (const auto& c : serial)
+      for (double v : c) scale = std::max(scale, std::abs(v));
+    for (int i = d.x_start(); i < d.x_start() + d.x_count(); ++i)
+      for (int j = 0; j < n; ++j)
+        for (int k = 0; k < n; ++k)
+          for (int c = 0; c < 3; ++c)
+            worst = std::max(worst, std::abs(slab[c][d.real_index(i, j, k)] -
+                                             serial[c][(static_cast<std::size_t>(i) * n + j) * n + k]));
+    EXPECT_LE(worst, 1e-13 * scale) << "N = " << n << ", rank " << d.rank() << " of " << d.ranks();
+    if (d.distributed()) {
+      const Vec3 outside(((d.x_start() + d.x_count()) % n + 0.5) * kLength / n, 1.0, 1.0);
+      EXPECT_THROW(spread_particle_forces({outside}, {Vec3::UnitX()}, halo, kLength, rho,
+                                          {slab[0].data(), slab[1].data(), slab[2].data()}),
+                   std::invalid_argument);
+    }
   }
 }
 
