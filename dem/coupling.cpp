@@ -373,14 +373,13 @@ void DnsFluidField::sample(const std::vector<Vec3>& x, std::vector<FluidSample>&
 
 // ---------------------------------------------------------------------------------------------
 
-SpectralPointValue evaluate_spectral(const flow::SpectralGrid& grid, const flow::SpectralVector& u,
-                                     const Vec3& x) {
+namespace {
+// The 12 sums (u_a, then du_a/dx_b row by row) of x over this rank's spectral rows, in their
+// storage order (on one rank the serial loop i, j).
+std::array<double, 12> spectral_sums(const flow::SpectralGrid& grid, const flow::SpectralVector& u, const Vec3& x) {
   using flow::Complex;
   const int n = grid.n();
   const int h = grid.half();
-  for (const auto& c : u) {
-    if (c.size() != grid.spectral_size()) throw std::invalid_argument("evaluate_spectral: velocity_hat has the wrong size");
-  }
   // Modes outside the cubic 2/3 set are zero in every state the solver holds, so only |k| < n/3 per
   // axis is visited (the spherical set lies inside it).
   std::vector<Complex> ex(n), ey(n), ez(h);
@@ -392,33 +391,59 @@ SpectralPointValue evaluate_spectral(const flow::SpectralGrid& grid, const flow:
   for (int kz = 0; kz < h; ++kz) ez[kz] = std::polar(1.0, kz * x.z());
   double vel[3] = {0, 0, 0};
   double grad[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
-  for (int i = 0; i < n; ++i) {
-    const int kx = grid.wavenumber(i);
-    if (3 * std::abs(kx) >= n) continue;
-    for (int j = 0; j < n; ++j) {
-      const int ky = grid.wavenumber(j);
-      if (3 * std::abs(ky) >= n) continue;
-      const Complex exy = ex[i] * ey[j];
-      const std::size_t row = grid.spectral_index(i, j, 0);
-      for (int kz = 0; 3 * kz < n && kz < h; ++kz) {
-        const double w = grid.hermitian_weight(kz);
-        const Complex phase = exy * ez[kz];
-        const double k[3] = {static_cast<double>(kx), static_cast<double>(ky), static_cast<double>(kz)};
-        for (int a = 0; a < 3; ++a) {
-          const Complex v = u[a][row + kz] * phase;
-          vel[a] += w * v.real();
-          const double im = w * v.imag();
-          for (int b = 0; b < 3; ++b) grad[a][b] -= k[b] * im;
-        }
+  grid.layout().for_each_row([&](int i, int j, std::size_t row) {
+    const int kx = grid.wavenumber(i), ky = grid.wavenumber(j);
+    if (3 * std::abs(kx) >= n || 3 * std::abs(ky) >= n) return;
+    const Complex exy = ex[i] * ey[j];
+    for (int kz = 0; 3 * kz < n && kz < h; ++kz) {
+      const double w = grid.hermitian_weight(kz);
+      const Complex phase = exy * ez[kz];
+      const double k[3] = {static_cast<double>(kx), static_cast<double>(ky), static_cast<double>(kz)};
+      for (int a = 0; a < 3; ++a) {
+        const Complex v = u[a][row + kz] * phase;
+        vel[a] += w * v.real();
+        const double im = w * v.imag();
+        for (int b = 0; b < 3; ++b) grad[a][b] -= k[b] * im;
       }
     }
+  });
+  std::array<double, 12> sums{};
+  for (int a = 0; a < 3; ++a) {
+    sums[a] = vel[a];
+    for (int b = 0; b < 3; ++b) sums[3 + 3 * a + b] = grad[a][b];
   }
+  return sums;
+}
+
+SpectralPointValue point_value(const double* sums) {
   SpectralPointValue out;
   for (int a = 0; a < 3; ++a) {
-    out.velocity[a] = vel[a];
-    for (int b = 0; b < 3; ++b) out.velocity_gradient(a, b) = grad[a][b];
+    out.velocity[a] = sums[a];
+    for (int b = 0; b < 3; ++b) out.velocity_gradient(a, b) = sums[3 + 3 * a + b];
   }
   return out;
+}
+}  // namespace
+
+std::vector<SpectralPointValue> evaluate_spectral(const flow::SpectralGrid& grid, const flow::SpectralVector& u,
+                                                  const std::vector<Vec3>& points) {
+  for (const auto& c : u) {
+    if (c.size() != grid.spectral_size()) throw std::invalid_argument("evaluate_spectral: velocity_hat has the wrong size");
+  }
+  std::vector<double> sums(12 * points.size());
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    const std::array<double, 12> s = spectral_sums(grid, u, points[p]);
+    std::copy(s.begin(), s.end(), sums.begin() + static_cast<std::ptrdiff_t>(12 * p));
+  }
+  grid.layout().sum(sums);  // the ranks' partial sums, added in rank order (identity on one rank)
+  std::vector<SpectralPointValue> out(points.size());
+  for (std::size_t p = 0; p < points.size(); ++p) out[p] = point_value(sums.data() + 12 * p);
+  return out;
+}
+
+SpectralPointValue evaluate_spectral(const flow::SpectralGrid& grid, const flow::SpectralVector& u,
+                                     const Vec3& x) {
+  return evaluate_spectral(grid, u, std::vector<Vec3>{x}).front();
 }
 
 double normalised_q(const Mat3& velocity_gradient, double kolmogorov_time) {

@@ -124,13 +124,18 @@ class DnsFluidField final : public FluidField {
 
 // u and grad u at x from the Fourier coefficients: u_a(x) = sum w Re(u_a^(k) e^{ik.x}),
 // du_a/dx_b = -sum w k_b Im(u_a^(k) e^{ik.x}) over the stored half spectrum (w = Hermitian weight).
-// Exact for the truncated field; O(retained modes) per point.
+// Exact for the truncated field; O(retained modes) per point. On a distributed spectrum each rank
+// sums its own modes and the partial sums of all the points are added across the ranks at once
+// (one collective; every rank passes the same points and receives every value).
 struct SpectralPointValue {
   Vec3 velocity = Vec3::Zero();
   Mat3 velocity_gradient = Mat3::Zero();  // A_ab = du_a/dx_b
 };
 SpectralPointValue evaluate_spectral(const flow::SpectralGrid& grid, const flow::SpectralVector& velocity_hat,
                                      const Vec3& x);
+std::vector<SpectralPointValue> evaluate_spectral(const flow::SpectralGrid& grid,
+                                                  const flow::SpectralVector& velocity_hat,
+                                                  const std::vector<Vec3>& points);
 
 // Q of the tau_k-normalised velocity gradient A = tau_k grad u (paper Sec. 3.5).
 double normalised_q(const Mat3& velocity_gradient, double kolmogorov_time);

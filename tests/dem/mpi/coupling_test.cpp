@@ -5,6 +5,8 @@
 // rank owns (dem/particle_domain.hpp) — random points, points on every slab boundary and at the
 // periodic wrap — the rank's field samples and linearises as the serial one to the round-off of the
 // distributed transforms; at other ranks' points it refuses.
+// Q at event points: the spectral velocity gradient summed over each rank's modes and added across
+// the ranks equals the serial sum over the whole spectrum to round-off.
 // Back-reaction: every rank spreads the forces of its own points onto its slab; the slabs are the
 // serial spread_particle_forces of all the points, up to the order of the additions.
 #include <gtest/gtest.h>
@@ -104,6 +106,33 @@ TEST(DnsFluidFieldOnRanks, OneRankIsTheSerialFieldBitForBit) {
     EXPECT_EQ(a.sample(p).velocity, b.sample(p).velocity);
     EXPECT_EQ(a.linearise(p).velocity_derivative, b.linearise(p).velocity_derivative);
   }
+}
+
+TEST(SpectralValueOnRanks, PointValuesAndGradientsAreTheSerialSpectralSums) {
+  const int n = 12;
+  const flow::SolverParameters parameters{0.01, 0.01};
+  flow::NavierStokesSolver serial(flow::grid_of(n, flow::Ranks::one), parameters);
+  flow::NavierStokesSolver ranks(flow::grid_of(n, flow::Ranks::world), parameters);
+  flow::set_random_field(serial, {0.1176, 2.0, 9});
+  flow::set_random_field(ranks, {0.1176, 2.0, 9});
+  const auto x = test_points(n, 5);
+  const auto want = evaluate_spectral(serial.grid(), serial.velocity_hat(), x);
+  const auto got = evaluate_spectral(ranks.grid(), ranks.velocity_hat(), x);
+  ASSERT_EQ(got.size(), x.size());
+  double scale_u = 0.0, scale_a = 0.0, worst_u = 0.0, worst_a = 0.0;
+  for (const auto& w : want) {
+    scale_u = std::max(scale_u, w.velocity.cwiseAbs().maxCoeff());
+    scale_a = std::max(scale_a, w.velocity_gradient.cwiseAbs().maxCoeff());
+  }
+  for (std::size_t p = 0; p < x.size(); ++p) {
+    worst_u = std::max(worst_u, (got[p].velocity - want[p].velocity).cwiseAbs().maxCoeff() / scale_u);
+    worst_a = std::max(worst_a, (got[p].velocity_gradient - want[p].velocity_gradient).cwiseAbs().maxCoeff() / scale_a);
+  }
+  EXPECT_LE(worst_u, 1e-13);
+  EXPECT_LE(worst_a, 1e-13);
+  // The sums are added in rank order after an all-gather: every rank holds the same values.
+  const flow::SlabDecomposition& d = ranks.grid().layout();
+  EXPECT_EQ(d.sum(got[0].velocity.x()), d.ranks() * got[0].velocity.x()) << "every rank holds the same sum";
 }
 
 TEST(SpreadOnRanks, OwnedPointForcesGiveTheSerialBackReaction) {
