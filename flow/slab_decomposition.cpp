@@ -103,18 +103,27 @@ int message_size(std::size_t bytes) {
 }
 }  // namespace
 
-std::vector<std::byte> SlabDecomposition::all_gather_bytes(const std::vector<std::byte>& part) const {
-  if (!distributed()) return part;
-  const int size = message_size(part.size());
-  std::vector<int> sizes(ranks_), offsets(ranks_, 0);
-  MPI_Allgather(&size, 1, MPI_INT, sizes.data(), 1, MPI_INT, comm_of(*this));
+namespace {
+// The offsets of messages of these sizes laid end to end; throws if the whole exceeds one transfer.
+std::vector<int> offsets_of(const std::vector<int>& sizes) {
+  std::vector<int> offsets(sizes.size());
   std::size_t total = 0;
-  for (int r = 0; r < ranks_; ++r) {
+  for (std::size_t r = 0; r < sizes.size(); ++r) {
     offsets[r] = message_size(total);
     total += static_cast<std::size_t>(sizes[r]);
   }
   message_size(total);
-  std::vector<std::byte> all(total);
+  return offsets;
+}
+}  // namespace
+
+std::vector<std::byte> SlabDecomposition::all_gather_bytes(const std::vector<std::byte>& part) const {
+  if (!distributed()) return part;
+  const int size = message_size(part.size());
+  std::vector<int> sizes(ranks_);
+  MPI_Allgather(&size, 1, MPI_INT, sizes.data(), 1, MPI_INT, comm_of(*this));
+  const std::vector<int> offsets = offsets_of(sizes);
+  std::vector<std::byte> all(static_cast<std::size_t>(offsets.back()) + static_cast<std::size_t>(sizes.back()));
   MPI_Allgatherv(part.data(), size, MPI_BYTE, all.data(), sizes.data(), offsets.data(), MPI_BYTE, comm_of(*this));
   return all;
 }
@@ -122,22 +131,17 @@ std::vector<std::byte> SlabDecomposition::all_gather_bytes(const std::vector<std
 std::vector<std::vector<std::byte>> SlabDecomposition::exchange(std::vector<std::vector<std::byte>> outgoing) const {
   check_exchange_size(outgoing.size());
   if (!distributed()) return outgoing;
-  std::vector<int> send_sizes(ranks_), receive_sizes(ranks_), send_offsets(ranks_), receive_offsets(ranks_);
+  std::vector<int> send_sizes(ranks_), receive_sizes(ranks_);
   std::vector<std::byte> send;
   for (int r = 0; r < ranks_; ++r) {
-    send_offsets[r] = message_size(send.size());
     send_sizes[r] = message_size(outgoing[r].size());
     send.insert(send.end(), outgoing[r].begin(), outgoing[r].end());
   }
-  message_size(send.size());
+  const std::vector<int> send_offsets = offsets_of(send_sizes);
   MPI_Alltoall(send_sizes.data(), 1, MPI_INT, receive_sizes.data(), 1, MPI_INT, comm_of(*this));
-  std::size_t total = 0;
-  for (int r = 0; r < ranks_; ++r) {
-    receive_offsets[r] = message_size(total);
-    total += static_cast<std::size_t>(receive_sizes[r]);
-  }
-  message_size(total);
-  std::vector<std::byte> received(total);
+  const std::vector<int> receive_offsets = offsets_of(receive_sizes);
+  std::vector<std::byte> received(static_cast<std::size_t>(receive_offsets.back()) +
+                                  static_cast<std::size_t>(receive_sizes.back()));
   MPI_Alltoallv(send.data(), send_sizes.data(), send_offsets.data(), MPI_BYTE, received.data(), receive_sizes.data(),
                 receive_offsets.data(), MPI_BYTE, comm_of(*this));
   std::vector<std::vector<std::byte>> incoming(ranks_);

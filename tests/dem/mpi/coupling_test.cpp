@@ -47,13 +47,22 @@ std::vector<Vec3> test_points(int n, unsigned seed) {
 
 double relative(const Vec3& a, const Vec3& b, double scale) { return (a - b).cwiseAbs().maxCoeff() / scale; }
 
+// The same random field on a serial solver and on the solver of every rank.
+struct TwoSolvers {
+  explicit TwoSolvers(int n)
+      : serial(flow::grid_of(n, flow::Ranks::one), flow::SolverParameters{0.01, 0.01}),
+        ranks(flow::grid_of(n, flow::Ranks::world), flow::SolverParameters{0.01, 0.01}) {
+    flow::set_random_field(serial, {0.1176, 2.0, 9});
+    flow::set_random_field(ranks, {0.1176, 2.0, 9});
+  }
+  flow::NavierStokesSolver serial, ranks;
+};
+
 TEST(DnsFluidFieldOnRanks, OwnedPointsSampleAndLineariseAsTheSerialField) {
   const int n = 12;
-  const flow::SolverParameters parameters{0.01, 0.01};
-  flow::NavierStokesSolver serial(flow::grid_of(n, flow::Ranks::one), parameters);
-  flow::NavierStokesSolver ranks(flow::grid_of(n, flow::Ranks::world), parameters);
-  flow::set_random_field(serial, {0.1176, 2.0, 9});
-  flow::set_random_field(ranks, {0.1176, 2.0, 9});
+  TwoSolvers solvers(n);
+  flow::NavierStokesSolver& serial = solvers.serial;
+  flow::NavierStokesSolver& ranks = solvers.ranks;
   const ParticleDomain domain(ranks.grid().layout(), kLength);
   for (int points : {4, 6}) {
     DnsFluidField whole(n, kLength, points), slab(n, kLength, points);
@@ -94,14 +103,10 @@ TEST(DnsFluidFieldOnRanks, OneRankIsTheSerialFieldBitForBit) {
   // Under mpirun -np 1 the solver is the serial one: no halo, the serial packing.
   const flow::SlabDecomposition layout(12, flow::Ranks::world);
   if (layout.distributed()) GTEST_SKIP() << "one rank only";
-  const flow::SolverParameters parameters{0.01, 0.01};
-  flow::NavierStokesSolver serial(flow::grid_of(12, flow::Ranks::one), parameters);
-  flow::NavierStokesSolver world(flow::grid_of(12, flow::Ranks::world), parameters);
-  flow::set_random_field(serial, {0.1176, 2.0, 9});
-  flow::set_random_field(world, {0.1176, 2.0, 9});
+  TwoSolvers solvers(12);
   DnsFluidField a(12, kLength, 4), b(12, kLength, 4);
-  a.update(serial);
-  b.update(world);
+  a.update(solvers.serial);
+  b.update(solvers.ranks);
   for (const Vec3& p : test_points(12, 4)) {
     EXPECT_EQ(a.sample(p).velocity, b.sample(p).velocity);
     EXPECT_EQ(a.linearise(p).velocity_derivative, b.linearise(p).velocity_derivative);
@@ -110,11 +115,9 @@ TEST(DnsFluidFieldOnRanks, OneRankIsTheSerialFieldBitForBit) {
 
 TEST(SpectralValueOnRanks, PointValuesAndGradientsAreTheSerialSpectralSums) {
   const int n = 12;
-  const flow::SolverParameters parameters{0.01, 0.01};
-  flow::NavierStokesSolver serial(flow::grid_of(n, flow::Ranks::one), parameters);
-  flow::NavierStokesSolver ranks(flow::grid_of(n, flow::Ranks::world), parameters);
-  flow::set_random_field(serial, {0.1176, 2.0, 9});
-  flow::set_random_field(ranks, {0.1176, 2.0, 9});
+  TwoSolvers solvers(n);
+  flow::NavierStokesSolver& serial = solvers.serial;
+  flow::NavierStokesSolver& ranks = solvers.ranks;
   const auto x = test_points(n, 5);
   const auto want = evaluate_spectral(serial.grid(), serial.velocity_hat(), x);
   const auto got = evaluate_spectral(ranks.grid(), ranks.velocity_hat(), x);
