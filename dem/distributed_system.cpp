@@ -1,8 +1,12 @@
 #include "dem/distributed_system.hpp"
 
+#include "dem/agglomerate.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
+#include <string>
 #include <sstream>
 #include <stdexcept>
 #include <unordered_map>
@@ -98,6 +102,7 @@ DistributedSystem::DistributedSystem(const SystemParameters& parameters, const P
       << "ghost layer, " << required_depth_ << " (2 r + interaction gap + 2 skins, or (1 + phi sampling factor) r)";
     throw std::invalid_argument(m.str());
   }
+  particle_count_ = whole.particles.size();
   time_ = whole.time;
   step_ = whole.step;
   impulse_duration_ = whole.impulse_duration;
@@ -230,19 +235,86 @@ void DistributedSystem::record_events(const View& view, std::vector<RawContactEv
   recorder_.decide(time_);
 }
 
+void DistributedSystem::agree_on_failure(const std::string& local_failure) const {
+  const std::vector<std::byte> all =
+      domain_.layout().all_gather_bytes(std::vector<std::byte>(reinterpret_cast<const std::byte*>(local_failure.data()),
+                                                               reinterpret_cast<const std::byte*>(local_failure.data()) +
+                                                                   local_failure.size()));
+  if (all.empty()) return;
+  // The messages of the failing ranks, concatenated in rank order: the first rank's is reported.
+  const std::string text(reinterpret_cast<const char*>(all.data()), all.size());
+  throw std::runtime_error(text.substr(0, text.find('\n')));
+}
+
 void DistributedSystem::advance() {
-  linearise_owned();
-  View view = build_view();
-  local_.restore(view.state);
-  local_.set_fluid_field(field_, FluidUpdate::unchanged);
-  if (uses_linearisation()) local_.set_fluid_anchors(view.anchors);
   std::vector<RawContactEvent> raw;
-  local_.set_raw_event_sink(&raw);
-  local_.advance();
-  local_.set_raw_event_sink(nullptr);
-  check_view(view);
+  View view;
+  std::string failure;
+  try {
+    linearise_owned();
+    view = build_view();
+    local_.restore(view.state);
+    local_.set_fluid_field(field_, FluidUpdate::unchanged);
+    if (uses_linearisation()) local_.set_fluid_anchors(view.anchors);
+    local_.set_raw_event_sink(&raw);
+    local_.advance();
+    local_.set_raw_event_sink(nullptr);
+    check_view(view);
+  } catch (const std::runtime_error& e) {
+    local_.set_raw_event_sink(nullptr);
+    failure = std::string(e.what()) + "\n";
+  }
+  agree_on_failure(failure);
+  note_deepest_contact(view);
   keep_owned(view);
   record_events(view, raw);
+}
+
+void DistributedSystem::note_deepest_contact(const View& view) {
+  const StepStatistics& last = local_.last_step();
+  deepest_ = DeepestContact{};
+  if (!(last.largest_overlap_fraction > 0.0) && !std::isnan(last.largest_overlap_fraction)) return;
+  const std::uint32_t i = last.largest_overlap_i, j = last.largest_overlap_j;
+  deepest_.overlap_fraction = last.largest_overlap_fraction;
+  deepest_.i = view.id[i];
+  deepest_.j = view.id[j];
+  const ContactHistory* h = local_.history(i, j);
+  deepest_.overlap = h != nullptr ? h->overlap : std::numeric_limits<double>::quiet_NaN();
+  deepest_.smaller_radius = std::min(local_.particles().radius[i], local_.particles().radius[j]);
+}
+
+void DistributedSystem::reset_fluid_impulse() {
+  for (ParticleRecord& r : owned_) r.fluid_impulse = Vec3::Zero();
+  impulse_duration_ = 0.0;
+}
+
+std::vector<Vec3> DistributedSystem::mean_fluid_force() const {
+  std::vector<Vec3> f;
+  f.reserve(owned_.size());
+  for (const ParticleRecord& r : owned_) f.push_back(impulse_duration_ > 0.0 ? Vec3(r.fluid_impulse / impulse_duration_) : r.fluid_force);
+  return f;
+}
+
+std::vector<BondIds> DistributedSystem::gathered_bonds() const {
+  std::vector<BondIds> mine;
+  for (const ContactRecord& c : contacts_)
+    if (c.history.in_contact) mine.push_back(BondIds{c.id, c.partner});
+  return values_of<BondIds>(domain_.layout().all_gather_bytes(bytes_of(mine)));
+}
+
+std::size_t DistributedSystem::contact_count() const {
+  std::size_t mine = 0;
+  for (const ContactRecord& c : contacts_) mine += c.history.in_contact ? 1 : 0;
+  return static_cast<std::size_t>(std::llround(domain_.layout().sum(static_cast<double>(mine))));
+}
+
+std::map<std::uint32_t, std::size_t> DistributedSystem::size_distribution() const {
+  UnionFind sets(particle_count_);
+  for (const BondIds& b : gathered_bonds()) sets.unite(b.i, b.j);
+  std::map<std::uint32_t, std::size_t> n;
+  for (std::size_t k = 0; k < particle_count_; ++k)
+    if (sets.find(k) == k) ++n[static_cast<std::uint32_t>(sets.size_of(k))];
+  return n;
 }
 
 void DistributedSystem::advance_to(double end_time) {

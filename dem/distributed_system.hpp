@@ -26,9 +26,13 @@
 // (analytic fields).
 // This is the reference implementation of the decomposition: it rebuilds the rank's System (its
 // candidate list included) at every step (docs/mpi.md).
-// Collective: every rank calls every member but the accessors.
+// Collective: every rank calls every member but the accessors. A failure of one rank's step (a
+// particle that is not finite, a cluster wider than the view) is raised on every rank, with the
+// first failing rank's message, so that no rank waits in a collective for one that gave up.
 #include <cstdint>
+#include <map>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "dem/events.hpp"
@@ -62,6 +66,11 @@ struct ContactRecord {
   ContactHistory history;
 };
 
+// A pair in contact, by particle ids (i < j).
+struct BondIds {
+  std::uint64_t i = 0, j = 0;
+};
+
 // The depth into the ghost layer a rank's clusters may reach: the neighbour range of the largest
 // particle (2 r + interaction gap + twice the Verlet skin) plus the volume-fraction sampling
 // radius (r + sampling factor · r).
@@ -83,10 +92,35 @@ class DistributedSystem {
   double time() const { return time_; }
   std::uint64_t step() const { return step_; }
   std::size_t owned_count() const { return owned_.size(); }
-  // The whole run's events on the root (empty on the other ranks).
+  // The rank's local System's (of every step so far) and its threads.
+  const System::AdvanceTiming& advance_timing() const { return local_.advance_timing(); }
+  ThreadPool* thread_pool() const { return local_.thread_pool(); }
+  // The whole run's events on the root (empty on the other ranks); the caller may annotate them.
   const EventRecorder& events() const { return recorder_; }
+  EventRecorder& events() { return recorder_; }
   // Every particle and contact, by id, on every rank (collective); events: the root's recorder.
   SystemState gathered_state() const;
+
+  // This rank's particles, sorted by id.
+  const std::vector<ParticleRecord>& owned() const { return owned_; }
+  // As System::reset_fluid_impulse and System::mean_fluid_force, for this rank's particles (in the
+  // order of owned()).
+  void reset_fluid_impulse();
+  std::vector<Vec3> mean_fluid_force() const;
+  // Collective: the pairs in contact (bonds) of the whole system, and N(A) of its agglomerates
+  // (the union-find of dem/agglomerate.hpp over the bonds gathered on every rank).
+  std::size_t contact_count() const;
+  std::map<std::uint32_t, std::size_t> size_distribution() const;
+  std::size_t size() const { return particle_count_; }  // of the whole system
+  // The deepest contact this rank integrated in the last step (System::last_step(), ids for the
+  // pair) and its overlap.
+  struct DeepestContact {
+    double overlap_fraction = 0.0;  // overlap / smaller radius
+    std::uint64_t i = 0, j = 0;
+    double overlap = 0.0;
+    double smaller_radius = 0.0;
+  };
+  DeepestContact deepest_contact() const { return deepest_; }
 
  private:
   struct View;
@@ -96,6 +130,10 @@ class DistributedSystem {
   void record_events(const View& view, std::vector<RawContactEvent>& raw);
   bool uses_linearisation() const;
   void linearise_owned();
+  // Throws on every rank if `local_failure` (this rank's message, "" if none) is not empty on some rank.
+  void agree_on_failure(const std::string& local_failure) const;
+  void note_deepest_contact(const View& view);
+  std::vector<BondIds> gathered_bonds() const;  // every rank's bonds (ids)
 
   SystemParameters parameters_;
   ParticleDomain domain_;
@@ -112,6 +150,8 @@ class DistributedSystem {
   bool contact_forces_valid_ = false;
   std::vector<ParticleRecord> owned_;   // sorted by id
   std::vector<ContactRecord> contacts_;  // whose lower-id particle is owned, sorted by id
+  std::size_t particle_count_ = 0;
+  DeepestContact deepest_;
 };
 
 }  // namespace agglo::dem

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <iomanip>
 #include <ostream>
 #include <sstream>
@@ -252,6 +253,13 @@ flow::OptionTable<C> coupling_rows() {
                                },
                                "must be every-step or linearised"))
           .stored_before_it_existed("every-step"),  // checkpoints before the option sampled at every step,
+      flow::real_option<C>("ghost-width", kCoupling,
+                           "on several MPI ranks: how far (L0) beyond its slab each rank sees the other ranks' "
+                           "particles; an agglomerate spanning two ranks must fit in it (0 = automatic: the "
+                           "interaction range plus 20 particle diameters)",
+                           &C::ghost_width, non_negative())
+          .may_change_on_restart()
+          .stored_before_it_existed(0.0),
   };
 }
 
@@ -310,6 +318,11 @@ void DnsDemConfig::validate() const {
     a << "must be 0 (no snapshots) or a positive multiple of --dt-fluid = " << dt_fluid;
     reject("snapshot-interval", snapshot_interval, a.str());
   }
+}
+
+double DnsDemConfig::resolved_ghost_width(const SystemParameters& parameters) const {
+  if (ghost_width > 0.0) return ghost_width;
+  return required_ghost_depth(parameters, radius) + kAutomaticGhostDiameters * 2.0 * radius;
 }
 
 int DnsDemConfig::particle_steps_per_fluid_step() const {
@@ -408,9 +421,64 @@ void DnsDemRun::build(const Log& log) {
   sp.events.collision_window = config_.collision_window;
   sp.threads = config_.threads;
   sp.fluid_sampling = parse_fluid_sampling(config_.fluid_sampling);
+  parameters_ = sp;
   dem_ = std::make_unique<System>(sp);
   check_startup(config_, dem_->pair_interaction());
   field_ = std::make_shared<DnsFluidField>(config_.grid, flow::SpectralGrid::length(), config_.interpolation);
+}
+
+void DnsDemRun::distribute(const SystemState& whole) {
+  if (!layout().distributed()) {
+    dem_->restore(whole);
+    return;
+  }
+  const double width = config_.resolved_ghost_width(parameters_);
+  try {
+    ranks_ = std::make_unique<DistributedSystem>(parameters_, ParticleDomain(layout(), flow::SpectralGrid::length()),
+                                                 width, whole);
+  } catch (const std::invalid_argument& e) {
+    reject("ghost-width", config_.ghost_width, e.what());
+  }
+  dem_.reset();
+  spread_halo_.emplace(layout(), 4);  // the two-way delta's nodes c - 1 ... c + 2, as the 4-point stencil's
+  bonds_now_ = ranks_->contact_count();
+  std::ostringstream m;
+  m << "DEM on " << layout().ranks() << " MPI ranks by the flow's x slabs; ghost width " << width << " ("
+    << ranks_->owned_count() << " particles on rank 0)";
+  log(m.str());
+}
+
+// ---------------------------------------------------------------------------------------------
+// the DEM on one rank or on several
+
+const System& DnsDemRun::dem() const {
+  if (!dem_) throw std::logic_error("DnsDemRun::dem(): the DEM runs on several ranks");
+  return *dem_;
+}
+
+System& DnsDemRun::dem() {
+  if (!dem_) throw std::logic_error("DnsDemRun::dem(): the DEM runs on several ranks");
+  return *dem_;
+}
+
+const EventRecorder& DnsDemRun::events() const { return ranks_ ? ranks_->events() : dem_->events(); }
+EventRecorder& DnsDemRun::mutable_events() { return ranks_ ? ranks_->events() : dem_->events(); }
+double DnsDemRun::dem_time() const { return ranks_ ? ranks_->time() : dem_->time(); }
+std::uint64_t DnsDemRun::particle_step() const { return ranks_ ? ranks_->step() : dem_->step(); }
+std::size_t DnsDemRun::particle_count() const { return ranks_ ? ranks_->size() : dem_->size(); }
+std::size_t DnsDemRun::contact_count() const { return ranks_ ? bonds_now_ : dem_->contact_count(); }
+ThreadPool* DnsDemRun::thread_pool() const { return ranks_ ? ranks_->thread_pool() : dem_->thread_pool(); }
+
+void DnsDemRun::with_whole_system(const std::function<void(const System&)>& f) const {
+  if (!ranks_) {
+    f(*dem_);
+    return;
+  }
+  const SystemState whole = ranks_->gathered_state();
+  if (!layout().root()) return;
+  System system(parameters_);
+  system.restore(whole);
+  f(system);
 }
 
 namespace {
@@ -427,11 +495,14 @@ flow::ForcingParameters configured_forcing(const DnsDemConfig& config) {
 
 // The flow of a run that starts from --flow-field: its grid, viscosity and dealiasing (and with
 // --forcing auto its forcing) go into `config`, which is then validated.
-std::unique_ptr<flow::NavierStokesSolver> flow_from_field(DnsDemConfig& config, const DnsDemRun::Log& log) {
+std::unique_ptr<flow::NavierStokesSolver> flow_from_field(DnsDemConfig& config, const DnsDemRun::Log& log,
+                                                          flow::Ranks ranks) {
   if (!std::filesystem::is_regular_file(config.flow_field)) reject("flow-field", config.flow_field, "no such file");
   flow::FlowState state;
   try {
-    state = flow::read_flow_state(config.flow_field);
+    state = flow::read_flow_state(config.flow_field, nullptr, ranks);
+  } catch (const std::invalid_argument& e) {
+    reject("flow-field", config.flow_field, e.what());  // a rank count its grid does not allow
   } catch (const std::exception& e) {
     reject("flow-field", config.flow_field, std::string("not a readable flow-state file (") + e.what() + ")");
   }
@@ -449,6 +520,7 @@ std::unique_ptr<flow::NavierStokesSolver> flow_from_field(DnsDemConfig& config, 
   config.validate();
   flow::GridOptions grid;
   grid.threads = config.threads;
+  grid.ranks = ranks;
   auto solver = flow::NavierStokesSolver::from_state(state, grid);
   solver->set_forcing(configured_forcing(config));
   if (state.parameters.dt != config.dt_fluid) solver->set_time_step(config.dt_fluid);
@@ -462,13 +534,14 @@ std::unique_ptr<flow::NavierStokesSolver> flow_from_field(DnsDemConfig& config, 
 // The flow of a run without --flow-field: a random field (flow/flow_run.hpp) spun up for --spin-up.
 // Throws DnsDemInterrupted if `stop` returns true (polled every fluid step).
 std::unique_ptr<flow::NavierStokesSolver> spun_up_flow(DnsDemConfig& config, const DnsDemRun::Log& log,
-                                                     const std::function<bool()>& stop) {
+                                                     const std::function<bool()>& stop, flow::Ranks ranks) {
   if (config.forcing == "auto") config.forcing = "constant-energy";
   config.validate();
   flow::GridOptions grid;
   grid.threads = config.threads;
   grid.n = config.grid;
   grid.dealiasing = flow::parse_dealiasing(config.dealiasing);
+  grid.ranks = ranks;
   flow::InitialField initial;
   initial.random = flow::RandomFieldParameters{config.initial_energy, config.peak_wavenumber, config.flow_seed};
   auto solver = flow::new_flow(grid, flow::SolverParameters{config.viscosity, config.dt_fluid},
@@ -483,7 +556,8 @@ std::unique_ptr<flow::NavierStokesSolver> spun_up_flow(DnsDemConfig& config, con
           << ", epsilon = " << s.dissipation();
         log(m.str());
       },
-      stop);
+      // On several ranks every rank stops at the same step.
+      [&] { return solver->grid().layout().any(stop && stop()); });
   if (end == flow::SpinUpEnd::blew_up) {
     std::ostringstream m;
     m << "the spin-up flow blew up at t = " << solver->time() << " (reduce --dt-fluid, or check --viscosity and the forcing)";
@@ -500,7 +574,8 @@ std::unique_ptr<flow::NavierStokesSolver> spun_up_flow(DnsDemConfig& config, con
 
 }  // namespace
 
-std::unique_ptr<DnsDemRun> DnsDemRun::start(DnsDemConfig config, const Log& log, const std::function<bool()>& stop) {
+std::unique_ptr<DnsDemRun> DnsDemRun::start(DnsDemConfig config, const Log& log, const std::function<bool()>& stop,
+                                            flow::Ranks ranks) {
   config.resolve();
   config.validate();
   {
@@ -508,36 +583,23 @@ std::unique_ptr<DnsDemRun> DnsDemRun::start(DnsDemConfig config, const Log& log,
     const PairInteraction pair(contact_parameters(config));
     if (config.flow_field.empty()) check_startup(config, pair);
     check_seeding(config, pair);
+    if (config.flow_field.empty()) flow::SlabDecomposition(config.grid, ranks);  // refuses a bad rank count
   }
   std::unique_ptr<DnsDemRun> run(new DnsDemRun());
-  run->flow_ = config.flow_field.empty() ? spun_up_flow(config, log, stop) : flow_from_field(config, log);
+  run->log_ = log;
+  run->flow_ = config.flow_field.empty() ? spun_up_flow(config, log, stop, ranks) : flow_from_field(config, log, ranks);
   run->config_ = config;
   run->flow_->set_time(0.0);
   run->build(log);
-
-  // Seeds: no two surfaces closer than the interaction range, so no pair starts inside lubrication.
-  const PeriodicBox box(flow::SpectralGrid::length());
-  const double gap = run->dem_->pair_interaction().interaction_gap(config.radius, config.radius);
-  Particles seeds;
-  try {
-    seeds = seed_monodisperse(static_cast<std::size_t>(config.particles), config.radius, config.density, box,
-                              config.seed, gap);
-  } catch (const std::runtime_error& e) {
-    reject("particles", config.particles, std::string("the particles cannot be placed without overlap: ") + e.what());
-  }
   run->field_->update(*run->flow_);
-  if (config.initial_velocity == "fluid") {
-    for (std::size_t i = 0; i < seeds.size(); ++i) {
-      const FluidSample s = run->field_->sample(seeds.position[i]);
-      seeds.velocity[i] = s.velocity;
-      seeds.angular_velocity[i] = 0.5 * s.vorticity;
-    }
-  }
+  const Particles seeds = run->seed_particles();
   run->dem_->add_particles(seeds);
+  if (run->layout().distributed()) run->distribute(run->dem_->state());
   run->stats_.last_collision_of.assign(seeds.size(), -1);
   run->kolmogorov_time_ = std::sqrt(config.viscosity / run->flow_->dissipation());
   run->sample_output_rows();
   {
+    const PeriodicBox box(flow::SpectralGrid::length());
     std::ostringstream m;
     m << "particles: " << seeds.size() << " spheres, r_p = " << config.radius << ", rho_p = " << config.density
       << ", gamma = " << config.surface_energy << ", volume fraction "
@@ -547,6 +609,32 @@ std::unique_ptr<DnsDemRun> DnsDemRun::start(DnsDemConfig config, const Log& log,
   return run;
 }
 
+// Seeds: no two surfaces closer than the interaction range, so no pair starts inside lubrication;
+// with --initial-velocity fluid each moves with the fluid at its centre (on several ranks each rank
+// sets those of its slab, the only ones it keeps).
+Particles DnsDemRun::seed_particles() const {
+  const PeriodicBox box(flow::SpectralGrid::length());
+  const double gap = dem_->pair_interaction().interaction_gap(config_.radius, config_.radius);
+  Particles seeds;
+  try {
+    seeds = seed_monodisperse(static_cast<std::size_t>(config_.particles), config_.radius, config_.density, box,
+                              config_.seed, gap);
+  } catch (const std::runtime_error& e) {
+    reject("particles", config_.particles, std::string("the particles cannot be placed without overlap: ") + e.what());
+  }
+  if (config_.initial_velocity == "fluid") {
+    const std::optional<ParticleDomain> domain =
+        layout().distributed() ? std::optional<ParticleDomain>(std::in_place, layout(), box.length()) : std::nullopt;
+    for (std::size_t i = 0; i < seeds.size(); ++i) {
+      if (domain && !domain->owns(seeds.position[i])) continue;
+      const FluidSample s = field_->sample(seeds.position[i]);
+      seeds.velocity[i] = s.velocity;
+      seeds.angular_velocity[i] = 0.5 * s.vorticity;
+    }
+  }
+  return seeds;
+}
+
 // ---------------------------------------------------------------------------------------------
 // stepping
 
@@ -554,25 +642,53 @@ double DnsDemRun::time() const { return static_cast<double>(fluid_step_) * confi
 
 Vec3 DnsDemRun::fluid_momentum() const {
   const double volume = std::pow(flow::SpectralGrid::length(), 3);
-  return volume * fluid_mean_velocity(flow_->velocity_hat());
+  // On several ranks the k = 0 mode is rank 0's (its first y plane, first row).
+  const Vec3 local = layout().root() ? fluid_mean_velocity(flow_->velocity_hat()) : Vec3::Zero();
+  Vec3 mean;
+  for (int c = 0; c < 3; ++c) mean[c] = layout().sum(local[c]);
+  return volume * mean;
+}
+
+Vec3 DnsDemRun::particle_momentum() const {
+  if (!ranks_) return dem_->particles().linear_momentum();
+  std::vector<double> p(3, 0.0);
+  for (const ParticleRecord& r : ranks_->owned())
+    for (int c = 0; c < 3; ++c) p[c] += r.mass * r.velocity[c];
+  layout().sum(p);
+  return Vec3(p[0], p[1], p[2]);
 }
 
 void DnsDemRun::annotate_new_events(std::size_t first_collision, std::size_t first_breakage) {
-  EventRecorder& ev = dem_->events();
+  EventRecorder& ev = mutable_events();
   auto& collisions = ev.collisions();
   auto& breakages = ev.breakages();
+  // Q at the new events' contact points from the spectrum (collective on several ranks: rank 0,
+  // which holds the events, sends their points to every rank).
+  std::vector<double> coordinates;
+  for (std::size_t k = first_collision; k < collisions.size(); ++k)
+    coordinates.insert(coordinates.end(), collisions[k].contact_point.data(), collisions[k].contact_point.data() + 3);
+  for (std::size_t k = first_breakage; k < breakages.size(); ++k)
+    coordinates.insert(coordinates.end(), breakages[k].contact_point.data(), breakages[k].contact_point.data() + 3);
+  if (layout().distributed()) {
+    std::string bytes(reinterpret_cast<const char*>(coordinates.data()), coordinates.size() * sizeof(double));
+    layout().broadcast(bytes);
+    coordinates.assign(bytes.size() / sizeof(double), 0.0);
+    if (!bytes.empty()) std::memcpy(coordinates.data(), bytes.data(), bytes.size());
+  }
+  if (coordinates.empty()) return;
+  std::vector<Vec3> points;
+  for (std::size_t p = 0; p + 2 < coordinates.size(); p += 3) points.emplace_back(coordinates[p], coordinates[p + 1], coordinates[p + 2]);
+  const std::vector<SpectralPointValue> values = evaluate_spectral(flow_->grid(), flow_->velocity_hat(), points);
+  std::size_t v = 0;
   for (std::size_t k = first_collision; k < collisions.size(); ++k) {
     CollisionEvent& c = collisions[k];
-    c.q = normalised_q(evaluate_spectral(flow_->grid(), flow_->velocity_hat(), c.contact_point).velocity_gradient,
-                       kolmogorov_time_);
+    c.q = normalised_q(values[v++].velocity_gradient, kolmogorov_time_);
     stats_.last_collision_of[c.particle_i] = static_cast<std::int64_t>(k);
     stats_.last_collision_of[c.particle_j] = static_cast<std::int64_t>(k);
   }
-  if (first_breakage == breakages.size()) return;
   for (std::size_t k = first_breakage; k < breakages.size(); ++k) {
     BreakageEvent& b = breakages[k];
-    b.q = normalised_q(evaluate_spectral(flow_->grid(), flow_->velocity_hat(), b.contact_point).velocity_gradient,
-                       kolmogorov_time_);
+    b.q = normalised_q(values[v++].velocity_gradient, kolmogorov_time_);
     const std::int64_t hint = b.hit_particle == no_particle ? -1 : stats_.last_collision_of[b.hit_particle];
     const BreakageAttribution a = attribute_breakage(b, collisions, hint);
     stats_.breakage_target_size.push_back(a.target_size);
@@ -583,14 +699,30 @@ void DnsDemRun::annotate_new_events(std::size_t first_collision, std::size_t fir
 
 void DnsDemRun::check_contacts() const {
   // The contacts integrated in the last step (the others kept their overlaps since they were).
-  const StepStatistics& last = dem_->last_step();
-  if (!(last.largest_overlap_fraction > config_.max_overlap)) return;
-  const NeighborPair b{last.largest_overlap_i, last.largest_overlap_j};
-  const ContactHistory* h = dem_->history(b.i, b.j);
-  const double r = std::min(dem_->particles().radius[b.i], dem_->particles().radius[b.j]);
+  DistributedSystem::DeepestContact d;
+  if (ranks_) {
+    d = ranks_->deepest_contact();
+    // Every rank's deepest contact; every rank decides on the deepest of all.
+    const std::vector<double> all = layout().all_gather({d.overlap_fraction, static_cast<double>(d.i),
+                                                          static_cast<double>(d.j), d.overlap, d.smaller_radius});
+    std::size_t deepest = 0;
+    for (std::size_t r = 5; r < all.size(); r += 5)
+      if (all[r] > all[deepest]) deepest = r;
+    d = {all[deepest], static_cast<std::uint64_t>(all[deepest + 1]), static_cast<std::uint64_t>(all[deepest + 2]),
+         all[deepest + 3], all[deepest + 4]};
+  } else {
+    const StepStatistics& last = dem_->last_step();
+    if (!(last.largest_overlap_fraction > config_.max_overlap)) return;
+    d.overlap_fraction = last.largest_overlap_fraction;
+    d.i = last.largest_overlap_i;
+    d.j = last.largest_overlap_j;
+    d.overlap = dem_->history(d.i, d.j)->overlap;
+    d.smaller_radius = std::min(dem_->particles().radius[d.i], dem_->particles().radius[d.j]);
+  }
+  if (!(d.overlap_fraction > config_.max_overlap)) return;
   std::ostringstream m;
-  m << "contact between particles " << b.i << " and " << b.j << " blew up at t = " << dem_->time()
-    << ": overlap " << h->overlap << " exceeds --max-overlap * r_p = " << config_.max_overlap * r
+  m << "contact between particles " << d.i << " and " << d.j << " blew up at t = " << dem_time() << ": overlap "
+    << d.overlap << " exceeds --max-overlap * r_p = " << config_.max_overlap * d.smaller_radius
     << " (is --dt-collision too large for these impacts?)";
   throw DnsDemFailure(m.str());
 }
@@ -599,55 +731,21 @@ void DnsDemRun::step() {
   using clock = std::chrono::steady_clock;
   auto seconds = [](clock::time_point a, clock::time_point b) { return std::chrono::duration<double>(b - a).count(); };
   const auto t0 = clock::now();
-  field_->update(*flow_, dem_->thread_pool());
-  dem_->set_fluid_field(field_, FluidUpdate::changed);
-  dem_->reset_fluid_impulse();
+  field_->update(*flow_, thread_pool());
+  if (ranks_) {
+    ranks_->set_fluid_field(field_, FluidUpdate::changed);
+    ranks_->reset_fluid_impulse();
+  } else {
+    dem_->set_fluid_field(field_, FluidUpdate::changed);
+    dem_->reset_fluid_impulse();
+  }
   kolmogorov_time_ = std::sqrt(config_.viscosity / flow_->dissipation());
   const auto t1 = clock::now();
   timing_.coupling += seconds(t0, t1);
 
-  const int substeps = config_.particle_steps_per_fluid_step();
-  const int middle = std::max(1, substeps / 2);
-  std::vector<Vec3> middle_positions;
-  double annotate_seconds = 0.0;
-  const double transport_before = dem_->advance_timing().transport;
-  for (int s = 0; s < substeps; ++s) {
-    const std::size_t c0 = dem_->events().collisions().size();
-    const std::size_t b0 = dem_->events().breakages().size();
-    try {
-      dem_->advance();
-    } catch (const std::runtime_error& e) {
-      throw DnsDemFailure(e.what());
-    }
-    const auto a0 = clock::now();
-    annotate_new_events(c0, b0);
-    check_contacts();
-    annotate_seconds += seconds(a0, clock::now());
-    if (s + 1 == middle) middle_positions = dem_->particles().position;
-  }
+  const SpreadInput spread = advance_particles();
   const auto t2 = clock::now();
-  timing_.particles += seconds(t1, t2) - annotate_seconds;
-  timing_.transport += dem_->advance_timing().transport - transport_before;
-  timing_.statistics += annotate_seconds;
-
-  if (config_.two_way) {
-    const std::vector<Vec3> force = dem_->mean_fluid_force();
-    std::array<double*, 3> body{};
-    for (int c = 0; c < 3; ++c) {
-      flow::RealArray& f = flow_->body_force(c);
-      std::fill(f.begin(), f.end(), 0.0);
-      body[c] = f.data();
-    }
-    spread_particle_forces(middle_positions, force, config_.grid, flow::SpectralGrid::length(), 1.0, body,
-                           dem_->thread_pool());
-    // The mean pressure gradient cancels the k = 0 part of f_P: its impulse on the fluid this step.
-    const double cell = std::pow(flow_->dx(), 3);
-    for (int c = 0; c < 3; ++c) {
-      double total = 0.0;
-      for (double v : flow_->body_force(c)) total += v;
-      pressure_impulse_[c] -= total * cell * config_.dt_fluid;
-    }
-  }
+  spread_back_reaction(spread);
   const auto t3 = clock::now();
   timing_.coupling += seconds(t2, t3);
 
@@ -663,9 +761,111 @@ void DnsDemRun::step() {
       << "; reduce --dt-fluid or check the particle back-reaction)";
     throw DnsDemFailure(m.str());
   }
+  if (ranks_) bonds_now_ = ranks_->contact_count();
   sample_statistics();
   if (fluid_step_ % config_.fluid_steps(config_.output_interval) == 0) sample_output_rows();
   timing_.statistics += seconds(t4, clock::now());
+}
+
+DnsDemRun::SpreadInput DnsDemRun::advance_particles() {
+  using clock = std::chrono::steady_clock;
+  auto seconds = [](clock::time_point a, clock::time_point b) { return std::chrono::duration<double>(b - a).count(); };
+  const auto t1 = clock::now();
+  const int substeps = config_.particle_steps_per_fluid_step();
+  const int middle = std::max(1, substeps / 2);
+  SpreadInput spread;
+  std::vector<std::uint64_t> middle_ids;  // on several ranks: this rank's particles of the middle
+  double annotate_seconds = 0.0;
+  auto transport = [&] { return ranks_ ? ranks_->advance_timing().transport : dem_->advance_timing().transport; };
+  const double transport_before = transport();
+  for (int s = 0; s < substeps; ++s) {
+    const std::size_t c0 = events().collisions().size();
+    const std::size_t b0 = events().breakages().size();
+    try {
+      if (ranks_)
+        ranks_->advance();
+      else
+        dem_->advance();
+    } catch (const std::runtime_error& e) {
+      std::string message = e.what();
+      if (ranks_ && message.find("ghost width") != std::string::npos)
+        message += " (--ghost-width " + std::to_string(config_.resolved_ghost_width(parameters_)) +
+                   "; a restart may give a larger one)";
+      throw DnsDemFailure(message);
+    }
+    const auto a0 = clock::now();
+    annotate_new_events(c0, b0);
+    check_contacts();
+    annotate_seconds += seconds(a0, clock::now());
+    if (s + 1 != middle) continue;
+    if (!ranks_) {
+      spread.positions = dem_->particles().position;
+      continue;
+    }
+    for (const ParticleRecord& r : ranks_->owned()) {
+      middle_ids.push_back(r.id);
+      spread.positions.push_back(r.position);
+    }
+  }
+  const auto t2 = clock::now();
+  timing_.particles += seconds(t1, t2) - annotate_seconds;
+  timing_.transport += transport() - transport_before;
+  timing_.statistics += annotate_seconds;
+  if (!config_.two_way) return spread;
+  spread.forces = ranks_ ? forces_of(middle_ids) : dem_->mean_fluid_force();
+  return spread;
+}
+
+// On several ranks: the mean fluid force of the particles `ids` (a rank's particles of the middle of
+// the step, some of which may have moved to another rank since), from every rank's own particles.
+std::vector<Vec3> DnsDemRun::forces_of(const std::vector<std::uint64_t>& ids) const {
+  struct IdForce {
+    std::uint64_t id;
+    double f[3];
+  };
+  const std::vector<Vec3> mine = ranks_->mean_fluid_force();
+  std::vector<IdForce> out(mine.size());
+  for (std::size_t k = 0; k < mine.size(); ++k) out[k] = {ranks_->owned()[k].id, {mine[k][0], mine[k][1], mine[k][2]}};
+  std::vector<std::byte> bytes(out.size() * sizeof(IdForce));
+  if (!bytes.empty()) std::memcpy(bytes.data(), out.data(), bytes.size());
+  const std::vector<std::byte> gathered = layout().all_gather_bytes(bytes);
+  std::vector<Vec3> by_id(particle_count(), Vec3::Zero());
+  for (std::size_t p = 0; p < gathered.size() / sizeof(IdForce); ++p) {
+    IdForce r;
+    std::memcpy(&r, gathered.data() + p * sizeof(IdForce), sizeof(IdForce));
+    by_id[r.id] = Vec3(r.f[0], r.f[1], r.f[2]);
+  }
+  std::vector<Vec3> forces;
+  forces.reserve(ids.size());
+  for (std::uint64_t id : ids) forces.push_back(by_id[id]);
+  return forces;
+}
+
+void DnsDemRun::spread_back_reaction(const SpreadInput& spread) {
+  if (!config_.two_way) return;
+  std::array<double*, 3> body{};
+  for (int c = 0; c < 3; ++c) {
+    flow::RealArray& f = flow_->body_force(c);
+    std::fill(f.begin(), f.end(), 0.0);
+    body[c] = f.data();
+  }
+  if (spread_halo_)
+    spread_particle_forces(spread.positions, spread.forces, *spread_halo_, flow::SpectralGrid::length(), 1.0, body,
+                           thread_pool());
+  else
+    spread_particle_forces(spread.positions, spread.forces, config_.grid, flow::SpectralGrid::length(), 1.0, body,
+                           thread_pool());
+  // The mean pressure gradient cancels the k = 0 part of f_P: its impulse on the fluid this step.
+  const double cell = std::pow(flow_->dx(), 3);
+  for (int c = 0; c < 3; ++c) {
+    double total = 0.0;
+    for (double v : flow_->body_force(c)) total += v;
+    pressure_impulse_[c] -= layout().sum(total) * cell * config_.dt_fluid;
+  }
+}
+
+std::map<std::uint32_t, std::size_t> DnsDemRun::size_distribution() const {
+  return ranks_ ? ranks_->size_distribution() : dem_->agglomerates().size_distribution();
 }
 
 void DnsDemRun::sample_statistics() {
@@ -673,7 +873,7 @@ void DnsDemRun::sample_statistics() {
   const bool in_pdf = t > config_.pdf_window.begin && t <= config_.pdf_window.end + 0.5 * config_.dt_fluid;
   const bool in_size = t > config_.size_window.begin && t <= config_.size_window.end + 0.5 * config_.dt_fluid;
   if (!in_pdf && !in_size) return;
-  const auto distribution = dem_->agglomerates().size_distribution();
+  const auto distribution = size_distribution();
   if (in_pdf) {
     const auto it = distribution.find(1);
     const double singlets = it == distribution.end() ? 0.0 : static_cast<double>(it->second);
@@ -689,11 +889,11 @@ void DnsDemRun::sample_statistics() {
 
 void DnsDemRun::sample_output_rows() {
   const double t = time();
-  const EventCounters& n = dem_->events().counters();
+  const EventCounters& n = events().counters();
   stats_.counts.push_back({t, static_cast<double>(n.collisions), static_cast<double>(n.sticking),
                            static_cast<double>(n.rebounds), static_cast<double>(n.breakages),
                            static_cast<double>(n.collision_breakages), static_cast<double>(n.shear_breakages)});
-  for (const auto& [a, count] : dem_->agglomerates().size_distribution()) {
+  for (const auto& [a, count] : size_distribution()) {
     if (count > 0) stats_.agglomerates.push_back({t, static_cast<double>(a), static_cast<double>(count)});
   }
   const flow::FlowStatistics f = flow::compute_statistics(*flow_, false);
@@ -712,7 +912,7 @@ DnsDemRun::Outcome DnsDemRun::run(const Hooks& hooks) {
       hooks.on_snapshot(*this);
       timing_.output += std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
     }
-    const bool stop = hooks.stop && hooks.stop();
+    const bool stop = layout().any(hooks.stop && hooks.stop());  // every rank stops at the same step
     if ((fluid_step_ % checkpoint_every == 0 || stop || finished()) && hooks.on_checkpoint) {
       const auto a = std::chrono::steady_clock::now();
       hooks.on_checkpoint(*this);
@@ -742,8 +942,8 @@ std::string outcome_text(ContactOutcome o) {
 void DnsDemRun::write_events_csv(std::ostream& out) const {
   out << std::setprecision(10);
   out << format::csv_header<format::EventsCsv>();
-  const double now = dem_->time();
-  for (const CollisionEvent& c : dem_->events().collisions()) {
+  const double now = dem_time();
+  for (const CollisionEvent& c : events().collisions()) {
     double duration = -1.0;
     if (c.outcome == ContactOutcome::rebound) duration = c.contact_duration;
     if (c.outcome == ContactOutcome::sticking) duration = nan_to(c.contact_duration, now - c.time);
@@ -755,8 +955,8 @@ void DnsDemRun::write_events_csv(std::ostream& out) const {
 void DnsDemRun::write_breakages_csv(std::ostream& out) const {
   out << std::setprecision(10);
   out << format::csv_header<format::BreakagesCsv>();
-  const auto& collisions = dem_->events().collisions();
-  const auto& breakages = dem_->events().breakages();
+  const auto& collisions = events().collisions();
+  const auto& breakages = events().breakages();
   for (std::size_t k = 0; k < breakages.size(); ++k) {
     const BreakageEvent& b = breakages[k];
     const std::int64_t trigger = k < stats_.breakage_trigger.size() ? stats_.breakage_trigger[k] : -1;
@@ -782,14 +982,14 @@ void DnsDemRun::write_counts_csv(std::ostream& out) const {
 
 std::uint32_t DnsDemRun::target_size(std::size_t k) const {
   const std::int64_t a = k < stats_.breakage_target_size.size() ? stats_.breakage_target_size[k] : -1;
-  return a > 0 ? static_cast<std::uint32_t>(a) : dem_->events().breakages()[k].size_before;
+  return a > 0 ? static_cast<std::uint32_t>(a) : events().breakages()[k].size_before;
 }
 
 bool DnsDemRun::is_singlet_doublet_breakage(std::size_t k) const {
   const std::int64_t trigger = stats_.breakage_trigger[k];
   if (trigger < 0) return false;
-  const BreakageEvent& b = dem_->events().breakages()[k];
-  const CollisionEvent& c = dem_->events().collisions()[static_cast<std::size_t>(trigger)];
+  const BreakageEvent& b = events().breakages()[k];
+  const CollisionEvent& c = events().collisions()[static_cast<std::size_t>(trigger)];
   // A doublet hit by a singlet, and the doublet's own bond broke (not the new contact).
   return target_size(k) == 2 && stats_.breakage_hitter_size[k] == 1 && b.bond_formed_at < c.time;
 }
@@ -797,7 +997,7 @@ bool DnsDemRun::is_singlet_doublet_breakage(std::size_t k) const {
 DnsDemRun::PdfBins DnsDemRun::pdf_bins() const {
   double vmax = config_.pdf_max_velocity;
   if (vmax <= 0.0) {
-    for (const CollisionEvent& c : dem_->events().collisions()) {
+    for (const CollisionEvent& c : events().collisions()) {
       if (config_.pdf_window.contains(c.time)) vmax = std::max(vmax, c.impact_normal_velocity);
     }
   }
@@ -830,7 +1030,7 @@ void DnsDemRun::write_pdf_collision_csv(std::ostream& out) const {
   const PdfBins bins = pdf_bins();
   if (bins.bins == 0) return;
   std::vector<double> all, ss, sd;
-  for (const CollisionEvent& c : dem_->events().collisions()) {
+  for (const CollisionEvent& c : events().collisions()) {
     if (!config_.pdf_window.contains(c.time)) continue;
     all.push_back(c.impact_normal_velocity);
     if (c.size_i == 1 && c.size_j == 1) ss.push_back(c.impact_normal_velocity);
@@ -847,10 +1047,10 @@ void DnsDemRun::write_pdf_breakage_csv(std::ostream& out) const {
   const PdfBins bins = pdf_bins();
   if (bins.bins == 0) return;
   std::vector<double> sd, all;
-  const auto& breakages = dem_->events().breakages();
+  const auto& breakages = events().breakages();
   for (std::size_t k = 0; k < breakages.size(); ++k) {
     if (!config_.pdf_window.contains(breakages[k].time) || stats_.breakage_trigger[k] < 0) continue;
-    const double v = dem_->events().collisions()[static_cast<std::size_t>(stats_.breakage_trigger[k])].impact_normal_velocity;
+    const double v = events().collisions()[static_cast<std::size_t>(stats_.breakage_trigger[k])].impact_normal_velocity;
     all.push_back(v);
     if (is_singlet_doublet_breakage(k)) sd.push_back(v);
   }
@@ -871,7 +1071,7 @@ void DnsDemRun::write_breakage_by_size_csv(std::ostream& out) const {
   const double covered = std::min(time(), config_.size_window.end) - config_.size_window.begin;
   if (!(covered > 0.0) || stats_.size_samples == 0) return;
   std::map<std::uint32_t, std::pair<std::uint64_t, std::uint64_t>> broken;
-  const auto& breakages = dem_->events().breakages();
+  const auto& breakages = events().breakages();
   for (std::size_t k = 0; k < breakages.size(); ++k) {
     const BreakageEvent& b = breakages[k];
     if (!config_.size_window.contains(b.time)) continue;
@@ -902,9 +1102,9 @@ void DnsDemRun::write_flow_stats_csv(std::ostream& out) const {
 nlohmann::json DnsDemRun::summary() const {
   using nlohmann::json;
   const double volume = std::pow(flow::SpectralGrid::length(), 3);
-  const auto& contact = dem_->parameters().contact;
+  const auto& contact = parameters_.contact;
   json j;
-  j["particles"] = {{"count", dem_->size()},
+  j["particles"] = {{"count", particle_count()},
                     {"radius", config_.radius},
                     {"density", config_.density},
                     {"surface_energy", config_.surface_energy},
@@ -915,7 +1115,7 @@ nlohmann::json DnsDemRun::summary() const {
                     {"critical_rolling_angle", contact.critical_rolling_angle},
                     {"lubrication", contact.lubrication},
                     {"fluid_forces", config_.fluid_forces},
-                    {"volume_fraction", static_cast<double>(dem_->size()) * sphere_volume(config_.radius) / volume}};
+                    {"volume_fraction", static_cast<double>(particle_count()) * sphere_volume(config_.radius) / volume}};
   j["flow"] = {{"grid", config_.grid},
                {"viscosity", config_.viscosity},
                {"box_length", flow::SpectralGrid::length()},
@@ -951,7 +1151,7 @@ nlohmann::json DnsDemRun::summary() const {
 
   double vn2 = 0.0;
   std::uint64_t singlet_singlet = 0;
-  const auto& collisions = dem_->events().collisions();
+  const auto& collisions = events().collisions();
   for (const CollisionEvent& c : collisions) {
     vn2 += c.impact_normal_velocity * c.impact_normal_velocity;
     if (c.size_i == 1 && c.size_j == 1 && config_.pdf_window.contains(c.time)) ++singlet_singlet;
@@ -1003,18 +1203,18 @@ nlohmann::json DnsDemRun::summary() const {
   derived["q_normalisation"] = "A = tau_k(t) grad u, tau_k(t) = (nu/epsilon(t))^(1/2) of the flow at the event's fluid step";
   j["derived"] = derived;
 
-  const EventCounters& n = dem_->events().counters();
+  const EventCounters& n = events().counters();
   j["totals"] = {{"N_C", n.collisions},
                  {"N_S", n.sticking},
                  {"N_R", n.rebounds},
                  {"N_B", n.breakages},
                  {"N_B_collision", n.collision_breakages},
                  {"N_B_shear", n.shear_breakages},
-                 {"pending", dem_->events().undecided()},
+                 {"pending", events().undecided()},
                  {"internal_contacts", n.internal_contacts},
                  {"bond_ruptures", n.bond_ruptures},
-                 {"bonds_now", dem_->contact_count()}};
-  j["consistency"] = dem_->events().check_consistency();
+                 {"bonds_now", contact_count()}};
+  j["consistency"] = events().check_consistency();
   j["timing_seconds"] = {{"flow", timing_.flow},
                          {"particles", timing_.particles},
                          {"particle_transport", timing_.transport},
@@ -1032,6 +1232,10 @@ nlohmann::json DnsDemRun::summary() const {
                                          {"output", timing_.output / time()},
                                          {"total", total / time()}};
   }
+  if (ranks_)  // rank 0's timing above; the decomposition of the run (docs/mpi.md)
+    j["mpi"] = {{"ranks", layout().ranks()},
+                {"ghost_width", config_.resolved_ghost_width(parameters_)},
+                {"particles_on_rank_0", ranks_->owned_count()}};
   j["completed"] = finished();
   j["t"] = time();
   j["t_end"] = config_.t_end;

@@ -33,7 +33,9 @@
 #include <nlohmann/json.hpp>
 
 #include "dem/coupling.hpp"
+#include "dem/distributed_system.hpp"
 #include "dem/system.hpp"
+#include "flow/halo.hpp"
 #include "flow/navier_stokes.hpp"
 #include "flow/option_spec.hpp"
 
@@ -101,6 +103,9 @@ struct DnsDemConfig {
   bool two_way = true;
   int interpolation = 4;                  // Lagrange points per direction: 4 | 6
   std::string fluid_sampling = "linearised";  // every-step | linearised (dem/system.hpp FluidSampling)
+  // On several MPI ranks: how far beyond its slab each rank sees the other ranks' particles
+  // (dem/distributed_system.hpp); 0: automatic (resolved_ghost_width).
+  double ghost_width = 0.0;
   // ---- run ----
   double t_end = 40.0;
   double output_interval = 0.1;
@@ -118,6 +123,10 @@ struct DnsDemConfig {
   // Throws std::invalid_argument naming the option ("--dt-fluid = ... is not allowed: ...").
   void validate() const;
   int particle_steps_per_fluid_step() const;  // dt_F / dt_P
+  // --ghost-width, or if 0 the interaction range of a particle (required_ghost_depth) plus
+  // kAutomaticGhostDiameters particle diameters, room for an agglomerate spanning two ranks.
+  double resolved_ghost_width(const SystemParameters& parameters) const;
+  static constexpr double kAutomaticGhostDiameters = 20.0;
   std::int64_t fluid_steps(double interval) const;  // interval / dt_F (rounded)
 
   // The option table (flow/option_spec.hpp): the command line, the stored form, the checks and
@@ -193,8 +202,11 @@ class DnsDemRun {
   // A new run: flow from the field file or spun up, particles seeded. Throws std::invalid_argument
   // (naming the option) for settings that cannot work, DnsDemInterrupted if `stop` returns true
   // during the spin-up (polled every fluid step).
+  // `ranks`: Ranks::world runs on the MPI ranks of the job (the flow's x slabs and the DEM's particles
+  // by slab, docs/mpi.md), collectively; on one rank it is the serial run.
   static std::unique_ptr<DnsDemRun> start(DnsDemConfig config, const Log& log = {},
-                                          const std::function<bool()>& stop = {});
+                                          const std::function<bool()>& stop = {},
+                                          flow::Ranks ranks = flow::Ranks::one);
   // Continues from a checkpoint file; t_end (if given) replaces the stored one, threads likewise.
   static std::unique_ptr<DnsDemRun> restore(const std::filesystem::path& checkpoint, std::optional<double> t_end,
                                             std::optional<int> threads, const Log& log = {});
@@ -214,7 +226,7 @@ class DnsDemRun {
   // restart_options() the user gave through their option rows); validated after the change.
   using ConfigChange = std::function<void(DnsDemConfig&)>;
   static std::unique_ptr<DnsDemRun> restore(const std::filesystem::path& checkpoint, const ConfigChange& change,
-                                            const Log& log = {});
+                                            const Log& log = {}, flow::Ranks ranks = flow::Ranks::one);
 
   // One fluid step (see the header comment). Throws DnsDemFailure.
   void step();
@@ -234,8 +246,23 @@ class DnsDemRun {
   bool finished() const { return fluid_step_ >= config_.fluid_steps(config_.t_end); }
   const DnsDemConfig& config() const { return config_; }
   DnsDemConfig& mutable_config() { return config_; }
-  const System& dem() const { return *dem_; }
-  System& dem() { return *dem_; }
+  // The serial DEM (one rank only; std::logic_error on several).
+  const System& dem() const;
+  System& dem();
+  // On several ranks: the DEM on ranks (dem/distributed_system.hpp); nullptr on one.
+  const DistributedSystem* dem_on_ranks() const { return ranks_.get(); }
+  bool distributed() const { return ranks_ != nullptr; }
+  const flow::SlabDecomposition& layout() const { return flow_->grid().layout(); }
+  // The run's events (on several ranks: rank 0's, which decides them all; empty elsewhere).
+  const EventRecorder& events() const;
+  std::uint64_t particle_step() const;
+  std::size_t particle_count() const;
+  // Pairs in contact (on several ranks: as of the last fluid step, kept on every rank).
+  std::size_t contact_count() const;
+  const SystemParameters& parameters() const { return parameters_; }
+  // Calls `f` with the whole particle system: dem() on one rank; on several (collective) a System
+  // restored on rank 0 from the particles gathered by id, `f` called there alone.
+  void with_whole_system(const std::function<void(const System&)>& f) const;
   flow::NavierStokesSolver& flow() { return *flow_; }
   const flow::NavierStokesSolver& flow() const { return *flow_; }
   const DnsDemStatistics& statistics() const { return stats_; }
@@ -244,7 +271,8 @@ class DnsDemRun {
   // Momentum bookkeeping: the particles' sum m v, the fluid's mean (k = 0) velocity times V, and
   // the impulse the mean pressure gradient removed from the fluid so far (= the mean of the spread
   // body force times V dt_F, summed).
-  Vec3 particle_momentum() const { return dem_->particles().linear_momentum(); }
+  // Collective on several ranks.
+  Vec3 particle_momentum() const;
   Vec3 fluid_momentum() const;
   const Vec3& mean_pressure_impulse() const { return pressure_impulse_; }
   double current_kolmogorov_time() const { return kolmogorov_time_; }
@@ -280,9 +308,24 @@ class DnsDemRun {
  private:
   DnsDemRun() = default;
   void build(const Log& log);  // solver-independent set-up of the DEM and the coupling
+  Particles seed_particles() const;
+  // On several ranks: the DEM on ranks from the whole state (the same on every rank); on one: restores dem_.
+  void distribute(const SystemState& whole);
+  EventRecorder& mutable_events();
+  double dem_time() const;
+  ThreadPool* thread_pool() const;
+  // The particle steps of one fluid step; returns the positions at the middle of the step and the
+  // mean fluid force of those particles over it (this rank's particles of the middle, on ranks).
+  struct SpreadInput {
+    std::vector<Vec3> positions, forces;
+  };
+  SpreadInput advance_particles();
+  void spread_back_reaction(const SpreadInput& input);
+  std::vector<Vec3> forces_of(const std::vector<std::uint64_t>& ids) const;
   void annotate_new_events(std::size_t first_collision, std::size_t first_breakage);
   std::uint32_t target_size(std::size_t breakage) const;  // the agglomerate that broke (breakages.csv size_target)
   void check_contacts() const;
+  std::map<std::uint32_t, std::size_t> size_distribution() const;  // N(A); collective on several ranks
   void sample_statistics();
   void sample_output_rows();
   void log(const std::string& message) const;
@@ -296,7 +339,11 @@ class DnsDemRun {
   DnsDemConfig config_;
   Log log_;
   std::unique_ptr<flow::NavierStokesSolver> flow_;
-  std::unique_ptr<System> dem_;
+  SystemParameters parameters_;
+  std::unique_ptr<System> dem_;               // one rank
+  std::unique_ptr<DistributedSystem> ranks_;  // several ranks
+  std::optional<flow::SlabHalo> spread_halo_;  // several ranks: the two-way delta's ghost planes
+  std::size_t bonds_now_ = 0;                 // several ranks: contact_count() of the last fluid step
   std::shared_ptr<DnsFluidField> field_;
   DnsDemStatistics stats_;
   DnsDemTiming timing_;

@@ -478,36 +478,43 @@ const std::vector<std::string>& DnsDemConfig::restart_options() {
 }
 
 std::filesystem::path DnsDemRun::write_checkpoint(const std::filesystem::path& folder, const std::string& record) const {
-  std::filesystem::create_directories(folder);
+  // On several ranks (collective): every rank writes its slab of the flow; rank 0 the rest, from the
+  // particles gathered there by id, so the file is a serial run's and any rank count restarts it.
+  const flow::SlabDecomposition& ranks = layout();
+  ranks.on_root([&] { std::filesystem::create_directories(folder); });
   const auto final_path = folder / checkpoint_name(fluid_step_);
-  flow::write_sealed_hdf5(final_path, config_.fingerprint(), [&](hid_t file) {
-    flow::write_flow_group(file, flow_->state());
-    {
-      Handle g = group(file, "dnsdem", true);
-      write_attribute<std::int64_t>(g, "version", kVersion);
-      write_attribute<std::int64_t>(g, "fluid_step", fluid_step_);
-      write_attribute<double>(g, "time", time());
-      write_attribute<double>(g, "kolmogorov_time", kolmogorov_time_);
-      write_text(g, "format", kFormat);
-      write_text(g, "config", config_.to_json().dump());
-      write_text(g, "record", record);
-      write_array(g, "pressure_impulse", pressure_impulse_.data(), 3);
-      const double timing[6] = {timing_.flow,       timing_.particles, timing_.coupling,
-                                timing_.statistics, timing_.output,    timing_.transport};
-      write_array(g, "timing", timing, 6);
+  const SystemState state = ranks_ ? ranks_->gathered_state() : dem_->state();
+  const flow::FlowState flow_state = flow_->state();
+  flow::write_sealed_hdf5(
+      final_path, config_.fingerprint(), ranks, [&](hid_t file) { flow::write_flow_group(file, flow_state); },
+      [&](hid_t file) {
+        {
+          Handle g = group(file, "dnsdem", true);
+          write_attribute<std::int64_t>(g, "version", kVersion);
+          write_attribute<std::int64_t>(g, "fluid_step", fluid_step_);
+          write_attribute<double>(g, "time", time());
+          write_attribute<double>(g, "kolmogorov_time", kolmogorov_time_);
+          write_text(g, "format", kFormat);
+          write_text(g, "config", config_.to_json().dump());
+          write_text(g, "record", record);
+          write_array(g, "pressure_impulse", pressure_impulse_.data(), 3);
+          const double timing[6] = {timing_.flow,       timing_.particles, timing_.coupling,
+                                    timing_.statistics, timing_.output,    timing_.transport};
+          write_array(g, "timing", timing, 6);
+        }
+        write_dem(file, state);
+        write_events(file, state.events);
+        write_statistics(file, stats_);
+      });
+  ranks.on_root([&] {
+    flow::write_text_atomically(folder / "latest", final_path.filename().string() + "\n");
+    // Keep the newest keep_checkpoints files.
+    const auto files = checkpoint_files(folder);
+    for (std::size_t k = 0; k + static_cast<std::size_t>(config_.keep_checkpoints) < files.size(); ++k) {
+      std::error_code ec;
+      std::filesystem::remove(files[k].second, ec);
     }
-    const SystemState state = dem_->state();
-    write_dem(file, state);
-    write_events(file, state.events);
-    write_statistics(file, stats_);
   });
-  flow::write_text_atomically(folder / "latest", final_path.filename().string() + "\n");
-  // Keep the newest keep_checkpoints files.
-  const auto files = checkpoint_files(folder);
-  for (std::size_t k = 0; k + static_cast<std::size_t>(config_.keep_checkpoints) < files.size(); ++k) {
-    std::error_code ec;
-    std::filesystem::remove(files[k].second, ec);
-  }
   return final_path;
 }
 
@@ -594,10 +601,11 @@ std::unique_ptr<DnsDemRun> DnsDemRun::restore(const std::filesystem::path& check
 }
 
 std::unique_ptr<DnsDemRun> DnsDemRun::restore(const std::filesystem::path& checkpoint, const ConfigChange& change,
-                                              const Log& log) {
+                                              const Log& log, flow::Ranks ranks) {
   std::unique_ptr<DnsDemRun> run(new DnsDemRun());
   {
-    Handle file = flow::open_verified(checkpoint);
+    // On several ranks every rank reads the particles and its own slab of the flow.
+    Handle file = flow::open_verified(checkpoint, nullptr, ranks);
     QuietErrors quiet;
     Handle g = group(file, "dnsdem", false);
     if (read_text(g, "format") != kFormat || read_attribute<std::int64_t>(g, "version") != kVersion)
@@ -622,17 +630,17 @@ std::unique_ptr<DnsDemRun> DnsDemRun::restore(const std::filesystem::path& check
     run->stats_ = read_statistics(file);
     flow::GridOptions grid;
     grid.threads = run->config_.threads;
-    const flow::FlowState flow_state = flow::read_flow_group(file, checkpoint);
+    grid.ranks = ranks;
+    const flow::FlowState flow_state = flow::read_flow_group(file, checkpoint, ranks);
     if (flow_state.n != run->config_.grid)
       throw std::runtime_error(checkpoint.string() + ": the flow state's grid does not match the configuration");
     run->flow_ = flow::NavierStokesSolver::from_state(flow_state, grid);
     run->build(log);
-    run->dem_->restore(state);
+    run->distribute(state);
   }
-  if (run->stats_.last_collision_of.size() != run->dem_->size() ||
-      run->stats_.breakage_trigger.size() != run->dem_->events().breakages().size() ||
-      run->stats_.breakage_hitter_size.size() != run->dem_->events().breakages().size() ||
-      run->stats_.breakage_target_size.size() != run->dem_->events().breakages().size())
+  const std::size_t breakages = run->layout().root() ? run->events().breakages().size() : run->stats_.breakage_trigger.size();
+  if (run->stats_.last_collision_of.size() != run->particle_count() || run->stats_.breakage_trigger.size() != breakages ||
+      run->stats_.breakage_hitter_size.size() != breakages || run->stats_.breakage_target_size.size() != breakages)
     throw std::runtime_error(checkpoint.string() + ": the statistics do not match the particle state");
   std::ostringstream m;
   m << "restart from " << checkpoint.string() << " at t = " << run->time() << " (fluid step " << run->fluid_step_

@@ -95,6 +95,34 @@ void* world_comm() {
   static MPI_Comm world = MPI_COMM_WORLD;
   return &world;
 }
+
+void on_root(const std::function<void()>& action, const std::function<bool(const std::exception&)>& is_usage) {
+  if (world_size() == 1) {
+    action();
+    return;
+  }
+  std::exception_ptr error;
+  int code = 0;  // 0 done, 1 failed, 2 refused an input
+  std::string message;
+  if (is_root()) {
+    try {
+      action();
+    } catch (const std::exception& e) {
+      error = std::current_exception();
+      code = (is_usage && is_usage(e)) || dynamic_cast<const std::invalid_argument*>(&e) != nullptr ? 2 : 1;
+      message = e.what();
+    } catch (...) {
+      error = std::current_exception();
+      code = 1;
+      message = "unknown error";
+    }
+  }
+  broadcast(code);
+  if (code == 0) return;
+  if (is_root()) std::rethrow_exception(error);
+  broadcast(message);
+  throw RootFailed(message, code == 2);
+}
 #else
 bool built() { return false; }
 Session::Session(int&, char**&) {
@@ -112,6 +140,7 @@ void broadcast(int&, int) {}
 int min_over_ranks(int value) { return value; }
 std::string first_error(const std::string& local) { return local; }
 void* world_comm() { return nullptr; }
+void on_root(const std::function<void()>& action, const std::function<bool(const std::exception&)>&) { action(); }
 #endif
 
 }  // namespace agglo::flow::mpi

@@ -7,7 +7,24 @@
 // solver in-process behave exactly as in a build without MPI. Thread level: MPI_THREAD_FUNNELED —
 // only the main thread calls MPI; FFTW's and the DEM's worker threads never do.
 // Without AGGLO_HAVE_MPI every function reports one rank, rank 0.
+#include <exception>
+#include <functional>
+#include <stdexcept>
 #include <string>
+
+namespace agglo::flow {
+
+// The error another rank receives for a failure of the root's on_root() action (the root reports it).
+class RootFailed : public std::runtime_error {
+ public:
+  RootFailed(const std::string& message, bool usage) : std::runtime_error(message), usage_(usage) {}
+  bool usage() const { return usage_; }  // the root refused an input (exit status 2)
+
+ private:
+  bool usage_;
+};
+
+}  // namespace agglo::flow
 
 namespace agglo::flow::mpi {
 
@@ -38,6 +55,11 @@ int min_over_ranks(int value);
 // The message of the lowest rank whose `local` message is not empty, on every rank; empty if every
 // rank's is. So that a failure one rank saw in a collective step is reported, and acted on, by all.
 std::string first_error(const std::string& local);
+// Runs `action` on rank 0 alone (writing a file, claiming a folder) and tells every rank of
+// MPI_COMM_WORLD whether it failed: rank 0 rethrows its exception, every other rank throws
+// RootFailed with rank 0's message — std::invalid_argument's kind if `is_usage` says rank 0's error
+// was a refused input — so no rank waits for one that has given up. One rank: action().
+void on_root(const std::function<void()>& action, const std::function<bool(const std::exception&)>& is_usage = {});
 // The MPI_COMM_WORLD handle, as an MPI_Comm* (only when active()).
 void* world_comm();
 

@@ -255,9 +255,13 @@ hdf5::Handle mpio_access() {
 }  // namespace
 
 void write_sealed_hdf5(const std::filesystem::path& path, const std::string& fingerprint,
-                       const SlabDecomposition& ranks, const std::function<void(hid_t file)>& body) {
+                       const SlabDecomposition& ranks, const std::function<void(hid_t file)>& body,
+                       const std::function<void(hid_t file)>& root_body) {
   if (!ranks.distributed()) {
-    write_sealed_hdf5(path, fingerprint, body);
+    write_sealed_hdf5(path, fingerprint, [&](hid_t file) {
+      body(file);
+      if (root_body) root_body(file);
+    });
     return;
   }
   check_fingerprint(fingerprint);
@@ -291,6 +295,16 @@ void write_sealed_hdf5(const std::filesystem::path& path, const std::string& fin
     if (error.empty()) error = write_error(path, e);
   }
   agree(error);  // every rank has closed the file
+  if (root_body && ranks.root()) {
+    try {
+      hdf5::Handle serial(hdf5::checked(H5Fopen(name.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), "reopening " + name), H5Fclose);
+      root_body(serial);
+      serial.close("closing the file");
+    } catch (const std::exception& e) {
+      error = write_error(path, e);
+    }
+  }
+  agree(error);
   ranks.on_root([&] {
     seal(temporary->path(), path, fingerprint);
     temporary->commit(/*sync_to_disk=*/true);
@@ -337,8 +351,11 @@ hdf5::Handle open_verified(const std::filesystem::path& path, FileSeal* seal, Ra
 }
 #else
 void write_sealed_hdf5(const std::filesystem::path& path, const std::string& fingerprint, const SlabDecomposition&,
-                       const std::function<void(hid_t file)>& body) {
-  write_sealed_hdf5(path, fingerprint, body);
+                       const std::function<void(hid_t file)>& body, const std::function<void(hid_t file)>& root_body) {
+  write_sealed_hdf5(path, fingerprint, [&](hid_t file) {
+    body(file);
+    if (root_body) root_body(file);
+  });
 }
 hdf5::Handle open_verified(const std::filesystem::path& path, FileSeal* seal, Ranks) {
   return open_verified(path, seal);

@@ -95,9 +95,13 @@ hdf5::Handle open_verified(const std::filesystem::path& path, FileSeal* seal = n
 // (the datasets, attributes and seal; not necessarily its byte layout). A failure on any rank fails
 // every rank: rank 0 throws FileWriteError "cannot write PATH: <first failing rank's cause>", the
 // others RootFailed with that message, and no file is left behind. Unlike the serial writer, HDF5
-// writes to the disk itself. One rank: write_sealed_hdf5 above.
+// writes to the disk itself. `root_body`, if given, then runs on rank 0 alone, on the closed file
+// reopened with HDF5's default driver, to add what only rank 0 holds (the DNS-DEM checkpoint's
+// particles, gathered there) with serial HDF5 calls, before the seal; a failure of it fails every
+// rank likewise. One rank: write_sealed_hdf5 above, with `body` then `root_body` on the one file.
 void write_sealed_hdf5(const std::filesystem::path& path, const std::string& fingerprint,
-                       const SlabDecomposition& ranks, const std::function<void(hid_t file)>& body);
+                       const SlabDecomposition& ranks, const std::function<void(hid_t file)>& body,
+                       const std::function<void(hid_t file)>& root_body = {});
 
 // open_verified on every rank (Ranks::world on several ranks): rank 0 verifies the seal and every
 // rank receives the outcome — the same DamagedFile or std::runtime_error, with the same message, on

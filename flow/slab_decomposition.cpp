@@ -170,27 +170,7 @@ void SlabDecomposition::on_root(const std::function<void()>& action,
     action();
     return;
   }
-  std::exception_ptr error;
-  int code = 0;  // 0 done, 1 failed, 2 refused an input
-  std::string message;
-  if (root()) {
-    try {
-      action();
-    } catch (const std::exception& e) {
-      error = std::current_exception();
-      code = (is_usage && is_usage(e)) || dynamic_cast<const std::invalid_argument*>(&e) != nullptr ? 2 : 1;
-      message = e.what();
-    } catch (...) {
-      error = std::current_exception();
-      code = 1;
-      message = "unknown error";
-    }
-  }
-  MPI_Bcast(&code, 1, MPI_INT, 0, comm_of(*this));
-  if (code == 0) return;
-  if (root()) std::rethrow_exception(error);
-  broadcast(message);
-  throw RootFailed(message, code == 2);
+  mpi::on_root(action, is_usage);  // a distributed layout spans MPI_COMM_WORLD
 }
 #else
 void* SlabDecomposition::mpi_comm() const { return nullptr; }

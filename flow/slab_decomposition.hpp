@@ -25,17 +25,9 @@
 #include <string>
 #include <vector>
 
+#include "flow/mpi_runtime.hpp"  // RootFailed
+
 namespace agglo::flow {
-
-// The error another rank receives for a failure of the root's on_root() action (the root reports it).
-class RootFailed : public std::runtime_error {
- public:
-  RootFailed(const std::string& message, bool usage) : std::runtime_error(message), usage_(usage) {}
-  bool usage() const { return usage_; }  // the root refused an input (exit status 2)
-
- private:
-  bool usage_;
-};
 
 enum class Ranks { one, world };  // this process alone, or every rank of MPI_COMM_WORLD
 

@@ -30,6 +30,8 @@ class UsageError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+// Whether `e` is a refused input (for flow::mpi::on_root's is_usage: exit status 2 on every rank).
+inline bool is_usage_error(const std::exception& e) { return dynamic_cast<const UsageError*>(&e) != nullptr; }
 
 // SIGINT/SIGTERM before a run had anything worth keeping (e.g. during dnsdem's spin-up, before the
 // first checkpoint): main() removes what the run created in its output folder, as for a rejected

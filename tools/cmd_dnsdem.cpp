@@ -18,6 +18,7 @@
 #include "dem/dnsdem.hpp"
 #include "dem/particle_snapshot.hpp"
 #include "flow/field_io.hpp"
+#include "flow/mpi_runtime.hpp"
 #include "dem/particles.hpp"
 #include "model/csv.hpp"
 #include "model/run_folder_format.hpp"
@@ -61,11 +62,13 @@ po::options_description make_options() {
 // Snapshot of the current state into FOLDER: particles_<step>.{h5,xdmf} (dem/particle_snapshot.hpp),
 // flow_<step>.{h5,xdmf} (flow/field_io.hpp) and series.xdmf over every snapshot in the folder (so
 // a restarted run's series continues the earlier one).
+// On several ranks (collective) every rank writes its planes of the flow snapshot and rank 0 the rest.
 void write_snapshots(const std::filesystem::path& folder, DnsDemRun& run) {
-  std::filesystem::create_directories(folder);
+  flow::mpi::on_root([&] { std::filesystem::create_directories(folder); });
   const std::string step = std::to_string(run.fluid_step());
-  dem::write_particle_snapshot(folder / ("particles_" + step), run.dem());
+  run.with_whole_system([&](const dem::System& s) { dem::write_particle_snapshot(folder / ("particles_" + step), s); });
   flow::write_snapshot(folder / ("flow_" + step), run.flow());
+  if (!flow::mpi::is_root()) return;
   std::vector<std::pair<std::int64_t, dem::SnapshotSeriesEntry>> entries;
   for (const auto& e : std::filesystem::directory_iterator(folder)) {
     const std::string name = e.path().filename().string();
@@ -164,11 +167,15 @@ std::string clock_text(double seconds) {
   return o.str();
 }
 
-// The run folder (docs/design.md §6): its files and the log.
+// The run folder (docs/design.md §6): its files and the log. On several MPI ranks rank 0 alone
+// writes them; the other ranks' folders write nothing.
 class RunFolder {
  public:
   RunFolder(std::filesystem::path dir, bool quiet)
-      : dir_(std::move(dir)), log_(dir_ / model::run_folder_format::log_txt, quiet ? nullptr : &std::cout) {}
+      : dir_(std::move(dir)),
+        writes_(flow::mpi::is_root()),
+        log_(writes_ ? dir_ / model::run_folder_format::log_txt : std::filesystem::path("/dev/null"),
+             quiet || !writes_ ? nullptr : &std::cout) {}
   void log(const std::string& line, bool echo = true) { log_.line(line, echo); }
   // The files of the folder, each with the table it holds.
   using Writer = void (DnsDemRun::*)(std::ostream&) const;
@@ -193,6 +200,7 @@ class RunFolder {
     return e;
   }
   void write_files(const DnsDemRun& run, const nlohmann::json& record, const nlohmann::json& extra = {}) {
+    if (!writes_) return;
     for (const auto& table : tables()) {
       const auto writer = table.second;  // a structured binding cannot be captured by Clang 14
       write_file_atomically(dir_ / table.first, [&](std::ostream& o) { (run.*writer)(o); });
@@ -200,6 +208,7 @@ class RunFolder {
     write_run_json(run, record, extra);
   }
   void write_run_json(const DnsDemRun& run, const nlohmann::json& record, const nlohmann::json& extra) {
+    if (!writes_) return;
     nlohmann::json j = record;
     const nlohmann::json summary = run.summary();
     for (const auto& [k, v] : summary.items()) j[k] = v;
@@ -210,8 +219,20 @@ class RunFolder {
 
  private:
   std::filesystem::path dir_;
+  bool writes_;
   RunLog log_;
 };
+
+// The output folder of this invocation, claimed by rank 0 alone; every rank receives its path.
+std::unique_ptr<OutputFolder> claim_on_root(const std::string& path, const OutputClaim& claim, const std::string& option,
+                                            std::filesystem::path& claimed) {
+  std::unique_ptr<OutputFolder> output;
+  flow::mpi::on_root([&] { output = std::make_unique<OutputFolder>(path, claim, option); }, is_usage_error);
+  std::string name = output ? output->path().string() : std::string();
+  flow::mpi::broadcast(name);
+  claimed = name;
+  return output;
+}
 
 // Runs `f`; a failure that is not a rejection (a failed write, a blown-up run) is recorded in the
 // log, with `context()`, before it goes on to main().
@@ -245,10 +266,20 @@ Session continue_session(const CommandLine& cl, const std::vector<RenamedOption>
   if (const auto kind = run_kind(dir); !kind.empty() && kind != "dnsdem")
     reject("restart", dir.string(), "holds an agglo " + kind + " run, not a dnsdem run");
   Session session;
-  session.output = std::make_unique<OutputFolder>(dir.string(), OutputClaim{.command = "dnsdem", .continuing = true}, "restart");
-  const auto checkpoint = DnsDemRun::restart_checkpoint(dir / "checkpoint", recorded_fingerprint(dir));
+  std::filesystem::path claimed;
+  session.output = claim_on_root(dir.string(), OutputClaim{.command = "dnsdem", .continuing = true}, "restart", claimed);
+  // Rank 0 verifies the checkpoint (its seal and configuration) and reads the run record.
+  std::string checkpoint_name, stored;
+  flow::mpi::on_root([&] {
+    const auto latest = DnsDemRun::restart_checkpoint(dir / "checkpoint", recorded_fingerprint(dir));
+    checkpoint_name = latest.string();
+    stored = DnsDemRun::stored_record(latest);
+  });
+  flow::mpi::broadcast(checkpoint_name);
+  flow::mpi::broadcast(stored);
+  const std::filesystem::path checkpoint = checkpoint_name;
   nlohmann::json& record = session.record;
-  record = nlohmann::json::parse(DnsDemRun::stored_record(checkpoint));
+  record = nlohmann::json::parse(stored);
   // A run recorded before options were renamed: its options under their current names.
   record["configuration"]["options"] = current_option_names(record["configuration"]["options"], renamed);
   std::set<std::string> may_change{"restart", "quiet", "progress-interval"};
@@ -259,7 +290,7 @@ Session continue_session(const CommandLine& cl, const std::vector<RenamedOption>
   if (given(cl, "t-end")) require_positive(cl, "t-end");
   const auto changes = [&](DnsDemConfig& c) { read_restart_changes(DnsDemConfig::options(), cl, c); };
   session.run = logging_failures(folder, [] { return std::string(); }, [&] {
-    return DnsDemRun::restore(checkpoint, changes, [&](const std::string& s) { folder.log(s); });
+    return DnsDemRun::restore(checkpoint, changes, [&](const std::string& s) { folder.log(s); }, flow::Ranks::world);
   });
   const DnsDemConfig& c = session.run->config();
   if (given(cl, "t-end")) steps_in("t-end", c.t_end, "dt-fluid (of the run)", c.dt_fluid);
@@ -291,14 +322,15 @@ Session new_session(const CommandLine& cl, bool quiet) {
                           .overwrite = overwrite_given(cl),
                           .hint = "continue it with agglo dnsdem --restart " + out};
   Session session;
-  session.output = std::make_unique<OutputFolder>(out, claim);
-  session.folder = std::make_unique<RunFolder>(session.output->path(), quiet);
+  std::filesystem::path claimed;
+  session.output = claim_on_root(out, claim, "out", claimed);
+  session.folder = std::make_unique<RunFolder>(claimed, quiet);
   RunFolder& folder = *session.folder;
-  folder.log("agglo dnsdem: new run in " + session.output->path().string());
+  folder.log("agglo dnsdem: new run in " + claimed.string());
   try {
     session.run = logging_failures(folder, [] { return std::string(); }, [&] {
       return DnsDemRun::start(
-          config, [&](const std::string& s) { folder.log(s); }, [] { return stop_requested(); });
+          config, [&](const std::string& s) { folder.log(s); }, [] { return stop_requested(); }, flow::Ranks::world);
     });
   } catch (const dem::DnsDemFailure& e) {
     throw std::runtime_error(std::string(e.what()) + "; inputs given: " + physical_inputs_given(cl));
@@ -319,16 +351,16 @@ Session new_session(const CommandLine& cl, bool quiet) {
 // The progress line: simulated time, event counts, bonds, speed and the time left.
 class Progress {
  public:
-  explicit Progress(const DnsDemRun& run) : start_(clock::now()), t_start_(run.time()), steps_start_(run.dem().step()) {}
+  explicit Progress(const DnsDemRun& run) : start_(clock::now()), t_start_(run.time()), steps_start_(run.particle_step()) {}
   std::string line(const DnsDemRun& r) const {
     const double wall = std::chrono::duration<double>(clock::now() - start_).count();
     const double simulated = r.time() - t_start_;
     const double rate = wall > 0 ? simulated / wall : 0.0;
-    const auto& n = r.dem().events().counters();
+    const auto& n = r.events().counters();
     std::ostringstream m;
     m << std::fixed << std::setprecision(3) << "t = " << r.time() << " / " << r.config().t_end << " | N_C " << n.collisions
-      << " N_S " << n.sticking << " N_R " << n.rebounds << " N_B " << n.breakages << " | bonds " << r.dem().contact_count()
-      << " | " << std::setprecision(1) << (wall > 0 ? static_cast<double>(r.dem().step() - steps_start_) / wall : 0.0)
+      << " N_S " << n.sticking << " N_R " << n.rebounds << " N_B " << n.breakages << " | bonds " << r.contact_count()
+      << " | " << std::setprecision(1) << (wall > 0 ? static_cast<double>(r.particle_step() - steps_start_) / wall : 0.0)
       << " particle steps/s | ETA " << clock_text(rate > 0 ? (r.config().t_end - r.time()) / rate : NAN);
     return m.str();
   }
@@ -418,7 +450,10 @@ int run_dnsdem(const std::vector<std::string>& args) {
     folder.write_run_json(run, record, {{"error", e.what()}, {"last_checkpoint", where}, {"completed", false}});
     // A new run names the physical inputs it was given: an extreme one is the likely cause.
     const std::string inputs = restarting ? std::string() : "; inputs given: " + physical_inputs_given(cl);
-    throw std::runtime_error(std::string(e.what()) + " (last good checkpoint: " + where + inputs + ")");
+    const std::string message = std::string(e.what()) + " (last good checkpoint: " + where + inputs + ")";
+    // On several ranks every rank has the failure (DnsDemRun agrees on it): rank 0 reports it.
+    if (!flow::mpi::is_root()) throw flow::RootFailed(message, false);
+    throw std::runtime_error(message);
   }
   folder.log(progress.line(run));
   log_end(folder, run, outcome, last_checkpoint);

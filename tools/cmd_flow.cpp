@@ -187,8 +187,6 @@ std::string format_duration(double seconds) {
 }
 
 // The output-folder refusals, which every rank reports as a refused input (exit status 2).
-bool is_usage_error(const std::exception& e) { return dynamic_cast<const UsageError*>(&e) != nullptr; }
-
 using fl::AverageRow;
 using RunState = fl::FlowRunState;
 

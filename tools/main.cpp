@@ -23,7 +23,7 @@ void print_usage(std::ostream& out) {
   out << "\n`agglo <command> --help` lists a command's options with units and defaults.\n";
 }
 // The commands that run on several MPI ranks (docs/mpi.md); every other one is refused there.
-bool runs_on_ranks(const std::string& name) { return name == "flow"; }
+bool runs_on_ranks(const std::string& name) { return name == "flow" || name == "dnsdem"; }
 
 }  // namespace
 
@@ -41,7 +41,7 @@ int main(int argc, char** argv) {
   if (ranks > 1 && !runs_on_ranks(name)) {
     if (root)
       std::cerr << "agglo " << name << ": " << name << " on more than one rank is not supported yet (" << ranks
-                << " MPI ranks): run it as one process; agglo flow runs on several ranks\n";
+                << " MPI ranks): run it as one process; agglo flow and agglo dnsdem run on several ranks\n";
     return 2;
   }
   if (name == "--help" || name == "-h" || name == "help") {

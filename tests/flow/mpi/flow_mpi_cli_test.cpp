@@ -1,13 +1,15 @@
 // `mpirun -np P agglo flow` as a user runs it (label mpi; the program is started through
 // AGGLO_MPIEXEC with --oversubscribe, so 3 ranks run on a 2-core machine):
 //  * bad rank counts are refused with exit status 2, a message naming the allowed counts, and no
-//    output folder left behind; dnsdem on 2 ranks is refused likewise;
+//    output folder left behind, by flow and by dnsdem; a serial command on 2 ranks is refused likewise;
 //  * one rank under mpirun is the serial program, bit for bit;
 //  * a checkpoint written on 2 ranks restarts on 3 ranks and on 1, and one of 3 ranks and a serial
 //    one restart on 2, and continue to the state of an uninterrupted serial run, to round-off (the
 //    file format does not depend on the rank count);
 //  * SIGTERM to one of 2 ranks stops both at the same step and writes the checkpoint (every rank
-//    its slab), which one process reads and verifies.
+//    its slab), which one process reads and verifies;
+//  * agglo dnsdem on one rank under mpirun is the serial program, bit for bit; on two ranks it writes
+//    the serial run's folder with the same events and counts, which one process continues.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -83,11 +85,18 @@ TEST(FlowMpiCli, BadRankCountsAreRefused) {
   EXPECT_EQ(too_many.status, 2) << too_many.output;
   EXPECT_NE(too_many.output.find("more ranks than grid planes"), std::string::npos) << too_many.output;
   EXPECT_FALSE(fs::exists(dir / "b"));
-  const auto dnsdem = run_on_ranks(2, {"dnsdem", "--out", (dir / "c").string()});
+  // dnsdem likewise, before any flow is made; a command that runs as one process is refused on two.
+  const auto dnsdem = run_on_ranks(3, {"dnsdem", "--grid", "16", "--particles", "100", "--spin-up", "1", "--out",
+                                       (dir / "c").string()});
   EXPECT_EQ(dnsdem.status, 2) << dnsdem.output;
-  EXPECT_NE(dnsdem.output.find("dnsdem on more than one rank is not supported yet"), std::string::npos)
+  EXPECT_NE(dnsdem.output.find("3 MPI ranks are not allowed for the grid N = 16"), std::string::npos)
       << dnsdem.output;
   EXPECT_FALSE(fs::exists(dir / "c"));
+  const auto predict = run_on_ranks(2, {"predict", "--out", (dir / "d").string()});
+  EXPECT_EQ(predict.status, 2) << predict.output;
+  EXPECT_NE(predict.output.find("predict on more than one rank is not supported yet"), std::string::npos)
+      << predict.output;
+  EXPECT_FALSE(fs::exists(dir / "d"));
   fs::remove_all(dir);
 }
 
@@ -214,6 +223,54 @@ TEST(FlowMpiCli, SigtermToOneRankWritesTheCheckpointOfEveryRank) {
   EXPECT_FALSE(fs::exists(out / "field.h5"));
   for (const auto& e : fs::recursive_directory_iterator(out))
     EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
+  fs::remove_all(dir);
+}
+
+// `mpirun -np P agglo dnsdem`: a tiny colliding case (16^3, big heavy spheres, short spin-up).
+std::vector<std::string> tiny_dnsdem(const fs::path& out, const std::string& t_end) {
+  return {"dnsdem", "--out", out.string(), "--grid", "16", "--viscosity", "0.01", "--spin-up", "1", "--particles",
+          "3000", "--radius", "0.03", "--stokes", "2", "--adhesion", "2", "--young", "1e8", "--max-impact-speed",
+          "0.5", "--t-end", t_end, "--output-interval", "0.025", "--checkpoint-interval", "0.05", "--pdf-window",
+          "0:1", "--size-window", "0:1", "--threads", "1", "--ghost-width", "0.4", "--quiet"};
+}
+
+// The columns of a CSV file that identify its events (the first `columns` of every row).
+std::vector<std::string> leading_columns(const fs::path& file, int columns) {
+  std::vector<std::string> rows;
+  std::istringstream in(read_text(file));
+  std::string line;
+  while (std::getline(in, line)) {
+    std::size_t end = 0;
+    for (int c = 0; c < columns && end != std::string::npos; ++c) end = line.find(',', end + (c > 0 ? 1 : 0));
+    rows.push_back(line.substr(0, end));
+  }
+  return rows;
+}
+
+TEST(DnsDemMpiCli, OneRankIsTheSerialProgramAndTwoRanksWriteItsRunFolder) {
+  const fs::path dir = fresh_directory("mpi_dnsdem");
+  const auto serial = run_agglo_arguments(tiny_dnsdem(dir / "serial", "0.1"));
+  ASSERT_EQ(serial.status, 0) << serial.output;
+  const auto one = run_on_ranks(1, tiny_dnsdem(dir / "one", "0.1"));
+  ASSERT_EQ(one.status, 0) << one.output;
+  for (const char* file : {"events.csv", "breakages.csv", "counts.csv", "agglomerates.csv", "flow_stats.csv",
+                           "pdf_collision.csv", "breakage_by_size.csv"})
+    EXPECT_EQ(read_text(dir / "one" / file), read_text(dir / "serial" / file)) << file;
+  // Two ranks: the serial run's files, the same events (pairs, particle steps, outcomes; the
+  // velocities to round-off) and the same counts, written once by rank 0. (This short case has few
+  // events; the events of a colliding gas on ranks are compared in tests/dem/mpi/dnsdem_ranks_test.cpp.)
+  const auto two = run_on_ranks(2, tiny_dnsdem(dir / "two", "0.1"));
+  ASSERT_EQ(two.status, 0) << two.output;
+  for (const auto& entry : fs::directory_iterator(dir / "serial"))
+    EXPECT_TRUE(fs::exists(dir / "two" / entry.path().filename())) << entry.path().filename();
+  EXPECT_EQ(read_text(dir / "two" / "counts.csv"), read_text(dir / "serial" / "counts.csv"));
+  EXPECT_EQ(read_text(dir / "two" / "agglomerates.csv"), read_text(dir / "serial" / "agglomerates.csv"));
+  EXPECT_EQ(leading_columns(dir / "two" / "events.csv", 5), leading_columns(dir / "serial" / "events.csv", 5));
+  EXPECT_NE(read_text(dir / "two" / "run.json").find("\"mpi\""), std::string::npos);
+  // Its checkpoint continues in one process.
+  const auto more = run_agglo_arguments({"dnsdem", "--restart", (dir / "two").string(), "--t-end", "0.15", "--quiet"});
+  EXPECT_EQ(more.status, 0) << more.output;
+  EXPECT_NE(read_text(dir / "two" / "log.txt").find("completed t = 0.15"), std::string::npos);
   fs::remove_all(dir);
 }
 
