@@ -1099,7 +1099,8 @@ void DnsDemRun::write_flow_stats_csv(std::ostream& out) const {
   }
 }
 
-nlohmann::json DnsDemRun::summary() const {
+// The run's settings as run.json reports them: particles, flow, time steps, windows.
+nlohmann::json DnsDemRun::settings_summary() const {
   using nlohmann::json;
   const double volume = std::pow(flow::SpectralGrid::length(), 3);
   const auto& contact = parameters_.contact;
@@ -1134,21 +1135,16 @@ nlohmann::json DnsDemRun::summary() const {
   j["windows"] = {{"pdf", {config_.pdf_window.begin, config_.pdf_window.end}},
                   {"size", {config_.size_window.begin, config_.size_window.end}}};
 
-  // Flow statistics: means over the sampled rows (every output interval, t = 0 included).
-  std::array<double, 9> mean{};
-  for (const auto& r : stats_.flow)
-    for (int c = 1; c < 9; ++c) mean[c] += r[c];
-  const double rows = static_cast<double>(std::max<std::size_t>(1, stats_.flow.size()));
-  for (double& m : mean) m /= rows;
-  j["flow_statistics"] = {{"E", mean[1]},   {"epsilon", mean[2]}, {"u_rms", mean[3]},
-                          {"Re_lambda", mean[4]}, {"eta", mean[5]}, {"tau_k", mean[6]},
-                          {"T_e", mean[7]}, {"kmax_eta", mean[8]}, {"samples", stats_.flow.size()}};
-  const double epsilon = mean[2];
-  const double u_rms = mean[3];
+  return j;
+}
+
+// St, Ad, Ad_n, v̄_n, tau_k and Gamma(1,1)/Gamma_0 against the measured flow (epsilon, u').
+nlohmann::json DnsDemRun::derived_summary(double epsilon, double u_rms) const {
+  using nlohmann::json;
+  const double volume = std::pow(flow::SpectralGrid::length(), 3);
   const double tau_k = std::sqrt(config_.viscosity / epsilon);
   const model::FlowConditions measured{config_.viscosity, epsilon, u_rms};
   const model::ParticleProperties particle{config_.radius, config_.density, config_.surface_energy};
-
   double vn2 = 0.0;
   std::uint64_t singlet_singlet = 0;
   const auto& collisions = events().collisions();
@@ -1201,20 +1197,12 @@ nlohmann::json DnsDemRun::summary() const {
       "Gamma(1,1) = 2 Ndot_C(1,1) / (<n(1)^2> V) over the pdf window";
   derived["volume"] = volume;
   derived["q_normalisation"] = "A = tau_k(t) grad u, tau_k(t) = (nu/epsilon(t))^(1/2) of the flow at the event's fluid step";
-  j["derived"] = derived;
+  return derived;
+}
 
-  const EventCounters& n = events().counters();
-  j["totals"] = {{"N_C", n.collisions},
-                 {"N_S", n.sticking},
-                 {"N_R", n.rebounds},
-                 {"N_B", n.breakages},
-                 {"N_B_collision", n.collision_breakages},
-                 {"N_B_shear", n.shear_breakages},
-                 {"pending", events().undecided()},
-                 {"internal_contacts", n.internal_contacts},
-                 {"bond_ruptures", n.bond_ruptures},
-                 {"bonds_now", contact_count()}};
-  j["consistency"] = events().check_consistency();
+// Wall seconds by stage, in all and per unit of simulated time.
+nlohmann::json DnsDemRun::timing_summary() const {
+  nlohmann::json j;
   j["timing_seconds"] = {{"flow", timing_.flow},
                          {"particles", timing_.particles},
                          {"particle_transport", timing_.transport},
@@ -1232,6 +1220,35 @@ nlohmann::json DnsDemRun::summary() const {
                                          {"output", timing_.output / time()},
                                          {"total", total / time()}};
   }
+  return j;
+}
+
+nlohmann::json DnsDemRun::summary() const {
+  using nlohmann::json;
+  json j = settings_summary();
+  // Flow statistics: means over the sampled rows (every output interval, t = 0 included).
+  std::array<double, 9> mean{};
+  for (const auto& r : stats_.flow)
+    for (int c = 1; c < 9; ++c) mean[c] += r[c];
+  const double rows = static_cast<double>(std::max<std::size_t>(1, stats_.flow.size()));
+  for (double& m : mean) m /= rows;
+  j["flow_statistics"] = {{"E", mean[1]},   {"epsilon", mean[2]}, {"u_rms", mean[3]},
+                          {"Re_lambda", mean[4]}, {"eta", mean[5]}, {"tau_k", mean[6]},
+                          {"T_e", mean[7]}, {"kmax_eta", mean[8]}, {"samples", stats_.flow.size()}};
+  j["derived"] = derived_summary(mean[2], mean[3]);
+  const EventCounters& n = events().counters();
+  j["totals"] = {{"N_C", n.collisions},
+                 {"N_S", n.sticking},
+                 {"N_R", n.rebounds},
+                 {"N_B", n.breakages},
+                 {"N_B_collision", n.collision_breakages},
+                 {"N_B_shear", n.shear_breakages},
+                 {"pending", events().undecided()},
+                 {"internal_contacts", n.internal_contacts},
+                 {"bond_ruptures", n.bond_ruptures},
+                 {"bonds_now", contact_count()}};
+  j["consistency"] = events().check_consistency();
+  j.update(timing_summary());
   if (ranks_)  // rank 0's timing above; the decomposition of the run (docs/mpi.md)
     j["mpi"] = {{"ranks", layout().ranks()},
                 {"ghost_width", config_.resolved_ghost_width(parameters_)},

@@ -335,6 +335,9 @@ class DnsDemRun {
   };
   PdfBins pdf_bins() const;
   bool is_singlet_doublet_breakage(std::size_t k) const;
+  nlohmann::json settings_summary() const;  // the parts of summary()
+  nlohmann::json derived_summary(double epsilon, double u_rms) const;
+  nlohmann::json timing_summary() const;
 
   DnsDemConfig config_;
   Log log_;
