@@ -9,7 +9,8 @@
 //  * SIGTERM to one of 2 ranks stops both at the same step and writes the checkpoint (every rank
 //    its slab), which one process reads and verifies;
 //  * agglo dnsdem on one rank under mpirun is the serial program, bit for bit; on two ranks it writes
-//    the serial run's folder with the same events and counts, which one process continues.
+//    the serial run's folder with the same events and counts, which one process continues; SIGTERM
+//    to one of its two ranks checkpoints the run, which one process continues.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -21,6 +22,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -182,15 +185,14 @@ std::vector<pid_t> agglo_children(pid_t parent) {
   return children;
 }
 
-TEST(FlowMpiCli, SigtermToOneRankWritesTheCheckpointOfEveryRank) {
-  const fs::path dir = fresh_directory("mpi_sigterm");
-  const fs::path out = dir / "run";
+// Starts `mpiexec -np 2 agglo ARGS`, waits until `ready()` (at most 120 s), sends SIGTERM to one of
+// the two agglo processes (the ranks agree on the stop) and returns mpiexec's exit status.
+int sigterm_to_one_of_two_ranks(const std::vector<std::string>& agglo_args, const std::function<bool()>& ready) {
   ::setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 1);
   ::setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 1);
   ::setenv("OMPI_MCA_mpi_yield_when_idle", "1", 1);
-  std::vector<std::string> args{AGGLO_MPIEXEC, "--oversubscribe", "-np", "2", AGGLO_BINARY, "flow", "--grid", "32",
-                                "--t-end", "1000", "--dt", "0.005", "--fftw-planner", "estimate",
-                                "--stats-interval", "0.05", "--out", out.string()};
+  std::vector<std::string> args{AGGLO_MPIEXEC, "--oversubscribe", "-np", "2", AGGLO_BINARY};
+  args.insert(args.end(), agglo_args.begin(), agglo_args.end());
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -199,22 +201,34 @@ TEST(FlowMpiCli, SigtermToOneRankWritesTheCheckpointOfEveryRank) {
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
   posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
-  ASSERT_EQ(posix_spawn(&mpiexec, AGGLO_MPIEXEC, &actions, nullptr, argv.data(), environ), 0);
+  const int spawned = posix_spawn(&mpiexec, AGGLO_MPIEXEC, &actions, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
-  // Wait until it is stepping (the statistics file has rows beyond t = 0).
+  if (spawned != 0) return -1;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  while (std::chrono::steady_clock::now() < deadline) {
-    if (fs::exists(out / "flow_stats.csv") && read_text(out / "flow_stats.csv").find("\n0.1") != std::string::npos)
-      break;
+  while (std::chrono::steady_clock::now() < deadline && !ready())
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
   const std::vector<pid_t> ranks = agglo_children(mpiexec);
-  ASSERT_EQ(ranks.size(), 2u);
-  ASSERT_EQ(::kill(ranks.back(), SIGTERM), 0);  // one rank only: the ranks agree on the stop
+  if (ranks.size() != 2u || ::kill(ranks.back(), SIGTERM) != 0) {
+    ::kill(mpiexec, SIGKILL);
+    ::waitpid(mpiexec, nullptr, 0);
+    return -1;
+  }
   int raw = 0;
-  ASSERT_EQ(::waitpid(mpiexec, &raw, 0), mpiexec);
-  ASSERT_TRUE(WIFEXITED(raw));
-  EXPECT_EQ(WEXITSTATUS(raw), 0);
+  if (::waitpid(mpiexec, &raw, 0) != mpiexec || !WIFEXITED(raw)) return -1;
+  return WEXITSTATUS(raw);
+}
+
+TEST(FlowMpiCli, SigtermToOneRankWritesTheCheckpointOfEveryRank) {
+  const fs::path dir = fresh_directory("mpi_sigterm");
+  const fs::path out = dir / "run";
+  // Stopped once it is stepping (the statistics file has rows beyond t = 0).
+  const int status = sigterm_to_one_of_two_ranks(
+      {"flow", "--grid", "32", "--t-end", "1000", "--dt", "0.005", "--fftw-planner", "estimate", "--stats-interval",
+       "0.05", "--out", out.string()},
+      [&] {
+        return fs::exists(out / "flow_stats.csv") && read_text(out / "flow_stats.csv").find("\n0.1") != std::string::npos;
+      });
+  EXPECT_EQ(status, 0);
   ASSERT_TRUE(fs::exists(out / "checkpoint" / "flow.h5"));
   const flow::FlowState state = flow::read_flow_state(out / "checkpoint" / "flow.h5");  // verified, on one rank
   EXPECT_GT(state.step, 0);
@@ -271,6 +285,29 @@ TEST(DnsDemMpiCli, OneRankIsTheSerialProgramAndTwoRanksWriteItsRunFolder) {
   const auto more = run_agglo_arguments({"dnsdem", "--restart", (dir / "two").string(), "--t-end", "0.15", "--quiet"});
   EXPECT_EQ(more.status, 0) << more.output;
   EXPECT_NE(read_text(dir / "two" / "log.txt").find("completed t = 0.15"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+TEST(DnsDemMpiCli, SigtermToOneRankCheckpointsTheRunWhichContinues) {
+  const fs::path dir = fresh_directory("mpi_dnsdem_sigterm");
+  const fs::path out = dir / "run";
+  // Stopped a few fluid steps into the run (the log has its start line, then some steps pass).
+  std::optional<std::chrono::steady_clock::time_point> started;
+  const int status = sigterm_to_one_of_two_ranks(tiny_dnsdem(out, "1000"), [&] {
+    if (!started && fs::exists(out / "log.txt") && read_text(out / "log.txt").find("particles:") != std::string::npos)
+      started = std::chrono::steady_clock::now();
+    return started && std::chrono::steady_clock::now() - *started > std::chrono::seconds(2);
+  });
+  EXPECT_EQ(status, 0);
+  const std::string log = read_text(out / "log.txt");
+  EXPECT_NE(log.find("interrupted at t = "), std::string::npos) << log;
+  EXPECT_NE(read_text(out / "run.json").find("\"completed\": false"), std::string::npos);
+  for (const auto& e : fs::recursive_directory_iterator(out))
+    EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
+  // The checkpoint both ranks wrote continues, here in one process.
+  const auto more = run_agglo_arguments({"dnsdem", "--restart", out.string(), "--t-end", "1", "--quiet"});
+  EXPECT_EQ(more.status, 0) << more.output;
+  EXPECT_NE(read_text(out / "log.txt").find("completed t = 1"), std::string::npos);
   fs::remove_all(dir);
 }
 
