@@ -217,6 +217,26 @@ TEST(DnsDemOnRanks, MomentumOfFluidPlusParticles) {
   EXPECT_LT((dp - run->mean_pressure_impulse()).norm(), 1e-10 * exchanged + 1e-18) << dp.transpose();
 }
 
+TEST(DnsDemOnRanks, AnAgglomerateWiderThanTheGhostLayerStopsEveryRankNamingTheOption) {
+  if (ranks() == 1) GTEST_SKIP() << "one rank has no ghost layer";
+  const fs::path start = gas_start("ghosts");
+  // A ghost layer just deeper than one particle's interaction range: the first agglomerate across a
+  // slab boundary reaches beyond it.
+  const double depth = required_ghost_depth(DnsDemRun::restore(start, DnsDemRun::ConfigChange{})->parameters(),
+                                            small_case().radius);
+  auto run = DnsDemRun::restore(
+      start, [&](DnsDemConfig& c) { c.ghost_width = 1.001 * depth; }, {}, flow::Ranks::world);
+  std::string message;
+  try {
+    run_to(*run, small_case().t_end);
+  } catch (const DnsDemFailure& e) {
+    message = e.what();
+  }
+  EXPECT_NE(message.find("ghost width"), std::string::npos) << message;
+  EXPECT_NE(message.find("--ghost-width"), std::string::npos) << message;
+  flow::mpi::on_root([&] { fs::remove_all(start.parent_path()); });
+}
+
 TEST(DnsDemOnRanks, ARankCountTheGridDoesNotAllowIsRefused) {
   DnsDemConfig c = small_case();
   c.grid = 16;
