@@ -84,6 +84,7 @@ double largest_radius(const SystemState& s) {
 struct DistributedSystem::View {
   SystemState state;
   std::vector<FluidLinearisation> anchors;
+  std::vector<Vec3> marks;
   std::vector<std::uint64_t> id;  // of each local particle
   std::vector<char> owned;        // whether this rank owns it
 };
@@ -149,6 +150,7 @@ DistributedSystem::View DistributedSystem::build_view() const {
     const ParticleRecord& r = take_owned ? owned_[a++] : ghosts[b++];
     append_particle(v.state, r);
     v.anchors.push_back(r.anchor);
+    v.marks.push_back(r.mark);
     v.id.push_back(r.id);
     v.owned.push_back(take_owned ? 1 : 0);
   }
@@ -193,6 +195,7 @@ void DistributedSystem::keep_owned(const View& view) {
     if (view.owned[k]) {
       owned_.push_back(particle_record(after, k, view.id[k]));
       owned_.back().anchor = view.anchors[k];
+      owned_.back().mark = view.marks[k];
     }
   contacts_.clear();
   for (const PairHistoryRecord& c : after.contacts)
@@ -293,6 +296,27 @@ std::vector<Vec3> DistributedSystem::mean_fluid_force() const {
   f.reserve(owned_.size());
   for (const ParticleRecord& r : owned_) f.push_back(impulse_duration_ > 0.0 ? Vec3(r.fluid_impulse / impulse_duration_) : r.fluid_force);
   return f;
+}
+
+void DistributedSystem::mark_positions() {
+  for (ParticleRecord& r : owned_) r.mark = r.position;
+}
+
+DistributedSystem::MarkedForces DistributedSystem::forces_at_marks() const {
+  struct Marked {  // routed by its mark (ParticleDomain::migrate reads position[0])
+    std::uint64_t id;
+    Vec3 position;
+    Vec3 force;
+  };
+  const std::vector<Vec3> forces = mean_fluid_force();
+  std::vector<Marked> mine(owned_.size());
+  for (std::size_t k = 0; k < owned_.size(); ++k) mine[k] = Marked{owned_[k].id, owned_[k].mark, forces[k]};
+  MarkedForces out;
+  for (const Marked& m : domain_.migrate(mine)) {
+    out.positions.push_back(m.position);
+    out.forces.push_back(m.force);
+  }
+  return out;
 }
 
 std::vector<BondIds> DistributedSystem::gathered_bonds() const {

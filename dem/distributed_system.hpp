@@ -54,6 +54,9 @@ struct ParticleRecord {
   // The particle's linearisation of the current field (FluidSampling::linearised), computed by its
   // owner at the field's update and carried with it, so that its ghosts see the owner's values.
   FluidLinearisation anchor;
+  // The position mark_positions() last recorded (the coupling's middle of a fluid step), carried
+  // with the particle to its later owners.
+  Vec3 mark = Vec3::Zero();
 };
 ParticleRecord particle_record(const SystemState& state, std::size_t k, std::uint64_t id);
 void append_particle(SystemState& state, const ParticleRecord& r);
@@ -107,6 +110,14 @@ class DistributedSystem {
   // order of owned()).
   void reset_fluid_impulse();
   std::vector<Vec3> mean_fluid_force() const;
+  // Records every particle's position as its mark. Then, collectively, forces_at_marks() gives each
+  // rank the particles whose mark lies in its slab — the ones it owned when marking — with their
+  // marks and mean fluid forces, by id, from whichever rank owns them now (one all-to-all).
+  void mark_positions();
+  struct MarkedForces {
+    std::vector<Vec3> positions, forces;
+  };
+  MarkedForces forces_at_marks() const;
   // Collective: the pairs in contact (bonds) of the whole system, and N(A) of its agglomerates
   // (the union-find of dem/agglomerate.hpp over the bonds gathered on every rank).
   std::size_t contact_count() const;

@@ -774,7 +774,6 @@ DnsDemRun::SpreadInput DnsDemRun::advance_particles() {
   const int substeps = config_.particle_steps_per_fluid_step();
   const int middle = std::max(1, substeps / 2);
   SpreadInput spread;
-  std::vector<std::uint64_t> middle_ids;  // on several ranks: this rank's particles of the middle
   double annotate_seconds = 0.0;
   auto transport = [&] { return ranks_ ? ranks_->advance_timing().transport : dem_->advance_timing().transport; };
   const double transport_before = transport();
@@ -798,47 +797,25 @@ DnsDemRun::SpreadInput DnsDemRun::advance_particles() {
     check_contacts();
     annotate_seconds += seconds(a0, clock::now());
     if (s + 1 != middle) continue;
-    if (!ranks_) {
+    if (ranks_)
+      ranks_->mark_positions();
+    else
       spread.positions = dem_->particles().position;
-      continue;
-    }
-    for (const ParticleRecord& r : ranks_->owned()) {
-      middle_ids.push_back(r.id);
-      spread.positions.push_back(r.position);
-    }
   }
   const auto t2 = clock::now();
   timing_.particles += seconds(t1, t2) - annotate_seconds;
   timing_.transport += transport() - transport_before;
   timing_.statistics += annotate_seconds;
   if (!config_.two_way) return spread;
-  spread.forces = ranks_ ? forces_of(middle_ids) : dem_->mean_fluid_force();
-  return spread;
-}
-
-// On several ranks: the mean fluid force of the particles `ids` (a rank's particles of the middle of
-// the step, some of which may have moved to another rank since), from every rank's own particles.
-std::vector<Vec3> DnsDemRun::forces_of(const std::vector<std::uint64_t>& ids) const {
-  struct IdForce {
-    std::uint64_t id;
-    double f[3];
-  };
-  const std::vector<Vec3> mine = ranks_->mean_fluid_force();
-  std::vector<IdForce> out(mine.size());
-  for (std::size_t k = 0; k < mine.size(); ++k) out[k] = {ranks_->owned()[k].id, {mine[k][0], mine[k][1], mine[k][2]}};
-  std::vector<std::byte> bytes(out.size() * sizeof(IdForce));
-  if (!bytes.empty()) std::memcpy(bytes.data(), out.data(), bytes.size());
-  const std::vector<std::byte> gathered = layout().all_gather_bytes(bytes);
-  std::vector<Vec3> by_id(particle_count(), Vec3::Zero());
-  for (std::size_t p = 0; p < gathered.size() / sizeof(IdForce); ++p) {
-    IdForce r;
-    std::memcpy(&r, gathered.data() + p * sizeof(IdForce), sizeof(IdForce));
-    by_id[r.id] = Vec3(r.f[0], r.f[1], r.f[2]);
+  if (ranks_) {
+    // Each rank spreads the particles it owned at the middle of the step, at their middle positions.
+    DistributedSystem::MarkedForces marked = ranks_->forces_at_marks();
+    spread.positions = std::move(marked.positions);
+    spread.forces = std::move(marked.forces);
+  } else {
+    spread.forces = dem_->mean_fluid_force();
   }
-  std::vector<Vec3> forces;
-  forces.reserve(ids.size());
-  for (std::uint64_t id : ids) forces.push_back(by_id[id]);
-  return forces;
+  return spread;
 }
 
 void DnsDemRun::spread_back_reaction(const SpreadInput& spread) {

@@ -321,7 +321,6 @@ class DnsDemRun {
   };
   SpreadInput advance_particles();
   void spread_back_reaction(const SpreadInput& input);
-  std::vector<Vec3> forces_of(const std::vector<std::uint64_t>& ids) const;
   void annotate_new_events(std::size_t first_collision, std::size_t first_breakage);
   std::uint32_t target_size(std::size_t breakage) const;  // the agglomerate that broke (breakages.csv size_target)
   void check_contacts() const;
