@@ -14,6 +14,7 @@
 #include <tuple>
 
 #include "dem/dnsdem.hpp"
+#include "momentum_check.hpp"
 
 using namespace agglo;
 using agglo::dem::DnsDemConfig;
@@ -111,27 +112,13 @@ TEST(DnsDemConfig, RejectsSettingsThatCannotWorkNamingTheOption) {
 }
 
 TEST(DnsDemRun, MomentumOfFluidPlusParticles) {
-  // Forcing off, two-way coupling on. The solver holds the fluid's k = 0 mode at zero (a mean
-  // pressure gradient balances the mean of the body force), so the statement that holds is:
-  //   fluid momentum = 0 exactly, and  P_particles(t) - P_particles(0) = impulse of that mean
-  //   pressure gradient = -(integral of the spread body force) = sum of fluid impulses on particles,
-  // i.e. fluid + particles + mean pressure gradient conserve momentum to round-off.
+  // Forcing off, two-way coupling on (momentum_check.hpp says what holds).
   DnsDemConfig c = tiny(600);
   c.forcing = "none";
   c.initial_velocity = "rest";  // particles start out of equilibrium: large exchange of momentum
   c.t_end = 0.1;
   auto run = DnsDemRun::start(c);
-  const Vec3 p0 = run->particle_momentum();
-  EXPECT_EQ(run->fluid_momentum(), Vec3::Zero());
-  double exchanged = 0.0;
-  while (!run->finished()) {
-    run->step();
-    EXPECT_EQ(run->fluid_momentum(), Vec3::Zero());
-    exchanged = std::max(exchanged, run->mean_pressure_impulse().norm());
-  }
-  const Vec3 dp = run->particle_momentum() - p0;
-  EXPECT_GT(exchanged, 1e-8);
-  EXPECT_LT((dp - run->mean_pressure_impulse()).norm(), 1e-10 * exchanged + 1e-18) << dp.transpose();
+  agglo::dem::test::expect_momentum_bookkeeping(*run);
   EXPECT_EQ(run->dem().size(), 600u);
 }
 

@@ -17,6 +17,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "../momentum_check.hpp"
 #include "dem/dnsdem.hpp"
 #include "flow/mpi_runtime.hpp"
 #include "flow/slab_decomposition.hpp"
@@ -203,18 +204,7 @@ TEST(DnsDemOnRanks, MomentumOfFluidPlusParticles) {
   c.forcing = "none";
   c.initial_velocity = "rest";
   c.t_end = 0.1;
-  auto run = DnsDemRun::start(c, {}, {}, flow::Ranks::world);
-  const Vec3 p0 = run->particle_momentum();
-  EXPECT_EQ(run->fluid_momentum(), Vec3::Zero());
-  double exchanged = 0.0;
-  while (!run->finished()) {
-    run->step();
-    EXPECT_EQ(run->fluid_momentum(), Vec3::Zero());
-    exchanged = std::max(exchanged, run->mean_pressure_impulse().norm());
-  }
-  const Vec3 dp = run->particle_momentum() - p0;
-  EXPECT_GT(exchanged, 1e-8);
-  EXPECT_LT((dp - run->mean_pressure_impulse()).norm(), 1e-10 * exchanged + 1e-18) << dp.transpose();
+  test::expect_momentum_bookkeeping(*DnsDemRun::start(c, {}, {}, flow::Ranks::world));
 }
 
 TEST(DnsDemOnRanks, AnAgglomerateWiderThanTheGhostLayerStopsEveryRankNamingTheOption) {
