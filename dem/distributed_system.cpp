@@ -1,6 +1,7 @@
 #include "dem/distributed_system.hpp"
 
 #include "dem/agglomerate.hpp"
+#include "flow/mpi_runtime.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -239,14 +240,9 @@ void DistributedSystem::record_events(const View& view, std::vector<RawContactEv
 }
 
 void DistributedSystem::agree_on_failure(const std::string& local_failure) const {
-  const std::vector<std::byte> all =
-      domain_.layout().all_gather_bytes(std::vector<std::byte>(reinterpret_cast<const std::byte*>(local_failure.data()),
-                                                               reinterpret_cast<const std::byte*>(local_failure.data()) +
-                                                                   local_failure.size()));
-  if (all.empty()) return;
-  // The messages of the failing ranks, concatenated in rank order: the first rank's is reported.
-  const std::string text(reinterpret_cast<const char*>(all.data()), all.size());
-  throw std::runtime_error(text.substr(0, text.find('\n')));
+  // A distributed layout spans MPI_COMM_WORLD: the lowest failing rank's message, on every rank.
+  const std::string first = domain_.layout().distributed() ? flow::mpi::first_error(local_failure) : local_failure;
+  if (!first.empty()) throw std::runtime_error(first);
 }
 
 void DistributedSystem::advance() {
@@ -265,7 +261,7 @@ void DistributedSystem::advance() {
     check_view(view);
   } catch (const std::runtime_error& e) {
     local_.set_raw_event_sink(nullptr);
-    failure = std::string(e.what()) + "\n";
+    failure = e.what();
   }
   agree_on_failure(failure);
   note_deepest_contact(view);
