@@ -173,6 +173,8 @@ class System {
   EventRecorder& events() { return events_; }
   const StepStatistics& last_step() const { return last_step_; }
   const Clusters& clusters() const { return clusters_; }  // of the last step
+  // The candidate pairs the last step used (dem/candidates.hpp): every pair that may have interacted.
+  const CandidateList& candidates() const { return candidates_; }
   // Wall seconds spent in advance() since construction: transport = fluid sampling and the fluid
   // force laws of free particles (incl. the per-fluid-step linearisation); contacts = the rest
   // (candidate lists, near-pair detection, dt_C sub-steps of clusters, commit, events).

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <random>
 #include <stdexcept>
@@ -38,9 +39,10 @@ std::shared_ptr<const FluidField> cells() {
   return std::make_shared<TaylorGreenFlow>(0.3, 2.0 * 2 * 3.141592653589793 / kLength);
 }
 
-// The start: 3200 spheres (φ ≈ 6 %) with random velocities, as a serial system state.
-SystemState start() {
-  System dem(gas_parameters());
+// The start: 3200 spheres (φ ≈ 6 % in the box of kLength) with random velocities, as a serial
+// system state.
+SystemState start(const SystemParameters& p = gas_parameters()) {
+  System dem(p);
   Particles seeds = seed_monodisperse(3200, kRadius, kDensity, dem.box(), 2024, 0.0005);
   std::mt19937_64 rng(5);
   std::normal_distribution<double> g(0.0, 0.3);
@@ -88,6 +90,10 @@ TEST_F(DistributedGas, EveryParticleContactAndEventIsTheSerialRunsOverTheFirstSt
   const SystemState got = ranks.gathered_state();
   ASSERT_GT(want.events.counters.collisions, 20u);
   ASSERT_GT(want.contacts.size(), 10u);
+  const auto sizes = serial.agglomerates().size_distribution();
+  ASSERT_GT(sizes.rbegin()->first, 2u);  // agglomerates beyond doublets, some across slab boundaries
+  EXPECT_EQ(ranks.size_distribution(), sizes);
+  EXPECT_EQ(ranks.contact_count(), serial.contact_count());
   EXPECT_EQ(got.time, want.time);
   EXPECT_EQ(got.step, want.step);
   ASSERT_EQ(got.particles.size(), want.particles.size());
@@ -173,6 +179,80 @@ TEST_F(DistributedGas, GhostsSeeTheLinearisationsTheirOwnersMade) {
   if (layout_.root()) {
     EXPECT_EQ(got.events.counters, want.events.counters);
     EXPECT_EQ(sorted_collisions(got.events.collisions), sorted_collisions(want.events.collisions));
+  }
+}
+
+// A dilute gas (φ ≈ 1 %, as a DNS-DEM's suspension is dilute): most steps, no cluster or
+// candidate pair joins what a rank cannot see to its own particles, so each rank keeps its System
+// from one view update to the next (dem/distributed_system.hpp), and the run is still the serial
+// one bit for bit.
+TEST(DiluteDistributedGas, KeepsItsViewBetweenFluidUpdatesAndIsTheSerialRun) {
+  constexpr double length = 1.2;
+  constexpr int planes = 12;  // slabs of 0.6, 0.4 on 2, 3 ranks
+  SystemParameters p = gas_parameters();
+  p.box_length = length;
+  p.fluid_sampling = FluidSampling::linearised;
+  const SystemState initial = start(p);
+  const flow::SlabDecomposition layout(planes, flow::Ranks::world);
+  const ParticleDomain domain(layout, length);
+  System serial(p);
+  serial.restore(initial);
+  DistributedSystem ranks(p, domain, 0.2, initial);
+  const auto field = std::make_shared<LinearisedCells>();
+  const int steps = 240, fluid_every = 20;
+  for (int k = 0; k < steps; ++k) {
+    if (k % fluid_every == 0) {
+      serial.set_fluid_field(field);
+      ranks.set_fluid_field(field);
+    }
+    serial.advance();
+    ranks.advance();
+  }
+  const SystemState want = serial.state();
+  const SystemState got = ranks.gathered_state();
+  ASSERT_GT(want.events.counters.collisions, 20u);
+  ASSERT_GT(want.events.counters.sticking, 0u);
+  EXPECT_TRUE(got.particles == want.particles) << "on " << layout.ranks() << " ranks";
+  EXPECT_TRUE(got.fluid_impulse == want.fluid_impulse);
+  EXPECT_TRUE(got.contact_force == want.contact_force);
+  ASSERT_EQ(got.contacts.size(), want.contacts.size());
+  for (std::size_t c = 0; c < want.contacts.size(); ++c)
+    EXPECT_TRUE(same_history(got.contacts[c].history, want.contacts[c].history)) << got.contacts[c].i;
+  if (layout.root()) {
+    EXPECT_EQ(got.events.counters, want.events.counters);
+    EXPECT_EQ(sorted_collisions(got.events.collisions), sorted_collisions(want.events.collisions));
+    EXPECT_EQ(sorted_breakages(got.events.breakages), sorted_breakages(want.events.breakages));
+  }
+  // N(A) of the distributed union-find is the serial one.
+  EXPECT_EQ(ranks.size_distribution(), serial.agglomerates().size_distribution());
+  EXPECT_EQ(ranks.contact_count(), serial.contact_count());
+  // One update per fluid update, and few more: not one per step.
+  const std::uint64_t fluid_updates = steps / fluid_every;
+  EXPECT_GE(ranks.view_updates(), fluid_updates);
+  if (layout.distributed()) {
+    EXPECT_LE(ranks.view_updates(), 2 * fluid_updates) << "of " << steps << " steps";
+  }
+  std::printf("[ view ] %d ranks: %llu view updates in %d steps (%llu fluid updates); %zu particles in rank %d's System\n",
+              layout.ranks(), static_cast<unsigned long long>(ranks.view_updates()), steps,
+              static_cast<unsigned long long>(fluid_updates), ranks.local_count(), layout.rank());
+}
+
+// The reference form (a view update at every step) is the same run.
+TEST_F(DistributedGas, UpdatingTheViewAtEveryStepIsTheSameRun) {
+  DistributedSystem kept(gas_parameters(), domain_, 0.1, initial_);
+  DistributedSystem every(gas_parameters(), domain_, 0.1, initial_, true);
+  kept.set_fluid_field(cells());
+  every.set_fluid_field(cells());
+  for (int k = 0; k < 40; ++k) {
+    kept.advance();
+    every.advance();
+  }
+  EXPECT_EQ(every.view_updates(), 40u);
+  const SystemState a = kept.gathered_state(), b = every.gathered_state();
+  EXPECT_TRUE(a.particles == b.particles);
+  ASSERT_EQ(a.contacts.size(), b.contacts.size());
+  if (layout_.root()) {
+    EXPECT_EQ(a.events.counters, b.events.counters);
   }
 }
 
