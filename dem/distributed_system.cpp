@@ -89,6 +89,7 @@ DistributedSystem::DistributedSystem(const SystemParameters& parameters, const P
     : parameters_(parameters),
       domain_(domain),
       ghost_width_(ghost_width),
+      width_(ghost_width),
       required_depth_(required_ghost_depth(parameters, largest_radius(whole))),
       contact_range_(contact_range(parameters, largest_radius(whole))),
       update_view_every_step_(update_view_every_step),
@@ -134,8 +135,8 @@ void DistributedSystem::linearise_owned() {
 }
 
 DistributedSystem::View DistributedSystem::build_view() const {
-  const std::vector<ParticleRecord> ghosts = domain_.ghosts(owned_, ghost_width_);
-  const std::vector<ContactRecord> ghost_contacts = domain_.ghosts(contacts_, ghost_width_);
+  const std::vector<ParticleRecord> ghosts = domain_.ghosts(owned_, width_);
+  const std::vector<ContactRecord> ghost_contacts = domain_.ghosts(contacts_, width_);
   View v;
   v.state.time = time_;
   v.state.step = step_;
@@ -175,6 +176,7 @@ void DistributedSystem::update_view() {
     return x.id != y.id ? x.id < y.id : x.partner < y.partner;
   });
   linearise_owned();
+  choose_width();
   view_ = build_view();
   local_.restore(view_.state);
   local_.set_fluid_field(field_, FluidUpdate::unchanged);
@@ -183,6 +185,26 @@ void DistributedSystem::update_view() {
   start_taint();
   view_valid_ = true;
   ++view_updates_;
+}
+
+void DistributedSystem::choose_width() {
+  // The view must hold the widest group of a rank's own particles (candidate pairs and clusters,
+  // joined: agglomerates with their neighbours), as measured at the last step, with room for two
+  // contact ranges; within that and --ghost-width it grows by half when the last view ran out
+  // before the field changed and shrinks by a tenth after kCalmUpdates views that did not.
+  constexpr int kCalmUpdates = 4;
+  if (update_view_every_step_) return;
+  double w = width_;
+  if (expired_) {
+    w *= 1.5;
+    calm_updates_ = 0;
+  } else if (++calm_updates_ >= kCalmUpdates) {
+    w *= 0.9;
+    calm_updates_ = 0;
+  }
+  const double needed = required_depth_ + domain_.layout().max(own_reach_) + 4.0 * contact_range_;
+  width_ = std::min(ghost_width_, std::max(w, needed));
+  expired_ = false;
 }
 
 void DistributedSystem::pull_owned() const {
@@ -211,7 +233,7 @@ double DistributedSystem::slab_distance(std::size_t k) const {
 
 void DistributedSystem::start_taint() {
   // A particle within a neighbour range of the view's edge may have neighbours the rank cannot see.
-  const double edge = ghost_width_ - required_depth_;
+  const double edge = width_ - required_depth_;
   taint_.assign(view_.id.size(), 0);
   for (std::size_t k = 0; k < taint_.size(); ++k) taint_[k] = slab_distance(k) > edge ? 1 : 0;
 }
@@ -221,7 +243,7 @@ void DistributedSystem::spread_taint() {
   // step, dem/clusters.hpp): a cluster with a tainted member taints the others. The particles the
   // rank cannot see have come at most drift_ closer to the slab.
   std::vector<char> before = taint_;
-  const double edge = ghost_width_ - required_depth_ - drift_;
+  const double edge = width_ - required_depth_ - drift_;
   for (std::size_t k = 0; k < before.size(); ++k)
     if (slab_distance(k) > edge) before[k] = taint_[k] = 1;
   const Clusters& clusters = local_.clusters();
@@ -241,14 +263,14 @@ std::string DistributedSystem::tainted_owned_particle() const {
     std::ostringstream msg;
     msg << "t = " << local_.time() << ": particle " << view_.id[k] << " of rank " << domain_.rank() << " (in a cluster of "
         << size << " particles) depends on particles farther from the rank's slab than the ghost width " << ghost_width_
-        << " allows (" << ghost_width_ - required_depth_ << " beyond the slab): an agglomerate spanning ranks is wider "
+        << " allows (" << ghost_width_ - required_depth_ << " beyond the slab; the view was " << width_ << " wide): an agglomerate spanning ranks is wider "
         << "than the ghost layer; raise the ghost width";
     return msg.str();
   }
   return "";
 }
 
-bool DistributedSystem::view_expires(double step_drift) const {
+bool DistributedSystem::view_expires(double step_drift) {
   // Next step's clusters are joined by its near pairs: pairs now within the contact range
   // (2 r + interaction gap) plus both particles' next displacements — the candidate pairs that are,
   // or, after a rebuild of the list, new ones. The view holds while every group (such candidate
@@ -271,7 +293,7 @@ bool DistributedSystem::view_expires(double step_drift) const {
     if (taint_[k]) tainted[groups.find(k)] = 1;
     if (view_.owned[k]) own[groups.find(k)] = 1;
   }
-  double closest = ghost_width_ - required_depth_ - drift_ - step_drift;  // the unseen particles
+  double closest = width_ - required_depth_ - drift_ - step_drift;  // the unseen particles
   double own_reach = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t g = groups.find(k);
@@ -279,6 +301,7 @@ bool DistributedSystem::view_expires(double step_drift) const {
     if (tainted[g]) closest = std::min(closest, d);
     if (own[g]) own_reach = std::max(own_reach, d);
   }
+  own_reach_ = own_reach;
   return closest < own_reach + 2.0 * reach;
 }
 
@@ -342,7 +365,9 @@ void DistributedSystem::advance() {
     failure = tainted_owned_particle();
   }
   agree_on_failure(failure);
-  view_valid_ = !domain_.layout().any(view_expires(step_drift));
+  const bool expires = domain_.layout().any(view_expires(step_drift));
+  expired_ = expired_ || expires;
+  view_valid_ = view_valid_ && !expires;
   note_deepest_contact();
   record_events(raw);
 }

@@ -25,7 +25,8 @@
 //      root, where one EventRecorder decides sticking, rebound and breakage for the whole run as a
 //      serial run's recorder does.
 // Between updates a rank keeps the particles it owned at the last one, even when they drift out of
-// its slab (they move less than a neighbour range in a fluid step).
+// its slab (they move less than a neighbour range in a fluid step). Each update takes a view as
+// wide as the rank's widest group of own particles needs, within `ghost_width` (choose_width()).
 // The result is the serial one as long as no particle of a rank is tainted: advance() checks it and
 // throws std::runtime_error naming the ghost width if one is — a cluster with a member of the rank
 // reaching farther than `ghost_width − required_ghost_depth()` from its slab (an agglomerate
@@ -107,6 +108,9 @@ class DistributedSystem {
   // View updates (step 1 above) so far, and the particles (own and ghosts) of the rank's System.
   std::uint64_t view_updates() const { return view_updates_; }
   std::size_t local_count() const { return view_.id.size(); }
+  // The width of the current view: within the constructor's ghost width, as wide as the rank's
+  // widest agglomerate needs (choose_width(), docs/mpi.md).
+  double view_width() const { return width_; }
   // The rank's local System's (of every step so far) and its threads.
   const System::AdvanceTiming& advance_timing() const { return local_.advance_timing(); }
   ThreadPool* thread_pool() const { return local_.thread_pool(); }
@@ -184,11 +188,13 @@ class DistributedSystem {
   void start_taint();
   void spread_taint();
   std::string tainted_owned_particle() const;
-  bool view_expires(double step_drift) const;
+  bool view_expires(double step_drift);  // also notes own_reach_
+  void choose_width();  // collective
 
   SystemParameters parameters_;
   ParticleDomain domain_;
-  double ghost_width_;
+  double ghost_width_;  // the widest view
+  double width_;        // of the current view (choose_width())
   double required_depth_;
   double contact_range_;  // 2 r + interaction gap of the largest particles
   bool update_view_every_step_;
@@ -209,6 +215,9 @@ class DistributedSystem {
   mutable std::vector<ContactRecord> contacts_;  // whose lower-id particle is owned, sorted by id
   std::vector<char> taint_;  // per local particle
   double drift_ = 0.0;       // the largest displacement of any particle since the view update
+  double own_reach_ = 0.0;   // the farthest beyond the slab a group of the rank's particles reached at the last step
+  bool expired_ = false;     // a view ran out before the field changed, since the last update
+  int calm_updates_ = 0;
   std::uint64_t view_updates_ = 0;
   std::size_t particle_count_ = 0;
   DeepestContact deepest_;

@@ -1229,7 +1229,10 @@ nlohmann::json DnsDemRun::summary() const {
   if (ranks_)  // rank 0's timing above; the decomposition of the run (docs/mpi.md)
     j["mpi"] = {{"ranks", layout().ranks()},
                 {"ghost_width", config_.resolved_ghost_width(parameters_)},
-                {"particles_on_rank_0", ranks_->owned_count()}};
+                {"particles_on_rank_0", ranks_->owned_count()},
+                {"particles_in_rank_0_system", ranks_->local_count()},  // its own and its ghosts
+                {"view_width_on_rank_0", ranks_->view_width()},
+                {"view_updates", ranks_->view_updates()}};
   j["completed"] = finished();
   j["t"] = time();
   j["t_end"] = config_.t_end;

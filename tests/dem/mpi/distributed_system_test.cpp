@@ -232,9 +232,10 @@ TEST(DiluteDistributedGas, KeepsItsViewBetweenFluidUpdatesAndIsTheSerialRun) {
   if (layout.distributed()) {
     EXPECT_LE(ranks.view_updates(), 2 * fluid_updates) << "of " << steps << " steps";
   }
-  std::printf("[ view ] %d ranks: %llu view updates in %d steps (%llu fluid updates); %zu particles in rank %d's System\n",
+  std::printf("[ view ] %d ranks: %llu view updates in %d steps (%llu fluid updates); %zu particles in rank %d's "
+              "System, view width %.3g\n",
               layout.ranks(), static_cast<unsigned long long>(ranks.view_updates()), steps,
-              static_cast<unsigned long long>(fluid_updates), ranks.local_count(), layout.rank());
+              static_cast<unsigned long long>(fluid_updates), ranks.local_count(), layout.rank(), ranks.view_width());
 }
 
 // The reference form (a view update at every step) is the same run.
