@@ -154,22 +154,28 @@ class LinearisedOnThisRankOnly final : public LinearisedCells {
   const ParticleDomain& domain_;
 };
 
+// `steps` particle steps of both, with a fluid update every `fluid_every` of them (as in agglo
+// dnsdem, every 20).
+void advance_both(System& serial, const std::shared_ptr<const FluidField>& serial_field, DistributedSystem& ranks,
+                  const std::shared_ptr<const FluidField>& ranks_field, int steps, int fluid_every) {
+  for (int k = 0; k < steps; ++k) {
+    if (k % fluid_every == 0) {
+      serial.set_fluid_field(serial_field);
+      ranks.set_fluid_field(ranks_field);
+    }
+    serial.advance();
+    ranks.advance();
+  }
+}
+
 TEST_F(DistributedGas, GhostsSeeTheLinearisationsTheirOwnersMade) {
   SystemParameters p = gas_parameters();
   p.fluid_sampling = FluidSampling::linearised;
   System serial(p);
   serial.restore(initial_);
   DistributedSystem ranks(p, domain_, 0.1, initial_);
-  const auto everywhere = std::make_shared<LinearisedCells>();
-  const auto here = std::make_shared<LinearisedOnThisRankOnly>(domain_);
-  for (int k = 0; k < 160; ++k) {
-    if (k % 20 == 0) {  // a fluid update every 20 particle steps, as in agglo dnsdem
-      serial.set_fluid_field(everywhere);
-      ranks.set_fluid_field(here);
-    }
-    serial.advance();
-    ranks.advance();
-  }
+  advance_both(serial, std::make_shared<LinearisedCells>(), ranks, std::make_shared<LinearisedOnThisRankOnly>(domain_),
+               160, 20);
   const SystemState want = serial.state();
   const SystemState got = ranks.gathered_state();
   ASSERT_GT(want.events.counters.collisions, 20u);
@@ -200,14 +206,7 @@ TEST(DiluteDistributedGas, KeepsItsViewBetweenFluidUpdatesAndIsTheSerialRun) {
   DistributedSystem ranks(p, domain, 0.2, initial);
   const auto field = std::make_shared<LinearisedCells>();
   const int steps = 240, fluid_every = 20;
-  for (int k = 0; k < steps; ++k) {
-    if (k % fluid_every == 0) {
-      serial.set_fluid_field(field);
-      ranks.set_fluid_field(field);
-    }
-    serial.advance();
-    ranks.advance();
-  }
+  advance_both(serial, field, ranks, field, steps, fluid_every);
   const SystemState want = serial.state();
   const SystemState got = ranks.gathered_state();
   ASSERT_GT(want.events.counters.collisions, 20u);
