@@ -742,14 +742,31 @@ CalibrationReport calibrate_runs(const std::vector<RunFolder>& runs, const Calib
                                  const std::string& version) {
   if (runs.empty()) throw std::invalid_argument("calibration needs at least one run folder");
   CalibrationReport rep;
-  for (const auto& run : runs) rep.runs.push_back(measure_run(run, options, rep.notes));
-  rep.transfer_functions = measure_transfer_functions(runs, options, rep.notes);
+  // A run without lubrication is a sensitivity run (fig_transformation's caption): the laws are
+  // those of the runs with it.
+  std::vector<RunFolder> fitted;
+  nlohmann::json left_out_runs = nlohmann::json::array();
+  for (const auto& run : runs) {
+    if (run.info.lubrication) {
+      fitted.push_back(run);
+      continue;
+    }
+    const std::string why = "lubrication off; the laws are those of the runs with lubrication";
+    rep.notes.push_back("run " + run.path + " left out of every fit (" + why + ")");
+    left_out_runs.push_back({{"run", run.path}, {"why", why}});
+  }
+  if (fitted.empty())
+    throw std::invalid_argument("calibration needs at least one run with lubrication (every run given has lubrication off)");
+  for (const auto& run : fitted) rep.runs.push_back(measure_run(run, options, rep.notes));
+  rep.transfer_functions = measure_transfer_functions(fitted, options, rep.notes);
 
   nlohmann::json cal = {{"format", "agglo-calibration"}, {"format_version", 1}, {"version", version}};
   nlohmann::json run_list = nlohmann::json::array();
   for (const auto& r : runs) run_list.push_back(r.path);
   cal["runs"] = run_list;
-  cal["source"] = "agglo calibrate from " + std::to_string(runs.size()) + " DNS-DEM run folder(s)";
+  cal["runs_left_out"] = left_out_runs;
+  cal["source"] = "agglo calibrate from " + std::to_string(runs.size()) + " DNS-DEM run folder(s)" +
+                  (left_out_runs.empty() ? "" : ", " + std::to_string(left_out_runs.size()) + " of them left out of every fit");
   nlohmann::json unc = nlohmann::json::object();
   auto add = [&](CalibrationBlock block) {
     if (!block.left_out.empty()) {

@@ -165,6 +165,46 @@ TEST(CalibrateCli, OneRunLeavesTheAdLawsToThePaper) {
   EXPECT_EQ(read.defaulted.size(), 6u);
 }
 
+// A run without lubrication (the campaign's sensitivity run of fig_transformation) is left out of
+// every fit and named: adding one — here a copy of a fitted run, which would weigh its data twice —
+// changes no fitted value or uncertainty; without a run with lubrication there is nothing to fit.
+TEST(CalibrateCli, ARunWithoutLubricationIsLeftOutOfEveryFit) {
+  namespace fs = std::filesystem;
+  const auto& c = campaign();
+  const fs::path nolub = c.root / "nolub";
+  fs::remove_all(nolub);
+  fs::copy(c.runs[1], nolub, fs::copy_options::recursive);
+  auto record = read_json(nolub / "run.json");
+  record["configuration"]["options"]["lubrication"] = {{"source", "given"}, {"value", "off"}};
+  std::ofstream(nolub / "run.json") << record.dump(2);
+
+  std::vector<std::string> with{"calibrate"}, without{"calibrate"};
+  for (const auto& r : c.runs) {
+    with.push_back(r);
+    without.push_back(r);
+  }
+  with.push_back(nolub.string());
+  with.insert(with.end(), {"--out", (c.root / "with_nolub.json").string()});
+  without.insert(without.end(), {"--out", (c.root / "without_nolub.json").string()});
+  const auto a = agglo::test::run_agglo_arguments(with), b = agglo::test::run_agglo_arguments(without);
+  ASSERT_EQ(a.status, 0) << a.output;
+  ASSERT_EQ(b.status, 0) << b.output;
+  EXPECT_NE(a.output.find("nolub left out of every fit (lubrication off"), std::string::npos) << a.output;
+  const auto cal_a = read_json(c.root / "with_nolub.json"), cal_b = read_json(c.root / "without_nolub.json");
+  for (const char* key : {"transfer_function", "doublet_breakage", "size_breakage", "sticking_probability",
+                          "collision_kernel", "mean_impact_velocity", "collision_radius", "uncertainty"})
+    EXPECT_EQ(cal_a.at(key), cal_b.at(key)) << key;
+  EXPECT_EQ(cal_a["runs"].size(), c.runs.size() + 1);  // the runs given, as provenance
+  ASSERT_EQ(cal_a["runs_left_out"].size(), 1u);
+  EXPECT_EQ(cal_a["runs_left_out"][0]["run"].get<std::string>(), nolub.string());
+  EXPECT_TRUE(cal_b["runs_left_out"].empty());
+
+  const auto alone = run_agglo("calibrate", nolub.string(), "--out", (c.root / "alone.json").string());
+  EXPECT_EQ(alone.status, 2) << alone.output;
+  EXPECT_NE(alone.output.find("at least one run with lubrication"), std::string::npos) << alone.output;
+  EXPECT_FALSE(fs::exists(c.root / "alone.json"));
+}
+
 TEST(CalibrateCli, BadInputExitsTwoNamingIt) {
   const auto& c = campaign();
   const auto dir = c.root / "bad";
