@@ -4,6 +4,7 @@
 #include "flow/mpi_runtime.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -130,8 +131,16 @@ bool DistributedSystem::uses_linearisation() const {
 
 void DistributedSystem::linearise_owned() {
   if (!uses_linearisation() || !anchors_stale_) return;
+  const auto start = std::chrono::steady_clock::now();
   for (ParticleRecord& r : owned_) r.anchor = field_->linearise(r.position);
   anchors_stale_ = false;
+  linearise_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+System::AdvanceTiming DistributedSystem::advance_timing() const {
+  System::AdvanceTiming t = local_.advance_timing();
+  t.transport += linearise_seconds_;
+  return t;
 }
 
 DistributedSystem::View DistributedSystem::build_view() const {

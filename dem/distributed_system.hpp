@@ -111,8 +111,9 @@ class DistributedSystem {
   // The width of the current view: within the constructor's ghost width, as wide as the rank's
   // widest agglomerate needs (choose_width(), docs/mpi.md).
   double view_width() const { return width_; }
-  // The rank's local System's (of every step so far) and its threads.
-  const System::AdvanceTiming& advance_timing() const { return local_.advance_timing(); }
+  // The rank's local System's (of every step so far; transport includes the owners' linearisations
+  // at view updates) and its threads.
+  System::AdvanceTiming advance_timing() const;
   ThreadPool* thread_pool() const { return local_.thread_pool(); }
   // The whole run's events on the root (empty on the other ranks); the caller may annotate them.
   const EventRecorder& events() const { return recorder_; }
@@ -219,6 +220,7 @@ class DistributedSystem {
   bool expired_ = false;     // a view ran out before the field changed, since the last update
   int calm_updates_ = 0;
   std::uint64_t view_updates_ = 0;
+  double linearise_seconds_ = 0.0;
   std::size_t particle_count_ = 0;
   DeepestContact deepest_;
 };
