@@ -495,7 +495,7 @@ CalibrationBlock fit_doublet_breakage_block(CalibrationReport& rep) {
   const std::string name = "doublet_breakage";
   std::vector<double> x, y, w;
   for (const auto& r : rep.runs)
-    if (r.doublet_rate_normalised) {
+    if (r.in_fits && r.doublet_rate_normalised) {
       x.push_back(r.impact_adhesion);
       y.push_back(r.doublet_rate_normalised->value);
       w.push_back(*r.doublet_breakages);
@@ -516,7 +516,7 @@ CalibrationBlock fit_size_breakage_block(CalibrationReport& rep) {
   const std::string name = "size_breakage";
   std::vector<double> x, z, sz, chi, schi;
   for (const auto& r : rep.runs) {
-    if (!r.size_fit) continue;
+    if (!r.in_fits || !r.size_fit) continue;
     const Estimate zeta = r.size_fit->slope_estimate(), c = r.size_fit->intercept_estimate();
     if (!(zeta.value > 0.0) || !(zeta.sigma > 0.0)) {
       rep.notes.push_back("run " + r.path + ": fitted zeta = " + format(zeta.value) +
@@ -549,7 +549,7 @@ CalibrationBlock fit_size_breakage_block(CalibrationReport& rep) {
 std::vector<std::tuple<double, double, double>> sticking_points(const CalibrationReport& rep) {
   std::vector<std::tuple<double, double, double>> pts;  // Ad_n, N_S, N_C
   for (const auto& r : rep.runs)
-    if (r.collisions > 0.0 && r.impact_adhesion > 0.0) pts.emplace_back(r.impact_adhesion, r.sticks, r.collisions);
+    if (r.in_fits && r.collisions > 0.0 && r.impact_adhesion > 0.0) pts.emplace_back(r.impact_adhesion, r.sticks, r.collisions);
   std::sort(pts.begin(), pts.end());
   return pts;
 }
@@ -623,7 +623,7 @@ CalibrationBlock fit_collision_radius_block(CalibrationReport& rep) {
   const std::string name = "collision_radius";
   std::vector<double> v, s;
   for (const auto& r : rep.runs)
-    if (r.singlet_doublet_ratio && r.singlet_doublet_ratio->sigma > 0.0) {
+    if (r.in_fits && r.singlet_doublet_ratio && r.singlet_doublet_ratio->sigma > 0.0) {
       v.push_back(r.singlet_doublet_ratio->value);
       s.push_back(r.singlet_doublet_ratio->sigma);
     }
@@ -653,7 +653,7 @@ CalibrationBlock fit_stokes_table_block(CalibrationReport& rep, std::optional<Es
                                         const std::string& why_not_eligible) {
   std::vector<const RunMeasurement*> rs;
   for (const auto& r : rep.runs) {
-    if (!(r.*member).has_value()) continue;
+    if (!r.in_fits || !(r.*member).has_value()) continue;
     if (eligible(r)) rs.push_back(&r);
     else rep.notes.push_back(name + ": run " + r.path + " left out (" + why_not_eligible + ")");
   }
@@ -693,6 +693,7 @@ nlohmann::json run_measurements_json(const std::vector<RunMeasurement>& runs) {
   for (const auto& r : runs) {
     nlohmann::json j = {{"run", r.path}, {"stokes", r.stokes}, {"adhesion", r.adhesion}, {"impact_adhesion", r.impact_adhesion},
                         {"radius", r.radius}, {"N_C", r.collisions}, {"N_S", r.sticks}, {"N_R", r.rebounds}, {"N_B", r.breakages}};
+    if (!r.in_fits) j["in_fits"] = false;
     if (r.doublet_rate_normalised) {
       j["doublet_breakages"] = *r.doublet_breakages;
       j["doublet_rate"] = estimate_json(*r.doublet_rate);
@@ -742,22 +743,23 @@ CalibrationReport calibrate_runs(const std::vector<RunFolder>& runs, const Calib
                                  const std::string& version) {
   if (runs.empty()) throw std::invalid_argument("calibration needs at least one run folder");
   CalibrationReport rep;
-  // A run without lubrication is a sensitivity run (fig_transformation's caption): the laws are
-  // those of the runs with it.
+  // A run without lubrication is a sensitivity run (fig_transformation's caption): it is measured
+  // like every run, but the laws are those of the runs with lubrication.
   std::vector<RunFolder> fitted;
   nlohmann::json left_out_runs = nlohmann::json::array();
   for (const auto& run : runs) {
+    rep.runs.push_back(measure_run(run, options, rep.notes));
     if (run.info.lubrication) {
       fitted.push_back(run);
       continue;
     }
+    rep.runs.back().in_fits = false;
     const std::string why = "lubrication off; the laws are those of the runs with lubrication";
     rep.notes.push_back("run " + run.path + " left out of every fit (" + why + ")");
     left_out_runs.push_back({{"run", run.path}, {"why", why}});
   }
   if (fitted.empty())
     throw std::invalid_argument("calibration needs at least one run with lubrication (every run given has lubrication off)");
-  for (const auto& run : fitted) rep.runs.push_back(measure_run(run, options, rep.notes));
   rep.transfer_functions = measure_transfer_functions(fitted, options, rep.notes);
 
   nlohmann::json cal = {{"format", "agglo-calibration"}, {"format_version", 1}, {"version", version}};

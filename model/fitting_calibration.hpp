@@ -87,6 +87,9 @@ struct TransferFunctionMeasurement {
 
 struct RunMeasurement {
   std::string path, name;
+  // Whether the across-run fits take this run (false for a run without lubrication: its own
+  // measurements are reported, but the laws are those of the runs with lubrication).
+  bool in_fits = true;
   double stokes = 0.0, adhesion = 0.0, impact_adhesion = 0.0, radius = 0.0, particle_count = 0.0;
   double configured_stokes = 0.0;    // St as the run was configured (NaN if it gave rho_p instead)
   double configured_adhesion = 0.0;  // Ad as the run was configured (NaN if it gave gamma instead)

@@ -218,11 +218,8 @@ RunInfo read_run_json(const std::string& file) {
   r.adhesion = json_number(j, {"derived", "adhesion"}, file, true);
   r.configured_stokes = json_number(j, {"configuration", "options", "stokes", "value"}, file, false);
   r.configured_adhesion = json_number(j, {"configuration", "options", "adhesion", "value"}, file, false);
-  if (const auto* options = j.contains("configuration") ? &j["configuration"] : nullptr;
-      options != nullptr && options->is_object() && options->contains("options") && (*options)["options"].contains("lubrication")) {
-    const auto& l = (*options)["options"]["lubrication"];
-    r.lubrication = !(l.is_object() && l.value("value", std::string("on")) == "off");
-  }
+  if (const auto& p = j["particles"]; p.is_object() && p.contains("lubrication") && p["lubrication"].is_boolean())
+    r.lubrication = p["lubrication"].get<bool>();
   r.impact_adhesion = json_number(j, {"derived", "impact_adhesion"}, file, true);
   r.mean_impact_velocity = json_number(j, {"derived", "mean_impact_velocity"}, file, true);
   r.kolmogorov_time = json_number(j, {"derived", "kolmogorov_time"}, file, true);

@@ -32,7 +32,7 @@ struct RunInfo {
   // St and Ad as configured (run.json configuration.options: against the reference flow of the case
   // file, the names a campaign run goes by); NaN when the run gave density/surface energy instead.
   double configured_stokes = 0.0, configured_adhesion = 0.0;
-  // Whether the run had lubrication (run.json configuration.options.lubrication; true if absent).
+  // Whether the run had the lubrication force (run.json particles.lubrication; true if absent).
   bool lubrication = true;
   double kolmogorov_time = 0.0, shear_rate = 0.0, u_rms = 0.0, dissipation = 0.0;
   double gamma0_11 = 0.0, gamma11_measured = 0.0, gamma11_over_gamma0 = 0.0;

@@ -175,7 +175,7 @@ TEST(CalibrateCli, ARunWithoutLubricationIsLeftOutOfEveryFit) {
   fs::remove_all(nolub);
   fs::copy(c.runs[1], nolub, fs::copy_options::recursive);
   auto record = read_json(nolub / "run.json");
-  record["configuration"]["options"]["lubrication"] = {{"source", "given"}, {"value", "off"}};
+  record["particles"]["lubrication"] = false;
   std::ofstream(nolub / "run.json") << record.dump(2);
 
   std::vector<std::string> with{"calibrate"}, without{"calibrate"};

@@ -218,6 +218,45 @@ TEST(RunChecks, ScalingExponentsAgainstTheirFitSigma) {
   for (const auto& d : dirs) fs::remove_all(d);
 }
 
+// psi(v_n) without lubrication against its twin with it (fig_transformation a): a run drawn from
+// the same laws passes, one whose psi has half the slope coefficient a (a factor 2 in
+// eq_slopad_fitting) fails, and either is left out of the fits (the fitted Gamma table is its twin's).
+TEST(RunChecks, PsiWithoutLubricationAgainstItsTwinWithIt) {
+  SyntheticRunSpec spec;
+  spec.adhesion = 6.4;
+  spec.singlet_doublet_collisions = 20000;
+  spec.particle_count = 20000;  // as configured, the same N for the twins
+  spec.seed = 31;
+  const auto with = scratch("lub_on"), same = scratch("lub_off_same"), other = scratch("lub_off_other");
+  const model::RunFolder on = synthetic(with, spec);
+  spec.lubrication = false;
+  spec.seed = 32;
+  const model::RunFolder off_same = synthetic(same, spec);
+  spec.truth.slope.coefficient = 0.5 * model::paper::slope_coefficient;
+  const model::RunFolder off_other = synthetic(other, spec);
+  for (const auto* off : {&off_same, &off_other}) {
+    CheckTable table;
+    const auto out = check_runs(table, {on, *off}, {});
+    const auto* slope = check_named(table, "psi(v_n) without lubrication vs with it: (v_C2 - v_C1)^-1");
+    const auto* vc1 = check_named(table, "psi(v_n) without lubrication vs with it: v_C1");
+    ASSERT_NE(slope, nullptr);
+    ASSERT_NE(vc1, nullptr);
+    EXPECT_GT(slope->tolerance, 0.0);
+    if (off == &off_same) {
+      EXPECT_TRUE(slope->pass) << slope->measured << " vs " << slope->reference << " +- " << slope->tolerance;
+      EXPECT_TRUE(vc1->pass) << vc1->measured << " vs " << vc1->reference << " +- " << vc1->tolerance;
+    } else {
+      EXPECT_FALSE(slope->pass) << slope->measured << " vs " << slope->reference << " +- " << slope->tolerance;
+    }
+    ASSERT_EQ(out.calibration["runs_left_out"].size(), 1u);
+    EXPECT_EQ(out.calibration["runs_left_out"][0]["run"].get<std::string>(), off->path);
+  }
+  CheckTable alone;
+  check_runs(alone, {on}, {});
+  EXPECT_EQ(check_named(alone, "psi(v_n) without lubrication vs with it:"), nullptr);
+  for (const auto& d : {with, same, other}) fs::remove_all(d);
+}
+
 // The population balance against the run's census: the prediction does not read the census, so
 // setting the run's N(1) at the last sample to the prediction + half the tolerance passes, and to
 // half the prediction (a factor 2) fails; the tolerance is 3 sqrt(sigma_pred^2 + N(1)) with

@@ -58,6 +58,7 @@ void check_fitted_constants(CheckTable& table, const m::CalibrationReport& rep) 
 void check_regime_boundaries(CheckTable& table, const m::CalibrationReport& rep) {
   double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
   for (const auto& r : rep.runs) {
+    if (!r.in_fits) continue;  // the regime boundaries are the fitted law's
     lo = std::min(lo, r.impact_adhesion);
     hi = std::max(hi, r.impact_adhesion);
   }
@@ -95,7 +96,7 @@ void check_kernel_ratios(CheckTable& table, const m::CalibrationReport& rep) {
     double sum = 0.0, weights = 0.0, st_shift = 0.0;
     std::size_t count = 0, other_radius = 0;
     for (const auto& r : rep.runs) {
-      if (!r.kernel_ratio || !(std::abs(m::nominal_stokes(r) / paper_st - 1.0) < 0.05) || !(r.kernel_ratio->sigma > 0.0))
+      if (!r.in_fits || !r.kernel_ratio || !(std::abs(m::nominal_stokes(r) / paper_st - 1.0) < 0.05) || !(r.kernel_ratio->sigma > 0.0))
         continue;
       if (!m::at_reference_radius(r)) {
         ++other_radius;

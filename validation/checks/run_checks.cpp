@@ -239,7 +239,8 @@ nlohmann::json check_breakage_fraction(CheckTable& table, const m::TransferFunct
 m::Estimate singlet_doublet_ratio_for(const m::CalibrationReport& rep, std::size_t self, std::string& basis) {
   std::vector<double> v, s;
   for (std::size_t k = 0; k < rep.runs.size(); ++k)
-    if (k != self && rep.runs[k].singlet_doublet_ratio && rep.runs[k].singlet_doublet_ratio->sigma > 0.0) {
+    if (k != self && rep.runs[k].in_fits && rep.runs[k].singlet_doublet_ratio &&
+        rep.runs[k].singlet_doublet_ratio->sigma > 0.0) {
       v.push_back(rep.runs[k].singlet_doublet_ratio->value);
       s.push_back(rep.runs[k].singlet_doublet_ratio->sigma);
     }
@@ -328,7 +329,7 @@ bool within_percent(double a, double b) { return std::abs(a / b - 1.0) < 0.01; }
 void check_scalings(CheckTable& table, const m::CalibrationReport& rep) {
   std::vector<const m::RunMeasurement*> measured;
   for (const auto& r : rep.runs)
-    if (r.doublet_rate && r.singlet_density) measured.push_back(&r);
+    if (r.in_fits && r.doublet_rate && r.singlet_density) measured.push_back(&r);
   bool radius_done = false, density_done = false;
   for (const auto& point : classes_of(measured, m::same_point)) {
     for (const auto& same_n : classes_of(point, [](const auto& a, const auto& b) {
@@ -355,6 +356,54 @@ void check_scalings(CheckTable& table, const m::CalibrationReport& rep) {
     table.not_run(kModel, "f_br(2) ∝ n(1)", "no two runs at the same St, Ad and r_p with different N", "fig_rpnpscaling b");
 }
 
+// psi(v_n) without the lubrication force (fig_transformation a: "does not show obvious dependence
+// on ... the hydrodynamic interaction"): each run without lubrication against its twins with it
+// (same St, Ad, r_p and N), which the fits take; the run itself is in no fit, so this judges the
+// paper's claim on a run the calibration did not see.
+void check_lubrication_independence(CheckTable& table, const std::vector<m::RunFolder>& runs,
+                                    const m::CalibrationReport& rep, const m::CalibrationOptions& options) {
+  const std::string name = "psi(v_n) without lubrication vs with it";
+  bool any = false;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    if (rep.runs[i].in_fits) continue;
+    any = true;
+    std::vector<m::RunFolder> twins;
+    for (std::size_t j = 0; j < runs.size(); ++j)
+      if (rep.runs[j].in_fits && m::same_point(rep.runs[j], rep.runs[i]) &&
+          within_percent(rep.runs[j].radius, rep.runs[i].radius) &&
+          (rep.runs[j].particle_count == rep.runs[i].particle_count ||
+           within_percent(rep.runs[j].particle_count, rep.runs[i].particle_count)))
+        twins.push_back(runs[j]);
+    const std::string who = runs[i].path;
+    if (twins.empty()) {
+      table.not_run(kModel, name + ", " + who, "no run with lubrication at its St, Ad, r_p and N", "fig_transformation a");
+      continue;
+    }
+    std::vector<std::string> notes;
+    m::CalibrationOptions pooled = options;
+    pooled.pool_replicas = true;
+    const auto off = m::measure_transfer_functions({runs[i]}, pooled, notes);
+    const auto on = m::measure_transfer_functions(twins, pooled, notes);
+    if (off.empty() || on.empty() || !off.front().fit || !on.front().fit) {
+      const std::string why = !off.empty() && !off.front().fit ? off.front().not_fitted
+                              : !on.empty() && !on.front().fit  ? on.front().not_fitted
+                                                                 : "no singlet-doublet collisions to fit";
+      table.not_run(kModel, name + ", " + who, why, "fig_transformation a");
+      continue;
+    }
+    const m::TransferFunctionFit& a = *off.front().fit;
+    const m::TransferFunctionFit& b = *on.front().fit;
+    const std::string basis = "fig_transformation a; the twin(s) with lubrication pooled (" +
+                              std::to_string(twins.size()) + " run(s)); no systematic: the same psi fit on both";
+    add_with(table, kModel, name + ": (v_C2 - v_C1)^-1, " + who, a.slope.value, b.slope.value,
+             Tolerance{a.slope.sigma, b.slope.sigma, 0.0, "sigma of each psi fit"}, basis);
+    add_with(table, kModel, name + ": v_C1, " + who, a.vc1.value, b.vc1.value,
+             Tolerance{a.vc1.sigma, b.vc1.sigma, 0.0, "sigma of each psi fit"}, basis);
+  }
+  if (!any)
+    table.not_run(kModel, name, "no run without lubrication", "fig_transformation a");
+}
+
 }  // namespace
 
 RunChecksOutput check_runs(CheckTable& table, const std::vector<m::RunFolder>& runs, const m::CalibrationOptions& options) {
@@ -377,6 +426,7 @@ RunChecksOutput check_runs(CheckTable& table, const std::vector<m::RunFolder>& r
   for (std::size_t i = 0; i < runs.size(); ++i)
     if (auto series = check_prediction(table, runs[i], rep.runs[i], rep, cal)) fig["prediction"].push_back(*series);
   check_scalings(table, rep);
+  check_lubrication_independence(table, runs, rep, options);
   check_fitted_constants(table, rep);
   check_regime_boundaries(table, rep);
   check_kernel_ratios(table, rep);

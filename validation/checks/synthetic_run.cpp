@@ -299,7 +299,7 @@ void write_run_json(const fs::path& dir, const SyntheticRunSpec& spec, const Tru
       {"particles", {{"count", spec.particle_count > 0.0 ? spec.particle_count : std::round(d.singlets + 2.0 * d.doublets)}, {"radius", spec.radius}, {"density", truth.rho},
                      {"surface_energy", truth.gamma}, {"young_modulus", nullptr}, {"poisson_ratio", nullptr},
                      {"restitution", nullptr}, {"friction_coefficient", 0.3}, {"critical_rolling_angle", 0.01},
-                     {"lubrication", true}}},
+                     {"lubrication", spec.lubrication}}},
       {"flow", {{"grid", 128}, {"viscosity", spec.viscosity}, {"box_length", std::cbrt(d.volume)}}},
       {"time_steps", {{"fluid", 0.005}, {"particle", 2.5e-4}, {"collision", 6.25e-6}, {"tau_C", 0.005}}},
       {"windows", {{"pdf", {t0, t1}}, {"size", {s0, s1}}}},

@@ -43,6 +43,7 @@ struct SyntheticRunSpec {
   double size_ratio = 0.8;               // Nbar(A+1)/Nbar(A)
   double size_window_doublets = 4000.0;  // Nbar(2) in the size window
   model::Calibration truth = model::Calibration::paper();
+  bool lubrication = true;  // run.json particles.lubrication (the data do not depend on it)
   std::uint64_t seed = 1;
 };
 
