@@ -237,6 +237,35 @@ TEST(DiluteDistributedGas, KeepsItsViewBetweenFluidUpdatesAndIsTheSerialRun) {
               static_cast<unsigned long long>(fluid_updates), ranks.local_count(), layout.rank(), ranks.view_width());
 }
 
+// Settled agglomerates (dt_B) and rigid ones (rigid_load_fraction), as the paper cases run: clusters
+// that span ranks are settled or rigid on each rank from the same inputs, so the run is still the
+// serial one bit for bit.
+TEST_F(DistributedGas, SettledAndRigidAgglomeratesAcrossRanksAreTheSerialRun) {
+  SystemParameters p = gas_parameters();
+  p.time_steps.bonded = 2.5e-5;  // 4 dt_C
+  p.bond_settle_time = 0.002;
+  p.rigid_load_fraction = 0.25;
+  System serial(p);
+  serial.restore(initial_);
+  serial.check_bonded_time_step();
+  DistributedSystem ranks(p, domain_, 0.16, initial_);  // agglomerates of several particles span the slabs
+  advance_both(serial, cells(), ranks, cells(), 240, 240);
+  ASSERT_GT(serial.advance_timing().settled_particle_steps, 0u);
+  ASSERT_GT(serial.advance_timing().rigid_particle_steps, 0u);
+  const SystemState want = serial.state();
+  const SystemState got = ranks.gathered_state();
+  EXPECT_TRUE(got.particles == want.particles) << "on " << layout_.ranks() << " ranks";
+  EXPECT_TRUE(got.contact_force == want.contact_force);
+  ASSERT_EQ(got.contacts.size(), want.contacts.size());
+  for (std::size_t c = 0; c < want.contacts.size(); ++c)
+    EXPECT_TRUE(same_history(got.contacts[c].history, want.contacts[c].history)) << got.contacts[c].i;
+  EXPECT_EQ(ranks.size_distribution(), serial.agglomerates().size_distribution());
+  if (layout_.root()) {
+    EXPECT_EQ(got.events.counters, want.events.counters);
+    EXPECT_EQ(sorted_breakages(got.events.breakages), sorted_breakages(want.events.breakages));
+  }
+}
+
 // The reference form (a view update at every step) is the same run.
 TEST_F(DistributedGas, UpdatingTheViewAtEveryStepIsTheSameRun) {
   DistributedSystem kept(gas_parameters(), domain_, 0.1, initial_);
