@@ -169,9 +169,18 @@ void measure_doublet_breakage(const RunFolder& run, const CalibrationOptions& op
   if (!(n1 > 0.0) && info.volume > 0.0) n1 = mean_number_in_window(*run.agglomerates, 1, t0, t1) / info.volume;
   if (samples == 0 || !(n2 > 0.0)) {
     m.doublet_not_measured = "no doublets sampled in the pdf window";
-  } else if (!(n1 > 0.0)) {
+    return;
+  }
+  if (!(n1 > 0.0)) {
     m.doublet_not_measured = "the singlet number density of the pdf window is unknown";
-  } else if (nb2 < options.min_breakages) {
+    return;
+  }
+  // The counts are kept below --min-breakages too (eq_col_bdl2 needs no breakage statistics); only
+  // f_br(2) itself, which the fits take, needs them.
+  m.doublet_breakages = nb2;
+  m.mean_doublets = n2;
+  m.singlet_density = n1;
+  if (nb2 < options.min_breakages) {
     m.doublet_not_measured = "only " + format(nb2) + " collision-induced doublet breakages";
     sparse(options, notes,
            "run " + run.path + ": " + format(nb2) + " collision-induced doublet breakages in the pdf window [" +
@@ -180,9 +189,6 @@ void measure_doublet_breakage(const RunFolder& run, const CalibrationOptions& op
   } else {
     const double rate = nb2 / (n2 * (t1 - t0));
     const double rel = 1.0 / std::sqrt(nb2);
-    m.doublet_breakages = nb2;
-    m.mean_doublets = n2;
-    m.singlet_density = n1;
     m.doublet_rate = Estimate{rate, rate * rel};
     const double y = rate * info.kolmogorov_time / (info.radius * info.radius * info.radius * n1);
     m.doublet_rate_normalised = Estimate{y, y * rel};

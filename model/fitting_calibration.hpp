@@ -94,7 +94,8 @@ struct RunMeasurement {
   double configured_stokes = 0.0;    // St as the run was configured (NaN if it gave rho_p instead)
   double configured_adhesion = 0.0;  // Ad as the run was configured (NaN if it gave gamma instead)
   double kolmogorov_time = 0.0, shear_rate = 0.0, u_rms = 0.0;
-  // doublet breakage over the pdf window
+  // doublet breakage over the pdf window: the counts wherever doublets and n(1) were sampled; the
+  // rate only from --min-breakages collision-induced doublet breakages on (the fits take it)
   std::optional<double> doublet_breakages, mean_doublets, singlet_density;
   std::optional<Estimate> doublet_rate;             // f_br(2)
   std::optional<Estimate> doublet_rate_normalised;  // f_br(2) tau_k / (r_p^3 n(1))

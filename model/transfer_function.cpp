@@ -26,7 +26,7 @@ double SlopeLaw::operator()(double adhesion) const {
       << "; supply a calibration that covers it or fix the breakage fraction with --breakage-fraction";
     throw std::domain_error(m.str());
   }
-  return -coefficient * std::log(adhesion / reference_adhesion);
+  return extended(adhesion);
 }
 
 double OnsetVelocityLaw::operator()(double adhesion) const {

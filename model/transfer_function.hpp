@@ -11,6 +11,8 @@
 //   v_C1 = a Ad^p,                          a = 7.4e-4, p = 2
 // Velocities are in units of U0 = 10 m/s. The slope law is only meaningful for Ad < Ad_0 = 13
 // (the slope reaches zero there): outside it the laws throw std::domain_error saying so.
+#include <cmath>
+
 #include "model/paper_constants.hpp"
 
 namespace agglo::model {
@@ -23,6 +25,8 @@ struct SlopeLaw {
   double coefficient = paper::slope_coefficient;
   double reference_adhesion = paper::slope_reference_adhesion;
   double operator()(double adhesion) const;  // throws std::domain_error for Ad >= reference
+  // -a ln(Ad/Ad_0) at any Ad > 0: <= 0 from Ad_0 on, where the law leaves no ramp (no breakage).
+  double extended(double adhesion) const { return -coefficient * std::log(adhesion / reference_adhesion); }
 };
 
 // v_C1 = prefactor * Ad^exponent

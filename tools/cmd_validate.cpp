@@ -247,8 +247,9 @@ void print_results(const CheckTable& table, const fs::path& out) {
     std::cout << std::setw(8) << (c.pass ? "pass" : "FAIL") << c.name << ": " << std::setprecision(5) << c.measured
               << " (reference " << c.reference << ", tolerance " << c.tolerance << ")\n";
   for (const auto& s : table.skipped()) std::cout << std::setw(8) << "not run" << s.name << ": " << s.reason << "\n";
+  for (const auto& s : table.inapplicable()) std::cout << std::setw(8) << "n/a" << s.name << ": " << s.reason << "\n";
   std::cout << "\n" << table.checks().size() - table.failures() << " passed, " << table.failures() << " failed, "
-            << table.skipped().size() << " not run; report: " << (out / "report.html").string() << "\n";
+            << table.skipped().size() << " not run, " << table.inapplicable().size() << " not applicable; report: " << (out / "report.html").string() << "\n";
 }
 
 int run_validate(const std::vector<std::string>& args) {

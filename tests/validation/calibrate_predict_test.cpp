@@ -115,18 +115,26 @@ TEST(CalibratePredict, AWrongPredictionFailsWithTheExactError) {
   }
 }
 
-TEST(CalibratePredict, ARunOutsideTheCalibrationIsTabulatedNotJudged) {
-  CheckTable table;
-  auto run = exact_run(2e-3, 5.0);  // ends at t = 5: the table holds the end only
-  run.path = "runs/another-run";
-  run.info.stokes = 12.0;
-  const auto out = check_calibrate_predict(table, {run}, calibration_listing_the_run(), constant_kernel(2e-3));
-  EXPECT_TRUE(table.checks().empty());
-  ASSERT_EQ(table.skipped().size(), 4u);
-  EXPECT_NE(table.skipped()[0].reason.find("outside the calibration's runs"), std::string::npos);
-  ASSERT_EQ(out.table["rows"].size(), 4u);
-  EXPECT_DOUBLE_EQ(out.table["rows"][0][3].get<double>(), 5.0);
-  EXPECT_NE(out.table["rows"][0][1].get<std::string>().find("not in its fit"), std::string::npos);
+TEST(CalibratePredict, ARunOutsideTheCalibrationIsJudgedAndLabelledAnExtrapolation) {
+  // St 12 against a calibration of runs at St 5.8: out of sample, so judged; the check's name and
+  // the table's role say that it is an extrapolation. The exact solution passes; with 1.2 K, N(1) fails.
+  for (const double factor : {1.0, 1.2}) {
+    CheckTable table;
+    auto run = exact_run(2e-3, 5.0);  // ends at t = 5: the table holds the end only
+    run.path = "runs/another-run";
+    run.info.stokes = 12.0;
+    const auto out = check_calibrate_predict(table, {run}, calibration_listing_the_run(), constant_kernel(factor * 2e-3));
+    EXPECT_TRUE(table.skipped().empty());
+    ASSERT_EQ(table.checks().size(), 4u);
+    for (const auto& c : table.checks()) EXPECT_NE(c.name.find("an extrapolation: St 12, Ad 6.4"), std::string::npos) << c.name;
+    if (factor == 1.0) EXPECT_EQ(table.failures(), 0u);
+    else EXPECT_FALSE(table.checks()[0].pass) << table.checks()[0].name;  // N(1): 9131 against 10 204 +- 303
+    ASSERT_EQ(out.table["rows"].size(), 4u);
+    EXPECT_DOUBLE_EQ(out.table["rows"][0][3].get<double>(), 5.0);
+    const auto role = out.table["rows"][0][1].get<std::string>();
+    EXPECT_NE(role.find("not in its fit"), std::string::npos);
+    EXPECT_NE(role.find("outside the calibration's runs (St 5.8-5.8, Ad 6.4-6.4)"), std::string::npos) << role;
+  }
 }
 
 TEST(CalibratePredict, ARunWithoutCensusIsNotRun) {

@@ -42,10 +42,14 @@ TEST(CheckTable, NotRunIsNeitherPassedNorFailed) {
   CheckTable table;
   table.add("g", "made", 1.0, 1.0, 0.0, "s");
   table.not_run("g", "missing input", "the run has no agglomerates.csv", "src");
+  table.not_applicable("g", "own fit", "only 3 breakages", "src");
   const auto j = table.summary_json();
   EXPECT_EQ(j["passed"], 1);
   EXPECT_EQ(j["failed"], 0);
   EXPECT_EQ(j["not_run_count"], 1);
+  EXPECT_EQ(j["not_applicable_count"], 1);
+  ASSERT_EQ(j["not_applicable"].size(), 1u);
+  EXPECT_EQ(j["not_applicable"][0]["reason"], "not applicable: only 3 breakages");
   ASSERT_EQ(j["checks"].size(), 1u);
   ASSERT_EQ(j["not_run"].size(), 1u);
   EXPECT_EQ(j["not_run"][0]["reason"], "not run: the run has no agglomerates.csv");

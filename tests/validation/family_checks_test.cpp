@@ -120,6 +120,85 @@ TEST(RunChecks, PsiOfThePapersLawsFailsARunDrawnFromAnotherLaw) {
   fs::remove_all(wrong);
 }
 
+const NotRunCheck* inapplicable_named(const CheckTable& t, const std::string& prefix) {
+  for (const auto& c : t.inapplicable())
+    if (c.name.rfind(prefix, 0) == 0) return &c;
+  return nullptr;
+}
+
+// A run with too few singlet-doublet breakages for its own psi fit (here 300 collisions at Ad 11,
+// drawn from the paper's laws): that check is "not applicable", never passed; the paper's psi law
+// still judges the point, and eq_col_bdl2, whose breakage count cancels, is made from the sparse
+// count and still fails a Gamma(1,1) a factor 2 off.
+TEST(RunChecks, TooFewBreakagesForTheRunsOwnPsiFitLeaveTheLawChecks) {
+  SyntheticRunSpec spec;
+  spec.adhesion = 11.0;
+  spec.singlet_doublet_collisions = 300;
+  spec.seed = 41;
+  const auto dir = scratch("sparse_psi");
+  const auto run = synthetic(dir, spec);
+  CheckTable table;
+  check_runs(table, {run}, {});
+  EXPECT_EQ(check_named(table, "Psi = int P_C psi (run's own psi fit)"), nullptr);
+  const auto* own = inapplicable_named(table, "Psi = int P_C psi (run's own psi fit)");
+  ASSERT_NE(own, nullptr);
+  EXPECT_NE(own->reason.find("singlet-doublet breakages"), std::string::npos) << own->reason;
+  EXPECT_EQ(table.summary_json()["not_applicable"][0]["reason"].get<std::string>().rfind("not applicable: ", 0), 0u);
+  const auto* paper = check_named(table, "Psi = int P_C psi (the paper's Ad laws)");
+  ASSERT_NE(paper, nullptr);
+  EXPECT_TRUE(paper->pass) << paper->measured << " vs " << paper->reference << " +- " << paper->tolerance;
+  EXPECT_GT(paper->reference, 0.0);
+  EXPECT_LT(paper->reference, 20.0 / 300.0);
+  // The synthetic f_br(2) follows eq_fbr_vs_adn, not eq_col_bdl2: Gamma(1,1) is scaled so that the
+  // model meets the measured rate, then doubled.
+  const std::string name = "f_br(2) = n(1) S_12 Psi Gamma(1,1) (eq_col_bdl2)";
+  const auto* c = check_named(table, name);
+  ASSERT_NE(c, nullptr);
+  EXPECT_NE(c->name.find("below the fits' --min-breakages"), std::string::npos) << c->name;
+  const double to_reference = c->reference / c->measured;
+  for (auto [factor, pass] : {std::pair{1.0, true}, std::pair{2.0, false}}) {
+    auto scaled = run;
+    scaled.info.gamma11_measured *= to_reference * factor;
+    CheckTable t;
+    check_runs(t, {scaled}, {});
+    const auto* s = check_named(t, name);
+    ASSERT_NE(s, nullptr);
+    EXPECT_EQ(s->pass, pass) << factor << ": " << s->measured << " vs " << s->reference << " +- " << s->tolerance;
+  }
+  fs::remove_all(dir);
+}
+
+// At Ad >= Ad_0 the psi law's slope a ln(Ad_0/Ad) is 0: the laws predict Psi = 0. Against the
+// paper's Ad_0 = 13, a run at Ad 20 whose psi nearly vanishes (drawn with Ad_0 = 20.1, 500
+// collisions) passes within one event's worth of sigma; a run at Ad 20 that still breaks (drawn
+// with Ad_0 = 60) fails. The population balance there is made without collision breakage.
+TEST(RunChecks, BeyondAd0ThePsiLawsPredictNoBreakage) {
+  for (const auto& [ad0, collisions, pass] : {std::tuple{20.1, std::size_t{500}, true}, std::tuple{60.0, std::size_t{2000}, false}}) {
+    SyntheticRunSpec spec;
+    spec.adhesion = 20.0;
+    spec.truth.slope.reference_adhesion = ad0;
+    spec.singlet_doublet_collisions = collisions;
+    spec.seed = 43;
+    const auto dir = scratch("beyond_ad0");
+    CheckTable table;
+    check_runs(table, {synthetic(dir, spec)}, {});
+    const auto* paper = check_named(table, "Psi = int P_C psi (the paper's Ad laws)");
+    ASSERT_NE(paper, nullptr);
+    EXPECT_NE(paper->name.find("[Ad >= Ad_0 = 13: the law's slope is 0, no collision breakage]"), std::string::npos)
+        << paper->name;
+    EXPECT_EQ(paper->measured, 0.0);
+    EXPECT_GE(paper->tolerance, 3.0 * std::sqrt(2.0) / static_cast<double>(collisions) * 0.999);
+    EXPECT_EQ(paper->pass, pass) << ad0 << ": " << paper->measured << " vs " << paper->reference << " +- " << paper->tolerance;
+    // The population balance is made as agglo predict --breakage none (it refuses collision breakage there).
+    const ValidationCheck* pbe = nullptr;
+    for (const auto& c : table.checks())
+      if (c.name.rfind("N(1) at t = ", 0) == 0 && c.name.find("population balance vs DNS-DEM") != std::string::npos) pbe = &c;
+    ASSERT_NE(pbe, nullptr);
+    EXPECT_NE(pbe->source.find("--breakage none: Ad >= Ad_0 = 13"), std::string::npos) << pbe->source;
+    fs::remove_all(dir);
+  }
+}
+
 // eq_col_bdl2 is linear in the run's measured Gamma(1,1): scaled so that the model lies 1.5 sigma
 // above the measured f_br(2) it passes; a factor 2 fails (sigma = model sqrt(1/N_C(1,2) + (sigma_G/G)^2)).
 TEST(RunChecks, DoubletBreakageRateAFactorTwoOffFails) {

@@ -48,6 +48,7 @@ TEST(ValidationReport, SummaryAndHtmlHoldEveryCheck) {
   table.add("solver", "close enough", 1.0, 1.0, 0.1, "ref A");
   table.add("solver", "far <off>", 5.0, 1.0, 0.1, "ref B");
   table.not_run("model vs DNS-DEM", "needs runs", "no run given", "ref C");
+  table.not_applicable("model vs DNS-DEM", "own fit", "no breakage to fit", "ref D");
   ReportContext context;
   context.mode = "quick";
   context.figures.push_back({"fig_missing.png", "a figure the script did not make"});
@@ -57,16 +58,18 @@ TEST(ValidationReport, SummaryAndHtmlHoldEveryCheck) {
   std::ifstream(dir / "summary.json") >> summary;
   EXPECT_EQ(summary["checks"], table.summary_json()["checks"]);
   EXPECT_EQ(summary["not_run"], table.summary_json()["not_run"]);
+  EXPECT_EQ(summary["not_applicable"], table.summary_json()["not_applicable"]);
   EXPECT_EQ(summary["passed"], 1);
   EXPECT_EQ(summary["failed"], 1);
   EXPECT_EQ(summary["mode"], "quick");
   EXPECT_EQ(summary["run"]["version"], "9.9");
 
   const std::string html = read(dir / "report.html");
-  EXPECT_NE(html.find("1 passed, <b>1 failed</b>, 1 not run"), std::string::npos);
+  EXPECT_NE(html.find("1 passed, <b>1 failed</b>, 1 not run, 1 not applicable"), std::string::npos);
   EXPECT_NE(html.find("far &lt;off&gt;"), std::string::npos);  // escaped
   EXPECT_NE(html.find("<td>FAIL</td>"), std::string::npos);
   EXPECT_NE(html.find("not run: no run given"), std::string::npos);
+  EXPECT_NE(html.find("not applicable: no breakage to fit"), std::string::npos);
   EXPECT_NE(html.find("(figure fig_missing.png was not made)"), std::string::npos);
   fs::remove_all(dir);
 }

@@ -21,6 +21,11 @@ void CheckTable::not_run(const std::string& group, const std::string& name, cons
   not_run_.push_back({group, name, reason, source});
 }
 
+void CheckTable::not_applicable(const std::string& group, const std::string& name, const std::string& reason,
+                                const std::string& source) {
+  not_applicable_.push_back({group, name, reason, source});
+}
+
 std::size_t CheckTable::failures() const {
   std::size_t n = 0;
   for (const auto& c : checks_) n += c.pass ? 0 : 1;
@@ -29,14 +34,21 @@ std::size_t CheckTable::failures() const {
 
 nlohmann::json CheckTable::summary_json() const {
   auto number = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
-  nlohmann::json checks = nlohmann::json::array(), skipped = nlohmann::json::array();
+  nlohmann::json checks = nlohmann::json::array(), skipped = nlohmann::json::array(), inapplicable = nlohmann::json::array();
   for (const auto& c : checks_)
     checks.push_back({{"name", c.name}, {"measured", number(c.measured)}, {"reference", number(c.reference)},
                       {"tolerance", number(c.tolerance)}, {"source", c.source}, {"pass", c.pass}});
   for (const auto& s : not_run_)
     skipped.push_back({{"name", s.name}, {"reason", "not run: " + s.reason}, {"source", s.source}});
-  return {{"checks", checks}, {"not_run", skipped}, {"passed", checks_.size() - failures()}, {"failed", failures()},
-          {"not_run_count", not_run_.size()}};
+  for (const auto& s : not_applicable_)
+    inapplicable.push_back({{"name", s.name}, {"reason", "not applicable: " + s.reason}, {"source", s.source}});
+  return {{"checks", checks},
+          {"not_run", skipped},
+          {"not_applicable", inapplicable},
+          {"passed", checks_.size() - failures()},
+          {"failed", failures()},
+          {"not_run_count", not_run_.size()},
+          {"not_applicable_count", not_applicable_.size()}};
 }
 
 }  // namespace agglo::validation

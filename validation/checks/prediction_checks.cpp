@@ -48,6 +48,16 @@ m::PredictionInputs run_point_inputs(const m::RunFolder& run) {
   return in;
 }
 
+// At Ad >= Ad_0 the psi law's slope (v_C2 - v_C1)^-1 = -a ln(Ad/Ad_0) reaches 0: no collision
+// breakage, where agglo predict refuses --breakage collision; the prediction is then --breakage
+// none. Returns the note that says so (empty when nothing changed).
+std::string no_collision_breakage_beyond_onset(m::PredictionInputs& in, double adhesion) {
+  if (in.breakage != "collision" || adhesion < in.calibration.slope.reference_adhesion) return {};
+  in.breakage = "none";
+  return "; --breakage none: Ad >= Ad_0 = " + fmt(in.calibration.slope.reference_adhesion) +
+         " of the psi law, no collision breakage";
+}
+
 // The prediction's inputs from the run; `described` receives which collision statistics are the
 // run's own.
 m::PredictionInputs prediction_inputs(const m::RunFolder& run, const m::RunMeasurement& r, const m::CalibrationReport& rep,
@@ -58,6 +68,7 @@ m::PredictionInputs prediction_inputs(const m::RunFolder& run, const m::RunMeasu
   in.mean_impact_velocity = info.mean_impact_velocity;
   if (info.gamma11_over_gamma0 > 0.0) in.kernel_ratio = info.gamma11_over_gamma0;
   in.calibration = cal;
+  const std::string beyond = no_collision_breakage_beyond_onset(in, info.adhesion);
   // The run's own collision statistics where the runs could not calibrate them: its measured
   // sticking fraction (p_S needs runs at two Ad_n) and its singlet-doublet P_C(v_n).
   described = "calibrated p_S(Ad_n)";
@@ -69,6 +80,7 @@ m::PredictionInputs prediction_inputs(const m::RunFolder& run, const m::RunMeasu
     in.impact_velocity_file = run.path + "/" + std::string(m::run_folder_format::PdfCollisionCsv::file);
     described += ", the run's singlet-doublet P_C(v_n)";
   }
+  described += beyond;
   return in;
 }
 
@@ -302,12 +314,13 @@ bool in_fit(const m::Calibration& cal, const m::RunFolder& run) {
   return false;
 }
 
-// Empty if the run's St and Ad lie inside those of the calibration's runs (5 % margin), else why not.
+// Empty if the run's St and Ad lie inside those of the calibration's runs (5 % margin), else the
+// note that the prediction is an extrapolation (judged all the same: it is out of sample).
 std::string outside_range(const m::Calibration& cal, const m::RunFolder& run) {
   const auto& doc = cal.document;
   if (!doc.is_object() || !doc.contains("measurements") || !doc["measurements"].contains("runs") ||
       doc["measurements"]["runs"].empty())
-    return "the " + cal.name + " calibration lists no runs to compare the run's St and Ad with";
+    return "; the " + cal.name + " calibration lists no runs to compare the run's St and Ad with";
   double st_lo = INFINITY, st_hi = -INFINITY, ad_lo = INFINITY, ad_hi = -INFINITY;
   for (const auto& r : doc["measurements"]["runs"]) {
     if (!r.contains("stokes") || !r["stokes"].is_number() || !r.contains("adhesion") || !r["adhesion"].is_number()) continue;
@@ -319,8 +332,8 @@ std::string outside_range(const m::Calibration& cal, const m::RunFolder& run) {
   }
   const double st = run.info.stokes, ad = run.info.adhesion;
   if (st >= st_lo * 0.95 && st <= st_hi * 1.05 && ad >= ad_lo * 0.95 && ad <= ad_hi * 1.05) return {};
-  return "St " + fmt(st) + ", Ad " + fmt(ad) + " lie outside the calibration's runs (St " + fmt(st_lo) + "-" + fmt(st_hi) +
-         ", Ad " + fmt(ad_lo) + "-" + fmt(ad_hi) + "): an extrapolation, tabulated, not judged";
+  return "; an extrapolation: St " + fmt(st) + ", Ad " + fmt(ad) + " lie outside the calibration's runs (St " + fmt(st_lo) +
+         "-" + fmt(st_hi) + ", Ad " + fmt(ad_lo) + "-" + fmt(ad_hi) + ")";
 }
 
 // One prediction of a run with one calibration: the series, sigma_cal at the check times, the table
@@ -339,13 +352,7 @@ Prediction predict_run(const m::RunFolder& run, const m::Calibration& cal, const
   in.breakage = options.breakage;
   in.sticking_probability = options.sticking_probability;
   in.calibration = cal;
-  // At Ad >= Ad_0 the psi law's slope (v_C2 - v_C1)^-1 = -a ln(Ad/Ad_0) reaches 0: no collision
-  // breakage, where agglo predict refuses --breakage collision; the prediction is then --breakage none.
-  std::string note;
-  if (in.breakage == "collision" && !(run.info.adhesion < cal.slope.reference_adhesion)) {
-    in.breakage = "none";
-    note = "; --breakage none: Ad >= Ad_0 = " + fmt(cal.slope.reference_adhesion) + " of the psi law, no collision breakage";
-  }
+  const std::string note = no_collision_breakage_beyond_onset(in, run.info.adhesion);
   Prediction p{model_series(in, run.info.volume, times), std::vector<std::array<double, 4>>(at.size(), {0, 0, 0, 0}), note};
   for (const auto& moved : perturbed_calibrations(cal)) {
     in.calibration = moved;
@@ -370,7 +377,7 @@ std::string fallback_text(const m::Calibration& cal) {
 
 // The rows of one prediction in the table, and its checks at the run's end.
 void report_prediction(CheckTable& table, nlohmann::json& rows, const m::RunFolder& run, const m::Calibration& cal,
-                       const std::string& role, const std::string& judge_not, const Prediction& p,
+                       const std::string& role, const Prediction& p,
                        const std::vector<double>& times, const std::vector<std::size_t>& at) {
   const std::string who = run.name() + " (St " + fmt(run.info.stokes) + ", Ad " + fmt(run.info.adhesion) + ")";
   const std::string role_note = role + p.note;
@@ -384,10 +391,6 @@ void report_prediction(CheckTable& table, nlohmann::json& rows, const m::RunFold
       if (c + 1 != at.size()) continue;
       const std::string name = "calibrate -> predict: " + std::string(kQuantities[q]) + " at t = " + fmt(t) + ", " + who +
                                ", " + cal.name + " calibration (" + role_note + ")";
-      if (!judge_not.empty()) {
-        table.not_run(kModel, name, judge_not, "validation/checks/prediction_checks.hpp");
-        continue;
-      }
       table.add(kModel, name, model[q], dns[q], 3.0 * std::hypot(std::sqrt(std::max(dns[q], 1.0)), p.sigma_cal[c][q]),
                 "agglo predict at the run's point (" + fallback_text(cal) + "); tolerance 3 sqrt(N + sigma_cal^2), "
                 "sigma = sqrt(N) counting, sigma_cal = " + fmt(p.sigma_cal[c][q]) + " from the calibration's 1-sigma");
@@ -419,8 +422,8 @@ CrossCheckOutput check_calibrate_predict(CheckTable& table, const std::vector<m:
       const bool fitted_on = in_fit(calibration, run);
       const std::string role = fitted_on ? "run in its fit: a calibration check, not a validation" : "run not in its fit";
       const Prediction p = predict_run(run, calibration, options, times, at);
-      report_prediction(table, rows, run, calibration, role, fitted_on ? std::string() : outside_range(calibration, run), p,
-                        times, at);
+      report_prediction(table, rows, run, calibration, role + (fitted_on ? std::string() : outside_range(calibration, run)),
+                        p, times, at);
       nlohmann::json fig = {{"name", run.name()}, {"stokes", run.info.stokes}, {"adhesion", run.info.adhesion},
                             {"calibration", calibration.name}, {"in_fit", fitted_on}, {"t", times}};
       fig.update(series_json(p.series, "model"));
@@ -444,7 +447,7 @@ CrossCheckOutput check_calibrate_predict(CheckTable& table, const std::vector<m:
           const auto rep = m::calibrate_runs(others, o, "validate (leave one out)");
           const m::Calibration loo = m::Calibration::from_json(rep.calibration, "all runs but " + run.name());
           const Prediction q = predict_run(run, loo, options, times, at);
-          report_prediction(table, rows, run, loo, "left out of the fit: out of sample", outside_range(loo, run), q, times, at);
+          report_prediction(table, rows, run, loo, "left out of the fit: out of sample" + outside_range(loo, run), q, times, at);
           fig.update(series_json(q.series, "loo"));
         }
       }

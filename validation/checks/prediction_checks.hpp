@@ -13,9 +13,9 @@
 // At Ad >= Ad_0 of the calibration's psi law (the slope law reaches 0: no collision breakage), where
 // agglo predict refuses --breakage collision, the prediction is --breakage none, and says so.
 // A run in the calibration's fit is a calibration check, not an independent validation; a run
-// outside the St, Ad range of the calibration's runs is an extrapolation, tabulated and not judged.
-// With leave_one_out, each run is also predicted by a calibration fitted on all the other runs
-// (an out-of-sample prediction, judged by the same rule inside the others' range).
+// outside the St, Ad range of the calibration's runs is an extrapolation, judged by the same rule
+// and labelled so in the check's name and the table's role. With leave_one_out, each run is also
+// predicted by a calibration fitted on all the other runs (an out-of-sample prediction).
 #include <nlohmann/json.hpp>
 
 #include <optional>

@@ -71,7 +71,7 @@ void write_html(std::ostream& out, const std::filesystem::path& dir, const Check
          "pre{background:#f6f6f6;padding:0.5em;overflow-x:auto;font-size:0.8em}</style></head><body>\n";
   out << "<h1>" << html_escape(context.title) << "</h1>\n<p>Mode: <b>" << html_escape(context.mode) << "</b>. "
       << (table.checks().size() - table.failures()) << " passed, <b>" << table.failures() << " failed</b>, "
-      << table.skipped().size() << " not run. agglo " << html_escape(run_record.value("version", "")) << " ("
+      << table.skipped().size() << " not run, " << table.inapplicable().size() << " not applicable. agglo " << html_escape(run_record.value("version", "")) << " ("
       << html_escape(run_record.value("git", "")) << "), " << html_escape(run_record.value("started_utc", "")) << ".</p>\n";
   if (!context.runs.empty()) {
     out << "<p>DNS-DEM run folders:</p><ul>";
@@ -90,6 +90,10 @@ void write_html(std::ostream& out, const std::filesystem::path& dir, const Check
     out << "<tr class=\"notrun\"><td>" << html_escape(s.group) << "</td><td>" << html_escape(s.name)
         << "</td><td colspan=\"3\">not run: " << html_escape(s.reason) << "</td><td>" << html_escape(s.source)
         << "</td><td>not run</td></tr>\n";
+  for (const auto& s : table.inapplicable())
+    out << "<tr class=\"notrun\"><td>" << html_escape(s.group) << "</td><td>" << html_escape(s.name)
+        << "</td><td colspan=\"3\">not applicable: " << html_escape(s.reason) << "</td><td>" << html_escape(s.source)
+        << "</td><td>not applicable</td></tr>\n";
   out << "</table>\n";
   for (const auto& t : context.tables) {
     out << "<h2>" << html_escape(t.heading) << "</h2>\n<table><tr>";

@@ -153,81 +153,115 @@ m::TransferFunction transfer_function_of(double vc1, double slope) {
   return m::TransferFunction(std::max(0.0, vc1), std::max(slope, 1e-9));
 }
 
-const char* kPsiSigmaBasis = "sigma = binomial sigma of N_B/N_C (singlet-doublet, pdf window)";
+const char* kPsiSigmaBasis =
+    "sigma = max(binomial sigma of N_B/N_C, 1/N_C) (singlet-doublet, pdf window; one event's worth where the binomial "
+    "sigma vanishes, at N_B = 0)";
 
-// Psi = int P_C psi of one (St, Ad) group with the run's own psi fit, the calibrated Ad laws and
-// the paper's, against the measured N_B/N_C; returns the group's figure data. The model's sigma is
-// propagated from the fits' covariances; it is added in quadrature to the measured one although the
-// two share the data (conservative: their correlation is positive).
-nlohmann::json check_breakage_fraction(CheckTable& table, const m::TransferFunctionMeasurement& g,
-                                       const m::CalibrationReport& rep, const m::Calibration& cal) {
-  nlohmann::json j = psi_bins_json(g);
-  const std::string who = (g.runs.size() == 1 ? g.runs.front() : g.runs.front() + " +" + std::to_string(g.runs.size() - 1)) +
-                          " (St " + fmt(g.stokes) + ", Ad " + fmt(g.adhesion) + ")";
-  if (!g.fit) {
-    table.not_run(kModel, "Psi from P_C and the fitted psi, " + who, g.not_fitted, "eq_Psi");
-    return j;
-  }
+// The measured Psi = N_B/N_C of a group and its 1-sigma (kPsiSigmaBasis).
+m::Estimate measured_breakage_fraction(const m::TransferFunctionMeasurement& g) {
+  return {g.breakage_fraction.value, std::max(g.breakage_fraction.sigma, 1.0 / g.collisions)};
+}
+
+// Psi = int P_C psi with the run's own psi fit against the measured N_B/N_C.
+void check_own_psi_fit(CheckTable& table, const m::TransferFunctionMeasurement& g, const m::TabulatedImpactVelocity& pc,
+                       const std::string& who, nlohmann::json& j) {
   j["vc1"] = g.fit->vc1.value;
   j["slope"] = g.fit->slope.value;
   j["vc1_sigma"] = g.fit->vc1.sigma;
   j["slope_sigma"] = g.fit->slope.sigma;
   j["Psi_fit"] = g.fitted_breakage_fraction;
-  const double psi_meas = g.breakage_fraction.value, sig = g.breakage_fraction.sigma;
+  const auto& line = g.fit->line;  // psi = c0 + c1 v: v_C1 = -c0/c1, slope = c1
+  const double s_fit = propagated_sigma(
+      [&](double c0, double c1) { return m::breakage_fraction(pc, transfer_function_of(-c0 / c1, c1)); }, line.intercept,
+      line.slope, line.var_intercept, line.var_slope, line.covariance);
+  const auto meas = measured_breakage_fraction(g);
+  add_with(table, kModel, "Psi = int P_C psi (run's own psi fit) vs measured N_B/N_C, " + who, g.fitted_breakage_fraction,
+           meas.value, Tolerance{s_fit, meas.sigma, 0.0, std::string("sigma = the fit's, from its covariance; sigma_ref: ") + kPsiSigmaBasis},
+           "eq_Psi, eq_psi_fitting");
+}
+
+// Psi = int P_C psi of a psi law at Ad: psi of (v_C1 = b Ad^2, slope = a ln(Ad_0/Ad)) below Ad_0, and
+// 0 at and beyond it, where the slope law reaches 0 (the ramp of psi moves to infinite v_n: no
+// collision breakage, as agglo predict takes it). `slope_shift` moves the slope by that much
+// (sigma propagation); a slope that is not > 0 gives 0.
+double law_breakage_fraction(const m::TabulatedImpactVelocity& pc, const m::Calibration& c, double adhesion,
+                             double onset_shift = 0.0, double slope_shift = 0.0) {
+  const double slope = c.slope.extended(adhesion) + slope_shift;
+  if (!(slope > 0.0)) return 0.0;
+  return m::breakage_fraction(pc, m::TransferFunction(std::max(0.0, c.onset(adhesion) + onset_shift), slope));
+}
+
+// The beyond-Ad_0 part of a law check's name and source.
+std::string beyond_onset_note(const m::Calibration& c, double adhesion) {
+  return adhesion < c.slope.reference_adhesion
+             ? std::string()
+             : " [Ad >= Ad_0 = " + fmt(c.slope.reference_adhesion) + ": the law's slope is 0, no collision breakage]";
+}
+
+// Psi = int P_C psi of one (St, Ad) group with the run's own psi fit, the calibrated Ad laws and
+// the paper's, against the measured N_B/N_C; returns the group's figure data. The model's sigma is
+// propagated from the fits' covariances; it is added in quadrature to the measured one although the
+// two share the data (conservative: their correlation is positive). Where the run's psi cannot be
+// fitted (too few breakages, no bin on the ramp of psi), its own-fit check is not applicable and
+// the two law checks still judge the point.
+nlohmann::json check_breakage_fraction(CheckTable& table, const m::TransferFunctionMeasurement& g,
+                                       const m::CalibrationReport& rep, const m::Calibration& cal) {
+  nlohmann::json j = psi_bins_json(g);
+  const std::string who = (g.runs.size() == 1 ? g.runs.front() : g.runs.front() + " +" + std::to_string(g.runs.size() - 1)) +
+                          " (St " + fmt(g.stokes) + ", Ad " + fmt(g.adhesion) + ")";
   std::vector<double> lo, hi;
   for (const auto& b : g.bins) {
     lo.push_back(b.v_lo);
     hi.push_back(b.v_hi);
   }
-  const auto pc = singlet_doublet_pdf(lo, hi, g.collision_counts);
-  if (pc) {  // the fitted line psi = c0 + c1 v: v_C1 = -c0/c1, slope = c1
-    const auto& line = g.fit->line;
-    const double s_fit = propagated_sigma(
-        [&](double c0, double c1) { return m::breakage_fraction(*pc, transfer_function_of(-c0 / c1, c1)); }, line.intercept,
-        line.slope, line.var_intercept, line.var_slope, line.covariance);
-    add_with(table, kModel, "Psi = int P_C psi (run's own psi fit) vs measured N_B/N_C, " + who, g.fitted_breakage_fraction,
-             psi_meas, Tolerance{s_fit, sig, 0.0, "sigma = the fit's, from its covariance; sigma_ref: binomial of N_B/N_C"},
-             "eq_Psi, eq_psi_fitting");
+  std::optional<m::TabulatedImpactVelocity> pc;
+  if (g.collisions > 0.0) pc = singlet_doublet_pdf(lo, hi, g.collision_counts);
+  if (!pc) {
+    table.not_run(kModel, "Psi = int P_C psi vs measured N_B/N_C, " + who,
+                  g.not_fitted.empty() ? "no singlet-doublet collision histogram" : g.not_fitted, "eq_Psi");
+    return j;
   }
-  auto psi_from = [&](const m::Calibration& c) -> std::optional<double> {
-    if (!pc || !(g.adhesion < c.slope.reference_adhesion)) return std::nullopt;
-    return m::breakage_fraction(*pc, m::TransferFunction::from_laws(g.adhesion, c.slope, c.onset));
-  };
+  if (g.fit)
+    check_own_psi_fit(table, g, *pc, who, j);
+  else
+    table.not_applicable(kModel, "Psi = int P_C psi (run's own psi fit) vs measured N_B/N_C, " + who,
+                         g.not_fitted + "; the calibrated and the paper's psi laws are checked at this point instead",
+                         "eq_Psi, eq_psi_fitting");
+  const auto meas = measured_breakage_fraction(g);
   if (rep.slope_law) {
-    if (auto v2 = psi_from(cal)) {
-      j["Psi_calibrated"] = *v2;
-      // The slope law is the line (v_C2 - v_C1)^-1 = c0 + c1 ln Ad, the onset law v_C1 = b Ad^2: two
-      // independent fits, so the slope's sigma at this Ad (line covariance) and v_C1's add in quadrature.
-      const double s_slope = rep.slope_law->line.sigma_at(std::log(g.adhesion));
-      const double s_vc1 = rep.onset_law ? rep.onset_law->coefficient.sigma * g.adhesion * g.adhesion : 0.0;
-      const double s_law = propagated_sigma(
-          [&](double v, double sl) { return m::breakage_fraction(*pc, transfer_function_of(v, sl)); }, cal.onset(g.adhesion),
-          cal.slope(g.adhesion), s_vc1 * s_vc1, s_slope * s_slope, 0.0);
-      add_with(table, kModel, "Psi = int P_C psi (calibrated Ad laws) vs measured, " + who, *v2, psi_meas,
-               Tolerance{s_law, sig, 0.0, "sigma = the calibrated laws', from the fits' covariances; sigma_ref: binomial of N_B/N_C"},
-               "eq_Psi with eq_slopad_fitting and v_C1 = b Ad^2 fitted across the runs (fig_psi b)");
-    } else {
-      table.not_run(kModel, "Psi from the calibrated Ad laws, " + who, "Ad >= fitted Ad_0 (the slope law ends there)", "eq_slopad_fitting");
-    }
+    const double v2 = law_breakage_fraction(*pc, cal, g.adhesion);
+    j["Psi_calibrated"] = v2;
+    // The slope law is the line (v_C2 - v_C1)^-1 = c0 + c1 ln Ad, the onset law v_C1 = b Ad^2: two
+    // independent fits, so the slope's sigma at this Ad (line covariance) and v_C1's add in quadrature.
+    const double s_slope = rep.slope_law->line.sigma_at(std::log(g.adhesion));
+    const double s_vc1 = rep.onset_law ? rep.onset_law->coefficient.sigma * g.adhesion * g.adhesion : 0.0;
+    const double s_law = propagated_sigma(
+        [&](double dv, double ds) { return law_breakage_fraction(*pc, cal, g.adhesion, dv, ds); }, 0.0, 0.0, s_vc1 * s_vc1,
+        s_slope * s_slope, 0.0);
+    const std::string note = beyond_onset_note(cal, g.adhesion);
+    add_with(table, kModel, "Psi = int P_C psi (calibrated Ad laws) vs measured, " + who + note, v2, meas.value,
+             Tolerance{s_law, meas.sigma, 0.0,
+                       std::string("sigma = the calibrated laws', from the fits' covariances; sigma_ref: ") + kPsiSigmaBasis},
+             "eq_Psi with eq_slopad_fitting and v_C1 = b Ad^2 fitted across the runs (fig_psi b)" + note);
   }
   const auto paper = m::Calibration::paper();
-  if (auto v3 = psi_from(paper)) {
-    j["Psi_paper"] = *v3;
-    // The paper's a, Ad_0 and b are printed with two digits: Psi's change when each moves by half a
-    // unit of its last digit, summed, is the systematic allowance.
-    double rounding = 0.0;
-    for (int k = 0; k < 3; ++k) {
-      auto c = paper;
-      if (k == 0) c.slope.coefficient += 0.05;
-      if (k == 1) c.slope.reference_adhesion += 0.5;
-      if (k == 2) c.onset.prefactor += 0.05e-4;
-      if (auto v = psi_from(c)) rounding += std::abs(*v - *v3);
-    }
-    add_with(table, kModel, "Psi = int P_C psi (the paper's Ad laws) vs measured, " + who, *v3, psi_meas,
-             paper_reference(sig, kPsiSigmaBasis, rounding,
-                             "Psi's change with a, Ad_0 and b moved by half their last printed digit"),
-             "eq_Psi with psi of eq_psi_fitting, eq_slopad_fitting (2.1, 13) and v_C1 = 7.4e-4 Ad^2");
+  const double v3 = law_breakage_fraction(*pc, paper, g.adhesion);
+  j["Psi_paper"] = v3;
+  // The paper's a, Ad_0 and b are printed with two digits: Psi's change when each moves by half a
+  // unit of its last digit, summed, is the systematic allowance.
+  double rounding = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    auto c = paper;
+    if (k == 0) c.slope.coefficient += 0.05;
+    if (k == 1) c.slope.reference_adhesion += 0.5;
+    if (k == 2) c.onset.prefactor += 0.05e-4;
+    rounding += std::abs(law_breakage_fraction(*pc, c, g.adhesion) - v3);
   }
+  const std::string note = beyond_onset_note(paper, g.adhesion);
+  add_with(table, kModel, "Psi = int P_C psi (the paper's Ad laws) vs measured, " + who + note, v3, meas.value,
+           paper_reference(meas.sigma, kPsiSigmaBasis, rounding,
+                           "Psi's change with a, Ad_0 and b moved by half their last printed digit"),
+           "eq_Psi with psi of eq_psi_fitting, eq_slopad_fitting (2.1, 13) and v_C1 = 7.4e-4 Ad^2" + note);
   return j;
 }
 
@@ -262,8 +296,16 @@ void check_doublet_breakage_rates(CheckTable& table, const std::vector<m::RunFol
     const auto& info = runs[i].info;
     const auto psi = run_breakage_fraction(runs[i]);
     const std::string name = "f_br(2) = n(1) S_12 Psi Gamma(1,1) (eq_col_bdl2) vs measured, " + run_label(r);
-    if (!r.doublet_rate) {
+    if (!r.doublet_breakages) {
       table.not_run(kModel, name, r.doublet_not_measured, "eq_col_bdl2");
+      continue;
+    }
+    if (!(*r.doublet_breakages > 0.0)) {
+      table.not_applicable(kModel, name,
+                           "no collision-induced doublet breakage in the pdf window: the model's Psi and the measured f_br(2) "
+                           "are both the same N_B(2) = 0, so eq_col_bdl2 has nothing to compare (the Psi checks judge the "
+                           "point)",
+                           "eq_col_bdl2");
       continue;
     }
     if (!psi || !(info.gamma11_measured > 0.0)) {
@@ -284,7 +326,11 @@ void check_doublet_breakage_rates(CheckTable& table, const std::vector<m::RunFol
                       "sigma = model sqrt(1/N_C(1,2) + (sigma/Gamma(1,1))^2 + (sigma/S_12)^2) with N_C(1,2) = " + fmt(n_sd) +
                           " (N_B cancels between Psi and the measured f_br(2)); no systematic: eq_col_bdl2 counts the same "
                           "singlet-doublet events as the measurement"};
-    add_with(table, kModel, name, model, r.doublet_rate->value, t, "eq_col_bdl2 with " + basis + " (fig_fbrcompare a)");
+    // f_br(2) = N_B(2)/(Nbar(2) (t1 - t0)), also below the fits' --min-breakages: its counting
+    // error cancels with Psi's.
+    const double measured = *r.doublet_breakages / (*r.mean_doublets * (info.pdf_window[1] - info.pdf_window[0]));
+    const std::string sparse = r.doublet_rate ? std::string() : " (" + r.doublet_not_measured + ": below the fits' --min-breakages)";
+    add_with(table, kModel, name + sparse, model, measured, t, "eq_col_bdl2 with " + basis + " (fig_fbrcompare a)");
   }
 }
 

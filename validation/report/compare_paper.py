@@ -148,8 +148,14 @@ def main():
                               "pass" if c["pass"] else "FAIL"]))
     not_run = summary.get("not_run", [])
     if not_run:
-        lines += ["", "Not yet made (too few runs):", ""]
+        lines += ["", "Not made (an input is missing):", ""]
         lines += [f"- {s['name']} ({s.get('source', '')}): {s['reason'].replace('not run: ', '')}" for s in not_run]
+    inapplicable = summary.get("not_applicable", [])
+    if inapplicable:
+        lines += ["", "Not applicable (the data at that point leave the check undefined; a check that is defined "
+                  "there is made instead):", ""]
+        lines += [f"- {s['name']} ({s.get('source', '')}): {s['reason'].replace('not applicable: ', '')}"
+                  for s in inapplicable]
     lines += calibrate_predict_section(summary)
     with open(out, "w") as f:
         f.write("\n".join(lines) + "\n")
