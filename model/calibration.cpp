@@ -75,6 +75,14 @@ CollisionRadiusLaw collision_radius_block(const nlohmann::json& b, const std::st
   law.validate();
   return law;
 }
+KernelRadiusScaling kernel_radius_block(const nlohmann::json& b, const std::string& where) {
+  KernelRadiusScaling law;
+  law.reference_radius = number(b, "reference_radius", law.reference_radius, where);
+  law.reference_sweep = number(b, "reference_sweep", law.reference_sweep, where);
+  law.exponent = number(b, "radius_exponent", law.exponent, where);
+  law.validate();
+  return law;
+}
 }  // namespace
 
 Calibration Calibration::from_json(const nlohmann::json& j, const std::string& origin) {
@@ -156,6 +164,9 @@ Calibration Calibration::from_json(const nlohmann::json& j, const std::string& o
     }
     if (j.contains("collision_radius")) c.collision_radius = collision_radius_block(j.at("collision_radius"), origin + ": collision_radius");
     else c.defaulted.push_back("collision_radius");
+    if (j.contains("collision_kernel_radius"))
+      c.kernel_radius = kernel_radius_block(j.at("collision_kernel_radius"), origin + ": collision_kernel_radius");
+    else c.defaulted.push_back("collision_kernel_radius");
     if (j.contains("uncertainty")) c.uncertainty = j.at("uncertainty");
   } catch (const nlohmann::json::exception& e) {
     throw std::invalid_argument(origin + ": malformed calibration (" + e.what() + ")");
@@ -207,6 +218,9 @@ nlohmann::json Calibration::to_json() const {
        {{"stokes", mean_impact_velocity.stokes()},
         {"vbar_over_urms", mean_impact_velocity.values()},
         {"value_at_zero", mean_impact_velocity.value_at_zero()}}},
+      {"collision_kernel_radius", {{"reference_radius", kernel_radius.reference_radius},
+                                   {"reference_sweep", kernel_radius.reference_sweep},
+                                   {"radius_exponent", kernel_radius.exponent}}},
       {"collision_radius",
        {{"fractal_dimension", collision_radius.fractal_dimension},
         {"fractal_prefactor", collision_radius.fractal_prefactor},

@@ -12,6 +12,9 @@
 //   "size_breakage":     {"zeta_prefactor": 0.012, "zeta_exponent": -0.81, "intercept": 0},
 //   "sticking_probability": {"anchors": [[1.5, 0.05], [7.3, 0.4], [35, 0.95]]},
 //   "collision_kernel":  {"stokes": [...], "gamma11_over_gamma0": [...], "value_at_zero": 1},
+//   "collision_kernel_radius": {"reference_radius": 0.01, "reference_sweep": 0.0864, "radius_exponent": 2},
+//                        (Gamma(1,1) ∝ r_p^beta at fixed St: the table above is at reference_radius in a
+//                        flow of u' tau_eta = reference_sweep, model/turbulent_collision.hpp)
 //   "mean_impact_velocity": {"stokes": [...], "vbar_over_urms": [...], "value_at_zero": ...},
 //   "collision_radius":  {"fractal_dimension": 1.8, "fractal_prefactor": 1.3,
 //                         "singlet_doublet_ratio": S_12 it was fitted from (optional, not read)},
@@ -46,10 +49,12 @@ struct Calibration {
   SizeBreakageLaw size_breakage;
   StickingProbability sticking = StickingProbability::paper_default();
   StokesTable kernel_ratio = paper_kernel_ratio_table();
+  KernelRadiusScaling kernel_radius;  // Gamma(1,1)/Gamma_0 away from the table's r_p,0
   StokesTable mean_impact_velocity = paper_mean_impact_velocity_table();
   CollisionRadiusLaw collision_radius;
   std::string source = "built-in: Chen & Li (JFM), eq_psi_fitting, eq_slopad_fitting, v_C1 = 7.4e-4 Ad^2, "
-                       "eq_fbr_vs_adn, eq_fbr_vs_A, Gamma(1,1)/Gamma_0 table of Sec. 3.2";
+                       "eq_fbr_vs_adn, eq_fbr_vs_A, Gamma(1,1)/Gamma_0 table of Sec. 3.2, Gamma(1,1) ∝ r_p^2 "
+                       "(fig_rpnpscaling)";
   std::string name = "paper";          // "paper", "campaign" or the file it was read from
   std::vector<std::string> defaulted;  // blocks that were not in the file
   std::vector<std::string> left_to_paper;  // "block: why" of the defaulted blocks, as calibrate wrote them

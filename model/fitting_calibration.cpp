@@ -650,6 +650,66 @@ CalibrationBlock fit_collision_radius_block(CalibrationReport& rep) {
           {}};
 }
 
+// collision_kernel_radius: Gamma(1,1) ∝ r_p^beta at fixed St (fig_rpnpscaling), in X = u' tau_eta / r_p
+// (model/turbulent_collision.hpp). X_0: r_p,0 and the mean u' tau_eta of the runs at r_p,0 (the
+// table's). In each class of runs at one point (nominal St and Ad) and one N whose r_p differ, the
+// weighted line ln(Gamma(1,1)/Gamma_0) = c0 + (3 - beta) ln(X/X_0), weights from each run's Poisson
+// sigma (inflated by the scatter); the classes' beta combined by their weighted mean.
+CalibrationBlock fit_kernel_radius_block(CalibrationReport& rep) {
+  const std::string name = "collision_kernel_radius";
+  std::vector<const RunMeasurement*> rs;
+  double sweep_sum = 0.0;
+  std::size_t sweep_runs = 0;
+  for (const auto& r : rep.runs)
+    if (r.in_fits && r.kernel_ratio && r.kernel_ratio->value > 0.0 && r.kernel_ratio->sigma > 0.0 && r.u_rms > 0.0 &&
+        r.kolmogorov_time > 0.0) {
+      rs.push_back(&r);
+      if (at_reference_radius(r)) {
+        sweep_sum += r.u_rms * r.kolmogorov_time;
+        ++sweep_runs;
+      }
+    }
+  KernelRadiusScaling law;
+  if (sweep_runs > 0) law.reference_sweep = sweep_sum / static_cast<double>(sweep_runs);
+  std::vector<double> betas, sigmas;
+  std::vector<bool> taken(rs.size(), false);
+  for (std::size_t i = 0; i < rs.size(); ++i) {
+    if (taken[i]) continue;
+    std::vector<double> x, y, w, radii;
+    for (std::size_t k = i; k < rs.size(); ++k) {
+      const auto& r = *rs[k];
+      if (taken[k] || !same_point(*rs[i], r) || std::abs(r.particle_count / rs[i]->particle_count - 1.0) >= 0.01) continue;
+      taken[k] = true;
+      const double rel = r.kernel_ratio->sigma / r.kernel_ratio->value;
+      x.push_back(std::log(r.u_rms * r.kolmogorov_time / r.radius / (law.reference_sweep / law.reference_radius)));
+      if (std::none_of(radii.begin(), radii.end(), [&](double q) { return std::abs(r.radius / q - 1.0) < 0.01; }))
+        radii.push_back(r.radius);
+      y.push_back(std::log(r.kernel_ratio->value));
+      w.push_back(1.0 / (rel * rel));
+    }
+    if (radii.size() < 2) continue;  // replicas at one r_p differ in u' tau_eta by noise only
+    const auto slope = fit_line(x, y, w, ErrorScaling::inflate, "Gamma(1,1)/Gamma_0 against u' tau_eta / r_p").slope_estimate();
+    betas.push_back(3.0 - slope.value);
+    sigmas.push_back(slope.sigma);
+  }
+  if (betas.empty()) return left_out(name, "no two runs at one St, Ad and N with different r_p");
+  const Estimate beta = weighted_mean(betas, sigmas);
+  rep.kernel_radius_exponent = beta;
+  law.exponent = beta.value;
+  try {
+    law.validate();
+  } catch (const std::invalid_argument& e) {
+    return left_out(name, "the fitted exponent " + format(beta.value) + " is not usable: " + e.what());
+  }
+  return {name,
+          {{"reference_radius", law.reference_radius},
+           {"reference_sweep", law.reference_sweep},
+           {"radius_exponent", beta.value},
+           {"classes", betas.size()}},
+          {{"radius_exponent", beta.sigma}},
+          {}};
+}
+
 // A table over the Stokes number (mean_impact_velocity: vbar_n/u'; collision_kernel:
 // Gamma(1,1)/Gamma_0): the weighted mean of the `eligible` runs' `member` per nominal St, into `out`.
 CalibrationBlock fit_stokes_table_block(CalibrationReport& rep, std::optional<Estimate> RunMeasurement::*member,
@@ -796,6 +856,7 @@ CalibrationReport calibrate_runs(const std::vector<RunFolder>& runs, const Calib
                              rep.kernel_ratio, at_reference_radius,
                              "r_p differs from the paper's r_{p,0} = " + format(paper::reference_radius) +
                                  ", at which the Gamma(1,1)/Gamma_0 table is measured"));
+  add(fit_kernel_radius_block(rep));
   add(fit_collision_radius_block(rep));
 
   cal["measurements"] = {{"runs", run_measurements_json(rep.runs)},

@@ -36,7 +36,12 @@
 //    configured at one St are one point (at their mean measured St), whatever their measured St
 //    (the flow's epsilon differs a little from run to run), so runs at one configured St fit no table.
 //    Gamma(1,1)/Gamma_0 takes only the runs at the paper's r_p (at_reference_radius): at fixed St
-//    the ratio changes with r_p, and the table is used at every r_p as the paper's is.
+//    the ratio changes with r_p;
+//  * Gamma(1,1) ∝ r_p^beta (collision_kernel_radius, fig_rpnpscaling): in each class of runs at
+//    one point and N that differ in r_p, the weighted line ln(Gamma(1,1)/Gamma_0) against
+//    ln(X/X_0), X = u' tau_eta / r_p, slope 3 - beta (Gamma_0 ∝ r_p^3); the classes' beta by their
+//    weighted mean; X_0 from the runs at r_p,0. The model takes the table at X_0 and this exponent
+//    elsewhere (model/turbulent_collision.hpp).
 // Each law needs data from at least two different Ad (Ad_n, St); a block that cannot be fitted is
 // left out of the file (model/calibration.hpp then keeps the paper's value and lists it in
 // `defaulted`), and the report says why. Uncertainties: 1-sigma, inflated by sqrt(chi^2/dof) when
@@ -133,6 +138,7 @@ struct CalibrationReport {
   std::vector<double> sticking_anchor_sigma;
   std::optional<LogisticLaw> sticking_law;
   std::vector<StokesPoint> mean_impact_velocity, kernel_ratio;
+  std::optional<Estimate> kernel_radius_exponent;  // beta of Gamma(1,1) ∝ r_p^beta (collision_kernel_radius)
   std::optional<Estimate> singlet_doublet_ratio;  // S_12 over the runs (weighted mean)
   std::vector<std::string> fitted;     // blocks written
   std::vector<std::string> defaulted;  // blocks left to the paper, with the reason

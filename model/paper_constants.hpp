@@ -61,6 +61,10 @@ inline constexpr double transient_sticking_fraction = 0.4;  // p_S there
 // Gamma(1,1)/Gamma_0(1,1) measured at the paper's Stokes numbers (dimensionless), r_p = r_{p,0}.
 inline constexpr std::array<double, 4> kernel_ratio_stokes{1.4, 2.9, 5.8, 12.0};
 inline constexpr std::array<double, 4> kernel_ratio{7.0, 10.2, 11.1, 11.0};
+// Gamma(1,1) ∝ r_p^2 at fixed St (fig_rpnpscaling and the text below it: the approach velocity of
+// inertial particles does not depend on their size, so r_p enters through the collision area),
+// measured at St = 2.9-12, r_p = 0.005-0.015. Dimensionless.
+inline constexpr double kernel_radius_exponent = 2.0;
 
 // ---- agglomerate structure (Sec. 3.2, R_ij = R_g(i) + R_g(j)) ------------------------------
 // R_g(i) = r_p (i/k_f)^(1/D_f) for i >= 2. The paper cites the gyration radius without its

@@ -77,7 +77,11 @@ std::unique_ptr<ImpactVelocityDistribution> derive_collision_statistics(const Pr
   if (!cal.kernel_ratio.covers(s.stokes))
     s.warnings.push_back("St = " + number(s.stokes) + " is outside the calibrated range [" + number(cal.kernel_ratio.stokes().front()) +
                          ", " + number(cal.kernel_ratio.stokes().back()) + "] of Gamma(1,1)/Gamma_0 and vbar_n: extrapolated");
-  s.kernel_ratio = in.kernel_ratio.value_or(cal.kernel_ratio(s.stokes));
+  // The table is at its r_p,0 and flow; elsewhere Gamma(1,1) ∝ r_p^beta (fig_rpnpscaling), in
+  // u' tau_eta / r_p (model/turbulent_collision.hpp).
+  s.kernel_radius_factor =
+      in.kernel_ratio ? 1.0 : cal.kernel_radius.factor(in.particles.radius, in.flow.u_rms * s.kolmogorov_time);
+  s.kernel_ratio = in.kernel_ratio.value_or(cal.kernel_ratio(s.stokes) * s.kernel_radius_factor);
   if (!(s.kernel_ratio > 0.0)) throw std::invalid_argument("kernel ratio Gamma(1,1)/Gamma_0 = " + number(s.kernel_ratio) + " must be > 0");
   s.mean_impact_velocity = in.mean_impact_velocity.value_or(cal.mean_impact_velocity(s.stokes) * in.flow.u_rms);
 

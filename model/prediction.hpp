@@ -61,7 +61,8 @@ struct PredictionSetup {
   double stokes = 0, adhesion = 0, impact_adhesion = 0, shear_adhesion = 0;
   double kolmogorov_time = 0, shear_rate = 0;
   double mean_impact_velocity = 0;             // vbar_n used for Ad_n (U0)
-  double kernel_ratio = 0;                     // Gamma(1,1)/Gamma_0
+  double kernel_ratio = 0;                     // Gamma(1,1)/Gamma_0 at the particles' r_p
+  double kernel_radius_factor = 1;             // (r_p/r_p,0)^(beta - 3) applied to the table (1: --kernel-ratio given)
   double zero_inertia_kernel = 0;              // Gamma_0(1,1)
   double singlet_kernel = 0;                   // Gamma(1,1) of the kernel in use
   CollisionRadiusLaw collision_radius;         // R(i) of the kernel, as used

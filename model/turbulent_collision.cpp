@@ -85,6 +85,40 @@ StokesTable paper_kernel_ratio_table() {
                      {paper::kernel_ratio.begin(), paper::kernel_ratio.end()}, 1.0);
 }
 
+double kernel_ratio_sweep_factor(double sweep_ratio, double reference_sweep_ratio, double exponent) {
+  return std::pow(sweep_ratio / reference_sweep_ratio, 3.0 - exponent);
+}
+
+double KernelRadiusScaling::factor(double radius, double sweep) const {
+  if (!(radius > 0.0) || !(sweep > 0.0)) {
+    std::ostringstream m;
+    m << "the Gamma(1,1)/Gamma_0 radius scaling needs r_p > 0 and u' tau_eta > 0 (given " << radius << ", " << sweep << ")";
+    throw std::invalid_argument(m.str());
+  }
+  return kernel_ratio_sweep_factor(sweep / radius, reference_sweep / reference_radius, exponent);
+}
+
+double KernelRadiusScaling::paper_sweep_length() { return paper::u_rms * kolmogorov_time(FlowConditions{}); }
+
+void KernelRadiusScaling::validate() const {
+  if (!(reference_radius > 0.0) || !std::isfinite(reference_radius)) {
+    std::ostringstream m;
+    m << "collision kernel reference radius = " << reference_radius << " is not allowed: must be finite and > 0";
+    throw std::invalid_argument(m.str());
+  }
+  if (!(reference_sweep > 0.0) || !std::isfinite(reference_sweep)) {
+    std::ostringstream m;
+    m << "collision kernel reference sweep u' tau_eta = " << reference_sweep << " is not allowed: must be finite and > 0";
+    throw std::invalid_argument(m.str());
+  }
+  if (!(exponent >= 0.0 && exponent <= 4.0)) {
+    std::ostringstream m;
+    m << "collision kernel radius exponent = " << exponent
+      << " is not allowed: must lie in [0, 4] (2: collision area, inertial particles; 3: shear, zero inertia)";
+    throw std::invalid_argument(m.str());
+  }
+}
+
 StokesTable paper_mean_impact_velocity_table() {
   const auto kernel = paper_kernel_ratio_table();
   const double anchor = std::sqrt(6.4 / 7.3);  // vbar_n/u' at St = 5.8 from Ad/Ad_n

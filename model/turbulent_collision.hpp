@@ -75,6 +75,31 @@ class StokesTable {
 
 // The paper's Gamma(1,1)/Gamma_0 table (value 1 at St = 0).
 StokesTable paper_kernel_ratio_table();
+
+// Gamma(1,1) against the primary radius at fixed St (fig_rpnpscaling and the text below it): "for
+// inertial particles (St >> 1) the approaching velocity of colliding particles is decorrelated from
+// the local fluid gradient ... the r_p^2 scaling enters Gamma(1,1) through the effective collision
+// area", Gamma(1,1) ∝ r_p^beta with beta = 2 (paper::kernel_radius_exponent), measured at
+// St = 2.9-12 for r_p = 0.005-0.015 (below the Kolmogorov length; the paper says it may not hold for
+// particles much larger than it). With an approach velocity that scales with u' (not with the
+// shear across the pair, r_p/tau_eta, as Gamma_0's does), the ratio to Gamma_0 ∝ r_p^3/tau_eta
+// goes with X = u' tau_eta / r_p (the distance swept at u' in a Kolmogorov time, in radii):
+//   Gamma(1,1)/Gamma_0 (St, X) = [Gamma(1,1)/Gamma_0](St at X_0) (X / X_0)^(3 - beta),
+// X_0 = u'_0 tau_eta,0 / r_p,0 of the flow and radius the table was measured at (the paper's:
+// 0.28 * 0.309 / 0.01 = 8.64). At the table's flow this is the paper's r_p^beta at fixed St; X
+// carrying u' tau_eta as well is agglo's reading of the paper's argument (a flow other than the
+// table's also changes the ratio through u'/u_eta). `agglo calibrate` fits beta from runs at one
+// point that differ in r_p. Dimensionless; radii and lengths in L0.
+double kernel_ratio_sweep_factor(double sweep_ratio, double reference_sweep_ratio, double exponent);
+struct KernelRadiusScaling {
+  double reference_radius = paper::reference_radius;  // r_p,0 of the Gamma(1,1)/Gamma_0 table, L0, > 0
+  double reference_sweep = paper_sweep_length();       // u'_0 tau_eta,0 of the table's flow, L0, > 0
+  double exponent = paper::kernel_radius_exponent;     // beta, dimensionless, in [0, 4]
+  // (X/X_0)^(3 - beta) for particles of radius r_p in a flow of u' tau_eta = sweep.
+  double factor(double radius, double sweep) const;
+  void validate() const;  // std::invalid_argument naming the bad field
+  static double paper_sweep_length();  // u' tau_eta of the paper's flow (Sec. 2.3)
+};
 // vbar_n / u' built from the kernel table anchored at the paper's St = 5.8 value (see above).
 StokesTable paper_mean_impact_velocity_table();
 

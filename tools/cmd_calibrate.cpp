@@ -145,6 +145,8 @@ int run_calibrate(const std::vector<std::string>& args) {
       print_estimate(out, "S_12 = Gamma(1,2)/Gamma(1,1)", *report.singlet_doublet_ratio, "not given; R_g: 1.29");
     for (const auto& p : report.kernel_ratio)
       out << "  Gamma(1,1)/Gamma_0 at St = " << p.stokes << ": " << p.value.value << " +- " << p.value.sigma << "\n";
+    if (report.kernel_radius_exponent)
+      print_estimate(out, "Gamma(1,1) ∝ r_p^beta, beta (fig_rpnpscaling)", *report.kernel_radius_exponent, "2");
     for (const auto& p : report.mean_impact_velocity)
       out << "  vbar_n/u' at St = " << p.stokes << ": " << p.value.value << " +- " << p.value.sigma << "\n";
     for (const auto& n : report.notes) out << "note: " << n << "\n";

@@ -440,6 +440,7 @@ nlohmann::json predict_summary(const CommandLine& cl, const UnitSystem& u, const
       {"mean_impact_velocity", setup.mean_impact_velocity},
       {"kolmogorov_time", setup.kolmogorov_time},
       {"kernel_ratio_gamma11_over_gamma0", setup.kernel_ratio},
+      {"kernel_ratio_radius_factor", setup.kernel_radius_factor},
       {"gamma0_11", setup.zero_inertia_kernel},
       {"gamma_11", setup.singlet_kernel},
       {"s12", setup.singlet_doublet_ratio},

@@ -27,6 +27,7 @@ TEST(Calibration, JsonRoundTrip) {
   c.doublet_breakage.exponent = 0.15;
   c.sticking = StickingProbability({{2.0, 0.1}, {30.0, 0.9}});
   c.collision_radius.fractal_prefactor = 0.8;
+  c.kernel_radius.exponent = 2.3;
   const auto j = c.to_json();
   const auto back = Calibration::from_json(j, "test");
   EXPECT_EQ(back.slope.coefficient, 1.9);
@@ -36,6 +37,8 @@ TEST(Calibration, JsonRoundTrip) {
   EXPECT_EQ(back.kernel_ratio(2.9), 10.2);
   EXPECT_EQ(back.collision_radius.fractal_prefactor, 0.8);
   EXPECT_EQ(back.collision_radius.fractal_dimension, 1.8);
+  EXPECT_EQ(back.kernel_radius.exponent, 2.3);
+  EXPECT_EQ(back.kernel_radius.reference_radius, 0.01);
 }
 
 TEST(Calibration, PartialFileKeepsDefaultsAndSaysSo) {
@@ -43,7 +46,7 @@ TEST(Calibration, PartialFileKeepsDefaultsAndSaysSo) {
   const auto c = Calibration::from_json(j, "partial.json");
   EXPECT_EQ(c.doublet_breakage.prefactor, 50.0);
   EXPECT_EQ(c.doublet_breakage.exponent, 0.12);
-  EXPECT_EQ(c.defaulted.size(), 6u);
+  EXPECT_EQ(c.defaulted.size(), 7u);
 }
 
 TEST(Calibration, BadFilesNameThemselves) {
@@ -60,6 +63,14 @@ TEST(Calibration, BadFilesNameThemselves) {
     EXPECT_NE(std::string(e.what()).find("slope_coefficient"), std::string::npos) << e.what();
   }
   EXPECT_THROW(Calibration::from_json(nlohmann::json{{"format", "other"}}, "x"), std::invalid_argument);
+  try {
+    Calibration::from_json({{"format", "agglo-calibration"}, {"format_version", 1}, {"collision_kernel_radius", {{"radius_exponent", 7.0}}}},
+                           "k.json");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("radius exponent = 7 is not allowed: must lie in [0, 4]"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("k.json"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Calibration, SelectTakesTheBuiltInsAndPaths) {
@@ -80,7 +91,7 @@ TEST(Calibration, SelectTakesTheBuiltInsAndPaths) {
   EXPECT_EQ(file.doublet_breakage.prefactor, 40.0);
   ASSERT_EQ(file.left_to_paper.size(), 1u);
   EXPECT_EQ(file.to_json()["left_to_paper"][0], file.left_to_paper[0]);
-  EXPECT_EQ(file.to_json()["defaulted"].size(), 6u);
+  EXPECT_EQ(file.to_json()["defaulted"].size(), 7u);
 }
 
 TEST(Calibration, SelectRefusesAnUnknownKeywordNamingWhatIsAllowed) {

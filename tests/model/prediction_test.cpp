@@ -53,6 +53,34 @@ TEST(Prediction, InitialRatesOfAMonodisperseStart) {
 // kernel K, sticking probability p, no breakage and n_k(0) = n0 delta_k1, tau = p K n0 t/2 gives
 // N(t) = n0/(1 + tau) and n_k(t) = n0 tau^(k-1)/(1 + tau)^(k+1). The prediction assembled with the
 // constant kernel and integrated must follow it; the mass sum_k k n_k stays n0.
+// Gamma(1,1) at another r_p and the same St (fig_rpnpscaling: the approach velocity of inertial
+// particles does not depend on their size, so Gamma(1,1) ∝ r_p^2, the collision area): halving r_p
+// (rho_p x 4 keeps St) quarters Gamma(1,1). With --kernel-ratio given at that r_p, the ratio is
+// taken as it is, and Gamma(1,1) follows Gamma_0 ∝ r_p^3 (Saffman & Turner).
+// (model/turbulent_collision.hpp: the ratio goes with u' tau_eta / r_p, beta = 2.)
+TEST(Prediction, SingletKernelScalesAsTheCollisionAreaAtFixedStokes) {
+  const auto in = paper_case(5.8, 6.4);
+  auto half = in;
+  half.particles.radius = 0.005;
+  half.particles.density = 4.0 * in.particles.density;
+  const auto a = build_prediction(in), b = build_prediction(half);
+  EXPECT_NEAR(b.stokes, a.stokes, 1e-12 * a.stokes);
+  EXPECT_NEAR(b.singlet_kernel / a.singlet_kernel, 0.25, 1e-12);
+  EXPECT_NEAR(b.kernel_ratio / a.kernel_ratio, 2.0, 1e-12);
+  EXPECT_DOUBLE_EQ(a.kernel_radius_factor, 1.0);
+  auto given = in, given_half = half;
+  given.kernel_ratio = given_half.kernel_ratio = 11.1;
+  EXPECT_NEAR(build_prediction(given_half).singlet_kernel / build_prediction(given).singlet_kernel, 0.125, 1e-12);
+  EXPECT_EQ(build_prediction(given_half).kernel_radius_factor, 1.0);
+  // The approach velocity scales with u': twice u' at the same tau_eta (and St) doubles
+  // Gamma(1,1), which Gamma_0 does not see, so the ratio doubles too.
+  auto faster = in;
+  faster.flow.u_rms = 2.0 * in.flow.u_rms;
+  const auto f = build_prediction(faster);
+  EXPECT_NEAR(f.stokes, a.stokes, 1e-12 * a.stokes);
+  EXPECT_NEAR(f.singlet_kernel / a.singlet_kernel, 2.0, 1e-12);
+}
+
 TEST(Prediction, ConstantKernelFollowsSmoluchowski) {
   auto in = paper_case(5.8, 6.4);
   in.kernel = "constant";

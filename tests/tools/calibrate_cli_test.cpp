@@ -121,10 +121,12 @@ TEST(CalibrateCli, RecoversThePaperLawsFromSyntheticRuns) {
     EXPECT_NEAR(v, paper.mean_impact_velocity(st[i].get<double>()), 3.0 * s) << "St = " << st[i];
   }
   EXPECT_NE(r.output.find("fitted blocks:"), std::string::npos);
-  EXPECT_NE(r.output.find("left to the paper's values: none"), std::string::npos) << r.output;
-  // The library reads it with nothing defaulted.
+  // All five runs have r_p = r_p,0: only Gamma(1,1)'s r_p exponent is left to the paper, and why.
+  EXPECT_NE(r.output.find("collision_kernel_radius: no two runs at one St, Ad and N with different r_p"), std::string::npos)
+      << r.output;
   const auto read = agglo::model::Calibration::read(out.string());
-  EXPECT_TRUE(read.defaulted.empty());
+  EXPECT_EQ(read.defaulted, std::vector<std::string>{"collision_kernel_radius"});
+  EXPECT_EQ(read.kernel_radius.exponent, 2.0);
 }
 
 TEST(CalibrateCli, RoundTripThroughPredict) {
@@ -162,7 +164,7 @@ TEST(CalibrateCli, OneRunLeavesTheAdLawsToThePaper) {
   ASSERT_EQ(cal["measurements"]["transfer_function"].size(), 1u);
   EXPECT_GT(cal["measurements"]["transfer_function"][0]["slope"]["value"].get<double>(), 0.0);
   const auto read = agglo::model::Calibration::read(out.string());
-  EXPECT_EQ(read.defaulted.size(), 6u);
+  EXPECT_EQ(read.defaulted.size(), 7u);
 }
 
 // A run without lubrication (the campaign's sensitivity run of fig_transformation) is left out of

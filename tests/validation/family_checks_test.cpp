@@ -12,6 +12,8 @@
 #include <tuple>
 #include <vector>
 
+#include "model/calibration.hpp"
+#include "model/fitting_calibration.hpp"
 #include "model/run_folder.hpp"
 #include "validation/checks/run_checks.hpp"
 #include "validation/checks/synthetic_run.hpp"
@@ -295,6 +297,41 @@ TEST(RunChecks, ScalingExponentsAgainstTheirFitSigma) {
   EXPECT_EQ(check_named(unpaired, "exponent of f_br(2) vs r_p"), nullptr);
   EXPECT_NE(check_named(unpaired, "exponent of f_br(2) vs n(1)"), nullptr);
   for (const auto& d : dirs) fs::remove_all(d);
+}
+
+// Gamma(1,1) ∝ r_p^beta: runs at three radii, one St, Ad and N, whose Gamma(1,1)/Gamma_0 follow
+// beta = 2 (the paper's) or 2.5; calibrate fits beta into collision_kernel_radius, and the check
+// against the paper's 2 passes the first and fails the second (sigma from N_C(1,1) = 20 000 per run).
+TEST(RunChecks, KernelRadiusExponentIsFittedAndJudgedAgainstThePapers) {
+  for (const double beta : {2.0, 2.5}) {
+    std::vector<model::RunFolder> runs;
+    std::vector<fs::path> dirs;
+    int i = 0;
+    for (const double radius : {0.0075, 0.01, 0.0125}) {
+      SyntheticRunSpec spec;
+      spec.radius = radius;
+      spec.particle_count = 2e4;
+      spec.truth.kernel_radius.exponent = beta;
+      spec.seed = 50 + static_cast<unsigned>(i);
+      dirs.push_back(scratch("kernel_radius" + std::to_string(i++)));
+      runs.push_back(synthetic(dirs.back(), spec));
+    }
+    CheckTable table;
+    check_runs(table, runs, {});
+    const auto* c = check_named(table, "exponent beta of Gamma(1,1)");
+    ASSERT_NE(c, nullptr);
+    EXPECT_NEAR(c->measured, beta, 1e-6);
+    EXPECT_GT(c->tolerance, 0.0);
+    EXPECT_LT(c->tolerance, 0.2);
+    EXPECT_EQ(c->pass, beta == 2.0) << c->measured << " +- " << c->tolerance;
+    const auto rep = model::calibrate_runs(runs, {}, "test");
+    ASSERT_TRUE(rep.calibration.contains("collision_kernel_radius"));
+    EXPECT_NEAR(rep.calibration["collision_kernel_radius"]["radius_exponent"].get<double>(), beta, 1e-6);
+    const auto cal = model::Calibration::from_json(rep.calibration, "fitted");
+    EXPECT_NEAR(cal.kernel_radius.reference_sweep, model::KernelRadiusScaling::paper_sweep_length(), 1e-9);
+    EXPECT_NEAR(cal.kernel_radius.factor(0.005, cal.kernel_radius.reference_sweep), std::pow(0.5, beta - 3.0), 1e-6);
+    for (const auto& d : dirs) fs::remove_all(d);
+  }
 }
 
 // psi(v_n) without lubrication against its twin with it (fig_transformation a): a run drawn from

@@ -16,12 +16,16 @@ namespace paper = agglo::model::paper;
 void check_calibration_pipeline(CheckTable& table, const std::filesystem::path& work_dir, bool full) {
   const char* group = "pipeline";
   std::vector<m::RunFolder> runs;
-  const double ad[] = {0.64, 1.3, 2.6, 6.4, 9.6};
-  const double st[] = {2.9, 5.8, 12.0, 5.8, 2.9};
-  for (int i = 0; i < 5; ++i) {
+  // The sixth run is the first at r_p = 0.0075 (same St, Ad and N): Gamma(1,1) ∝ r_p^2.
+  const double ad[] = {0.64, 1.3, 2.6, 6.4, 9.6, 0.64};
+  const double st[] = {2.9, 5.8, 12.0, 5.8, 2.9, 2.9};
+  const double rp[] = {0.01, 0.01, 0.01, 0.01, 0.01, 0.0075};
+  for (int i = 0; i < 6; ++i) {
     SyntheticRunSpec spec;
     spec.adhesion = ad[i];
     spec.stokes = st[i];
+    spec.radius = rp[i];
+    spec.particle_count = 20000;
     spec.singlet_doublet_collisions = full ? 100000 : 20000;
     spec.seed = 1000 + static_cast<unsigned>(i);
     const auto dir = work_dir / ("synthetic_" + std::to_string(i));
@@ -47,6 +51,8 @@ void check_calibration_pipeline(CheckTable& table, const std::filesystem::path& 
     check("zeta prefactor (eq_fbr_vs_A)", rep.zeta_law->prefactor, paper::zeta_prefactor);
     check("zeta exponent (eq_fbr_vs_A)", rep.zeta_law->exponent, paper::zeta_exponent);
   }
+  if (rep.kernel_radius_exponent)
+    check("Gamma(1,1) radius exponent beta (fig_rpnpscaling)", *rep.kernel_radius_exponent, paper::kernel_radius_exponent);
   for (const auto& b : rep.defaulted) table.not_run(group, "calibration block " + b.substr(0, b.find(':')), b, src);
 }
 

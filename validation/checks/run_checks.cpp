@@ -400,6 +400,15 @@ void check_scalings(CheckTable& table, const m::CalibrationReport& rep) {
     table.not_run(kModel, "f_br(2) ∝ r_p^2", "no two runs at the same St, Ad and N with different r_p", "fig_rpnpscaling a");
   if (!density_done)
     table.not_run(kModel, "f_br(2) ∝ n(1)", "no two runs at the same St, Ad and r_p with different N", "fig_rpnpscaling b");
+  // Gamma(1,1) ∝ r_p^2, the cause the paper gives for f_br(2) ∝ r_p^2 (its text below
+  // fig_rpnpscaling), as calibrate fits it (collision_kernel_radius; the model takes it).
+  if (const auto& beta = rep.kernel_radius_exponent)
+    table.add(kModel, "exponent beta of Gamma(1,1) ∝ r_p^beta at fixed St (collision_kernel_radius)", beta->value,
+              m::paper::kernel_radius_exponent, 3.0 * beta->sigma,
+              "paper fig_rpnpscaling and the text below it (the r_p^2 of f_br(2) comes from the collision area in "
+              "Gamma(1,1)); weighted line of ln(Gamma(1,1)/Gamma_0) against ln r_p, Poisson weights in N_C(1,1); "
+              "tolerance 3 sigma (sigma = " + fmt(beta->sigma) + ", the fit's, inflated by sqrt(chi^2/dof)); the exponent 2 "
+              "is the paper's law, stated without uncertainty: no reference sigma, no systematic");
 }
 
 // psi(v_n) without the lubrication force (fig_transformation a: "does not show obvious dependence

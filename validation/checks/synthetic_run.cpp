@@ -290,7 +290,7 @@ void write_run_json(const fs::path& dir, const SyntheticRunSpec& spec, const Tru
   const auto [nc, ns, nr, nb] = totals;
   const double eta = model::kolmogorov_length(truth.flow), re_lambda = model::taylor_reynolds_number(truth.flow);
   const double gamma0 = model::zero_inertia_kernel(spec.radius, truth.flow);
-  const double ratio = spec.truth.kernel_ratio(spec.stokes);
+  const double ratio = spec.truth.kernel_ratio(spec.stokes) * spec.truth.kernel_radius.factor(spec.radius, spec.u_rms * truth.tau_k);
   const double t0 = spec.pdf_window[0], t1 = spec.pdf_window[1], s0 = spec.size_window[0], s1 = spec.size_window[1];
   nlohmann::json run = {
       {"program", "agglo"}, {"version", kVersion}, {"git", kGitDescribe}, {"seed", spec.seed},

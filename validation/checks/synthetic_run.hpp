@@ -15,7 +15,8 @@
 //    collision radius, model/turbulent_collision.hpp); the box volume follows from n(1);
 //  * in the size window, sizes A = 2..max_size with Nbar(A) = Nbar(2) q^(A-2) and Poisson numbers of
 //    breakages with mean G (zeta(Ad_n) A + chi) Nbar(A) (t1 - t0) (eq_fbr_vs_A);
-//  * run.json with St, Ad, Ad_n (from the drawn v_n), vbar_n, tau_k, Gamma(1,1)/Gamma_0 (truth table).
+//  * run.json with St, Ad, Ad_n (from the drawn v_n), vbar_n, tau_k, Gamma(1,1)/Gamma_0 (the truth's
+//    table at r_p,0 times its r_p scaling, model/turbulent_collision.hpp).
 #include <array>
 #include <cstdint>
 #include <filesystem>
