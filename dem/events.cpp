@@ -64,17 +64,23 @@ BreakageAttribution attribute_breakage(const BreakageEvent& b, const std::vector
   a.target_size = b.size_before;
   if (b.mechanism != BreakageMechanism::collision || b.hit_particle == no_particle) return a;
   const std::uint32_t h = b.hit_particle;
-  auto involves = [&](std::size_t c) { return collisions[c].particle_i == h || collisions[c].particle_j == h; };
+  // A hit of h's agglomerate after the bond formed; the bond's own forming contact is no hit (h
+  // may have been a singlet then).
+  auto is_hit = [&](std::size_t c) {
+    const CollisionEvent& e = collisions[c];
+    const bool own = (e.particle_i == b.particle_i && e.particle_j == b.particle_j) ||
+                     (e.particle_i == b.particle_j && e.particle_j == b.particle_i);
+    return (e.particle_i == h || e.particle_j == h) && !own && e.time >= b.bond_formed_at && e.time <= b.time;
+  };
   std::int64_t trigger = -1;
   if (latest_collision >= 0 && static_cast<std::size_t>(latest_collision) < collisions.size() &&
-      involves(static_cast<std::size_t>(latest_collision)) &&
-      collisions[static_cast<std::size_t>(latest_collision)].time <= b.time) {
+      is_hit(static_cast<std::size_t>(latest_collision))) {
     trigger = latest_collision;
   } else {
     // No hint, or h was hit again after the break within the same step: search back.
     for (std::size_t c = collisions.size(); c-- > 0;) {
       if (collisions[c].time < b.bond_formed_at) break;
-      if (collisions[c].time <= b.time && involves(c)) {
+      if (is_hit(c)) {
         trigger = static_cast<std::int64_t>(c);
         break;
       }

@@ -814,6 +814,7 @@ CalibrationReport calibrate_runs(const std::vector<RunFolder>& runs, const Calib
   std::vector<RunFolder> fitted;
   nlohmann::json left_out_runs = nlohmann::json::array();
   for (const auto& run : runs) {
+    for (const auto& n : run.notes) rep.notes.push_back("run " + run.path + ": " + n);
     rep.runs.push_back(measure_run(run, options, rep.notes));
     if (run.info.lubrication) {
       fitted.push_back(run);

@@ -332,7 +332,7 @@ std::vector<CollisionEvent> read_events_csv(const std::string& file) {
   return out;
 }
 
-std::vector<BreakageEvent> read_breakages_csv(const std::string& file) {
+std::vector<BreakageEvent> read_breakages_csv(const std::string& file, std::size_t* corrected) {
   using C = BreakagesCsv;
   const auto t = CsvTable::read<C>(file);
   std::vector<BreakageEvent> out;
@@ -347,18 +347,27 @@ std::vector<BreakageEvent> read_breakages_csv(const std::string& file) {
     b.size_before = t.integer(i, C::size_before);
     b.fragment_1 = t.integer(i, C::size_fragment_1);
     b.fragment_2 = t.integer(i, C::size_fragment_2);
-    // Fragments are the pieces holding i and j right after the break; other members may leave in
-    // the same dt_C sub-step through contacts that break with it (e.g. the hitter's fresh contact
-    // rebounding), so the two can sum to less than size_before.
-    if (b.size_before < 2 || b.fragment_1 < 1 || b.fragment_2 < 1 || b.fragment_1 + b.fragment_2 > b.size_before)
-      line_error(file, t.line(i), "sizes must satisfy 1 <= size_fragment_1, size_fragment_2 and size_fragment_1 + size_fragment_2 <= size_before");
-    if (b.size_target < 2) line_error(file, t.line(i), "size_target must be >= 2 (an agglomerate breaks)");
     const std::string& m = t.text(i, C::mechanism);
     if (m == C::collision) b.mechanism = BreakageMechanism::collision;
     else if (m == C::shear) b.mechanism = BreakageMechanism::shear;
     else line_error(file, t.line(i), "mechanism '" + m + "' is unknown (collision or shear)");
     b.v_n_trigger = t.number(i, C::v_n_trigger);
     b.size_hitter = t.integer(i, C::size_hitter);
+    // Fragments are the pieces holding i and j right after the break; other members may leave in
+    // the same dt_C sub-step through contacts that break with it (e.g. the hitter's fresh contact
+    // rebounding), so the two can sum to less than size_before, and a hitter not yet attached may
+    // join one in that sub-step, so they can sum to size_before + size_hitter.
+    const long joined = b.mechanism == BreakageMechanism::collision ? std::max(b.size_hitter, 0L) : 0L;
+    if (b.size_before < 2 || b.fragment_1 < 1 || b.fragment_2 < 1 || b.fragment_1 + b.fragment_2 > b.size_before + joined)
+      line_error(file, t.line(i),
+                 "sizes must satisfy 1 <= size_fragment_1, size_fragment_2 and size_fragment_1 + size_fragment_2 <= "
+                 "size_before (+ size_hitter for a collision-induced breakage)");
+    if (b.size_target == 1 && b.mechanism == BreakageMechanism::collision) {  // see the header
+      b.size_target = b.size_before;
+      b.size_hitter = -1;
+      if (corrected) ++*corrected;
+    }
+    if (b.size_target < 2) line_error(file, t.line(i), "size_target must be >= 2 (an agglomerate breaks)");
     b.bond_age = t.number(i, C::bond_age);
     b.q = t.number(i, C::q);
     out.push_back(b);
@@ -449,7 +458,14 @@ RunFolder read_run_folder(const std::string& path, const RunFolderReadOptions& o
   // The event logs may be kept gzip-compressed (validation data: events.csv.gz, breakages.csv.gz).
   const std::string events = plain_or_gzip(file(EventsCsv::file)), breakages = plain_or_gzip(file(BreakagesCsv::file));
   if (options.events && !events.empty()) run.events = read_events_csv(events);
-  if (!breakages.empty()) run.breakages = read_breakages_csv(breakages);
+  if (!breakages.empty()) {
+    std::size_t corrected = 0;
+    run.breakages = read_breakages_csv(breakages, &corrected);
+    if (corrected > 0)
+      run.notes.push_back(std::filesystem::path(breakages).filename().string() + ": " + std::to_string(corrected) +
+                          " collision-induced row(s) with size_target = 1 (an older build took the bond's own forming "
+                          "contact as the trigger) read as size_target = size_before, size_hitter unknown");
+  }
   if (present(AgglomeratesCsv::file)) run.agglomerates = read_agglomerates_csv(file(AgglomeratesCsv::file));
   if (present(BreakageBySizeCsv::file))
     run.breakage_by_size = read_breakage_by_size_csv(file(BreakageBySizeCsv::file));

@@ -113,6 +113,8 @@ struct RunFolder {
   std::optional<std::vector<SizeSample>> agglomerates;
   std::optional<std::vector<SizeBreakageRow>> breakage_by_size;
   std::optional<std::vector<FlowStatisticsRow>> flow_statistics;
+  // What the reader had to correct, one sentence each (agglo calibrate and validate report them).
+  std::vector<std::string> notes;
 
   // The histogram of one class; nullptr if the file has no such class.
   const VelocityHistogram* collision_histogram(const std::string& collision_class) const;
@@ -136,7 +138,11 @@ RunInfo read_run_json(const std::string& file);
 std::vector<CountSample> read_counts_csv(const std::string& file);
 std::vector<VelocityHistogram> read_velocity_pdf_csv(const std::string& file);
 std::vector<CollisionEvent> read_events_csv(const std::string& file);
-std::vector<BreakageEvent> read_breakages_csv(const std::string& file);
+// A collision-induced row with size_target = 1 is the attribution fault of builds before the fix
+// in dem/events.cpp (attribute_breakage took the bond's own forming contact, in which the hit
+// particle was still a singlet, as the trigger): such a row is read with size_target = size_before
+// and size_hitter unknown (-1), and counted in *corrected.
+std::vector<BreakageEvent> read_breakages_csv(const std::string& file, std::size_t* corrected = nullptr);
 std::vector<SizeSample> read_agglomerates_csv(const std::string& file);
 std::vector<SizeBreakageRow> read_breakage_by_size_csv(const std::string& file);
 std::vector<FlowStatisticsRow> read_flow_stats_csv(const std::string& file);

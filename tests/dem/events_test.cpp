@@ -147,6 +147,25 @@ TEST(Events, TriggerIsTheLatestHitUpToTheBreak) {
   EXPECT_EQ(a.hitter_size, 1);
 }
 
+// The bond's own forming contact is no hit: singlet 4 sticks to doublet member 9 (bond 4-9), and
+// when that bond breaks by a later hit not in the log, the forming collision (in which 4 was a
+// singlet) must not be taken as the trigger, or the target would come out a singlet.
+TEST(Events, TheBondsOwnFormingContactIsNoTrigger) {
+  EventRecorder r;
+  r.record(formed(2.0, 4, 9, 1, 2));
+  RawContactEvent e = broken(3.0, 4, 9, 2.0, true, 3, 2.999);
+  e.hit_particle = 4;
+  r.record(e);
+  const BreakageEvent& b = r.breakages()[0];
+  EXPECT_EQ(b.mechanism, BreakageMechanism::collision);
+  for (const std::int64_t hint : {std::int64_t{-1}, std::int64_t{0}}) {
+    const BreakageAttribution a = attribute_breakage(b, r.collisions(), hint);
+    EXPECT_EQ(a.trigger, -1) << hint;
+    EXPECT_EQ(a.target_size, 3u) << hint;
+    EXPECT_EQ(a.hitter_size, -1) << hint;
+  }
+}
+
 TEST(Events, ShearBreakageHasNoTriggerAndTheWholeBodyAsTarget) {
   EventRecorder r;
   r.record(formed(1.0, 0, 5, 1, 2));

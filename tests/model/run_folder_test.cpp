@@ -150,6 +150,34 @@ void replace(std::string& s, const std::string& from, const std::string& to) {
   s.replace(at, from.size(), to);
 }
 
+// A collision-induced row with size_target = 1 (an older build's attribution fault: the bond's own
+// forming contact taken as the trigger) is read as size_target = size_before with the hitter
+// unknown, and the folder's notes say so; the other rows are untouched.
+TEST(RunFolder, ASingletTargetOfAnOlderBuildIsReadAsTheBodyThatBroke) {
+  const auto dir = fs::temp_directory_path() / ("agglo_run_folder_singlet_target_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::copy(kFolder, dir, fs::copy_options::recursive);
+  std::string text;
+  {
+    std::ifstream in(dir / "breakages.csv");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    text = ss.str();
+  }
+  replace(text, "33.0,14,15,2,3,1,2,collision,0.4,1", "33.0,14,15,1,3,1,2,collision,0.4,2");
+  std::ofstream(dir / "breakages.csv", std::ios::trunc) << text;
+  const auto run = read_run_folder(dir.string());
+  ASSERT_TRUE(run.breakages);
+  EXPECT_EQ((*run.breakages)[2].size_target, 3);
+  EXPECT_EQ((*run.breakages)[2].size_hitter, -1);
+  EXPECT_EQ((*run.breakages)[0].size_target, 2);
+  EXPECT_EQ((*run.breakages)[0].size_hitter, 1);
+  ASSERT_EQ(run.notes.size(), 1u);
+  EXPECT_NE(run.notes[0].find("breakages.csv: 1 collision-induced row(s) with size_target = 1"), std::string::npos) << run.notes[0];
+  EXPECT_TRUE(read_run_folder(kFolder).notes.empty());
+  fs::remove_all(dir);
+}
+
 TEST(RunFolder, ErrorsNameFileLineAndProblem) {
   auto expect = [](const std::string& message, const std::vector<std::string>& parts) {
     ASSERT_FALSE(message.empty()) << "no error raised";
@@ -169,10 +197,15 @@ TEST(RunFolder, ErrorsNameFileLineAndProblem) {
          {"pdf_collision.csv, line 1", "no column 'class'"});
   expect(error_after("pdf_breakage.csv", [](std::string& s) { replace(s, "singlet-doublet,0.2,0.3", "singlet-doublet,0.25,0.3"); }),
          {"pdf_breakage.csv, line 4", "contiguous"});
-  expect(error_after("breakages.csv", [](std::string& s) { replace(s, "33.0,14,15,2,3,1,2", "33.0,14,15,2,3,2,2"); }),
+  expect(error_after("breakages.csv", [](std::string& s) { replace(s, "33.0,14,15,2,3,1,2", "33.0,14,15,2,3,3,2"); }),
          {"breakages.csv, line 4", "size_fragment_1 + size_fragment_2 <= size_before"});
-  expect(error_after("breakages.csv", [](std::string& s) { replace(s, "33.0,14,15,2,3", "33.0,14,15,1,3"); }),
-         {"breakages.csv, line 4", "size_target must be >= 2"});
+  // A hitter may join a fragment in the breaking sub-step (2 + 1 from a doublet hit by a singlet),
+  // but not in a shear breakage, which has no hitter.
+  EXPECT_EQ(error_after("breakages.csv", [](std::string& s) { replace(s, "17.0,4,5,2,2,1,1", "17.0,4,5,2,2,1,2"); }), "");
+  expect(error_after("breakages.csv", [](std::string& s) { replace(s, "20.0,12,13,2,2,1,1", "20.0,12,13,2,2,1,2"); }),
+         {"breakages.csv, line 3", "size_fragment_1 + size_fragment_2 <= size_before"});
+  expect(error_after("breakages.csv", [](std::string& s) { replace(s, "20.0,12,13,2,2", "20.0,12,13,1,2"); }),
+         {"breakages.csv, line 3", "size_target must be >= 2"});
   expect(error_after("breakages.csv", [](std::string& s) { replace(s, "33.0,14,15,2,3,1,2", "33.0,14,15,2,3,0,2"); }),
          {"breakages.csv, line 4", "1 <= size_fragment_1"});
   expect(error_after("agglomerates.csv", [](std::string& s) { replace(s, "30,3,2", "30,3,nan"); }),
