@@ -139,7 +139,9 @@ nlohmann::json paper_laws_json() {
           {"sticking_regime_adhesion", paper::sticking_regime_adhesion},
           {"transient_adhesion", paper::transient_adhesion},
           {"transient_sticking_fraction", paper::transient_sticking_fraction},
-          {"kernel_ratio", {{"stokes", paper::kernel_ratio_stokes}, {"gamma11_over_gamma0", paper::kernel_ratio}}}};
+          {"kernel_ratio", {{"stokes", paper::kernel_ratio_stokes}, {"gamma11_over_gamma0", paper::kernel_ratio}}},
+          {"kernel_radius_exponent", paper::kernel_radius_exponent},
+          {"reference_radius", paper::reference_radius}};
 }
 
 nlohmann::json fitted_laws_json(const m::CalibrationReport& rep) {

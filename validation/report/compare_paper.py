@@ -86,6 +86,8 @@ def main():
         g = r.get("gamma11_over_gamma0", {})
         ps = paper_st(r["stokes"]) if r.get("stokes") else None
         pg = PAPER_GAMMA.get(ps) if ps else None
+        if pg and r.get("radius"):  # the paper's table is at r_p,0; Gamma(1,1) ∝ r_p^2 (fig_rpnpscaling)
+            pg *= (r["radius"] / PAPER["reference_radius"]) ** (PAPER["kernel_radius_exponent"] - 3.0)
         v = r.get("vbar_over_urms", {})
         s12 = r.get("singlet_doublet_ratio", {})
         lines.append(row([name, fmt(r["stokes"]), fmt(r["adhesion"]), fmt(r["impact_adhesion"]), fmt(r["N_S"] / nc),
@@ -96,6 +98,8 @@ def main():
     lines += ["", f"Regimes (fig_nevent2): rebound N_R/N_C > 0.95 below Ad_n = {PAPER['rebound_regime_adhesion']:g}, "
               f"sticking N_S/N_C > 0.95 above {PAPER['sticking_regime_adhesion']:g}; "
               f"fig_nevent1 (b): N_S/N_C ≈ {PAPER['transient_sticking_fraction']:g} at Ad_n = {PAPER['transient_adhesion']:g}. "
+              "Γ(1,1)/Γ_0, paper: its table at r_p = 0.01, times (r_p/0.01)^(β − 3) with its β = 2 at other r_p "
+              "(Γ(1,1) ∝ r_p², fig_rpnpscaling). "
               "S_12 (eq_col_bdl2): the paper gives no value; its collision spheres R_g(i) + R_g(j) with agglo's "
               "D_f = 1.8, k_f = 1.3 give 1.29.",
               ""]
@@ -142,7 +146,8 @@ def main():
         n = c["name"]
         if any(k in n for k in ("slope coefficient", "slope reference", "onset prefactor", "f_br(2) prefactor",
                                 "f_br(2) exponent", "zeta prefactor", "zeta exponent", "boundary Ad_n",
-                                "Gamma(1,1)/Gamma_0 at", "∝ r_p", "∝ n(1)", "exponent of f_br(2)", "eq_col_bdl2")) \
+                                "Gamma(1,1)/Gamma_0 at", "∝ r_p", "∝ n(1)", "exponent of f_br(2)", "exponent beta of Gamma(1,1)",
+                                "eq_col_bdl2")) \
                 and "calibration recovers" not in n:
             lines.append(row([n, fmt(c["measured"], 4), fmt(c["reference"], 4), fmt(c["tolerance"], 3),
                               "pass" if c["pass"] else "FAIL"]))
